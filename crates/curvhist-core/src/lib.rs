@@ -1,0 +1,32 @@
+//! curvhist-core: curvature histograms of triangle meshes (pure Rust, no Python).
+//!
+//! The pipeline, one module a stage, data flowing one way:
+//!
+//! | stage | module | paper |
+//! |---|---|---|
+//! | validated mesh and repair (weld, degenerate faces, orientation) | [`mesh`], [`repair`] | - |
+//! | topology (one-ring CSR, face adjacency, boundary, edge length) | [`topology`] | - |
+//! | vertex normals | [`normals`] | eq. 3 needs them |
+//! | principal curvatures (Beniere et al.) | [`curvature`] | Sec. 2.1, eq. 1, 3 |
+//! | normalized KDE histograms | [`histogram`] | Sec. 3.1, eq. 4-5 |
+//! | peaks, valleys, statistics | [`analysis`] | Sec. 3.2.1, eq. 6 |
+//! | Gaussian mixture started from valleys, refined by EM | [`mixture`] | Sec. 3.2.2 |
+//!
+//! Conventions: outward normals, convex curvature positive (a sphere of radius r gives +1/r),
+//! `kmin <= kmax`; a vertex whose curvature cannot be estimated gets NaN.
+
+pub mod analysis;
+pub mod curvature;
+pub mod error;
+pub mod histogram;
+pub mod mesh;
+pub mod mixture;
+pub mod normals;
+pub mod repair;
+pub mod topology;
+
+pub use error::{Error, Result};
+pub use mesh::Mesh;
+
+/// A point or vector in 3D.
+pub type Vec3 = [f64; 3];

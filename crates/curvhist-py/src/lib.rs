@@ -1,0 +1,8 @@
+//! Thin PyO3 bindings of curvhist-core: numpy arrays in, numpy arrays out, no logic.
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
