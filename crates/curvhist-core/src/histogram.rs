@@ -34,3 +34,9 @@ pub fn kde(values: &[f64], spec: &HistogramSpec) -> Result<Histogram> {
     let _ = (values, spec);
     unimplemented!()
 }
+
+/// The literal O(n x bins) sum of eq. 4 (reference for tests).
+pub fn kde_brute_force(values: &[f64], spec: &HistogramSpec) -> Result<Histogram> {
+    let _ = (values, spec);
+    unimplemented!()
+}
