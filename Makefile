@@ -33,6 +33,7 @@ rust-test:
 
 py-test: build
 	$(VENV)/bin/ruff check python tests bench
+	$(VENV)/bin/ruff format --check python tests bench
 	$(PY) -m pytest -q tests
 
 lint: venv

@@ -20,17 +20,32 @@ EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
 def _add_mesh_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("mesh", help="input mesh: .stl, .ply, .obj or .off (ASCII or binary)")
-    parser.add_argument("--rings", type=int, default=1,
-                        help="curvature neighbourhood in graph rings (default 1, the paper's)")
+    parser.add_argument(
+        "--rings",
+        type=int,
+        default=1,
+        help="curvature neighbourhood in graph rings (default 1, the paper's)",
+    )
 
 
 def _add_histogram_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--bins", type=int, default=DEFAULT_BINS,
-                        help=f"number of bins (default {DEFAULT_BINS})")
-    parser.add_argument("--range", type=float, nargs=2, default=DEFAULT_RANGE, metavar=("LO", "HI"),
-                        help="normalized curvature range (default -2 2)")
-    parser.add_argument("--bandwidth", type=float, default=DEFAULT_BANDWIDTH,
-                        help=f"Gaussian kernel deviation h (default {DEFAULT_BANDWIDTH})")
+    parser.add_argument(
+        "--bins", type=int, default=DEFAULT_BINS, help=f"number of bins (default {DEFAULT_BINS})"
+    )
+    parser.add_argument(
+        "--range",
+        type=float,
+        nargs=2,
+        default=DEFAULT_RANGE,
+        metavar=("LO", "HI"),
+        help="normalized curvature range (default -2 2)",
+    )
+    parser.add_argument(
+        "--bandwidth",
+        type=float,
+        default=DEFAULT_BANDWIDTH,
+        help=f"Gaussian kernel deviation h (default {DEFAULT_BANDWIDTH})",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,9 +56,11 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     analyze = commands.add_parser(
-        "analyze", help="the whole job on one mesh, results into a folder",
+        "analyze",
+        help="the whole job on one mesh, results into a folder",
         description="Load, repair, compute curvature, histograms and their analysis; write "
-                    "report.json, curvature.npz and histograms.png into DIR.")
+        "report.json, curvature.npz and histograms.png into DIR.",
+    )
     _add_mesh_argument(analyze)
     _add_histogram_options(analyze)
     analyze.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
@@ -52,20 +69,33 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.set_defaults(run=_run_analyze)
 
     curv = commands.add_parser(
-        "curvature", help="per-vertex principal curvatures to .npz or .ply",
-        description="Write kmin, kmax, mean, gauss (and directions, normals in .npz) per vertex.")
+        "curvature",
+        help="per-vertex principal curvatures to .npz or .ply",
+        description="Write kmin, kmax, mean, gauss (and directions, normals in .npz) per vertex.",
+    )
     _add_mesh_argument(curv)
-    curv.add_argument("-o", "--output", required=True, metavar="OUT",
-                      help="output file: .npz (all fields) or .ply (scalar vertex properties)")
+    curv.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        metavar="OUT",
+        help="output file: .npz (all fields) or .ply (scalar vertex properties)",
+    )
     curv.set_defaults(run=_run_curvature)
 
     hist = commands.add_parser(
-        "histogram", help="one normalized curvature histogram, its peaks, valleys and mixture",
-        description="Print a summary (or JSON) of one normalized KDE curvature histogram.")
+        "histogram",
+        help="one normalized curvature histogram, its peaks, valleys and mixture",
+        description="Print a summary (or JSON) of one normalized KDE curvature histogram.",
+    )
     _add_mesh_argument(hist)
     _add_histogram_options(hist)
-    hist.add_argument("--curvature", choices=CURVATURE_NAMES, default="mean",
-                      help="which curvature (default mean)")
+    hist.add_argument(
+        "--curvature",
+        choices=CURVATURE_NAMES,
+        default="mean",
+        help="which curvature (default mean)",
+    )
     hist.add_argument("--plot", metavar="PNG", help="also save a plot with peaks and valleys")
     hist.add_argument("--json", action="store_true", help="print the summary as JSON")
     hist.set_defaults(run=_run_histogram)
@@ -133,8 +163,9 @@ def format_histogram(name: str, histogram) -> str:
     if histogram.mixture is not None:
         parts = ", ".join(
             f"{w:.2f} x N({m:+.3f}, {s:.3f})"
-            for w, m, s in zip(histogram.mixture.weights, histogram.mixture.means,
-                               histogram.mixture.stds)
+            for w, m, s in zip(
+                histogram.mixture.weights, histogram.mixture.means, histogram.mixture.stds
+            )
         )
         lines.append(f"       mixture {parts}  [{histogram.mixture.iterations} EM iterations]")
     return "\n".join(lines)

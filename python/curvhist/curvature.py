@@ -84,6 +84,4 @@ def curvature(mesh: Mesh, rings: int = 1, normals: str = "max") -> Curvature:
     if not isinstance(rings, (int, np.integer)) or rings < 1:
         raise ValueError(f"rings must be a positive integer, got {rings!r}")
     fields = mesh._core.curvature(int(rings), normals)
-    return Curvature(
-        mean_edge_length=mesh.mean_edge_length, rings=int(rings), **fields
-    )
+    return Curvature(mean_edge_length=mesh.mean_edge_length, rings=int(rings), **fields)

@@ -62,7 +62,9 @@ class Mixture:
     def density(self, x: np.ndarray) -> np.ndarray:
         """Mixture density at ``x``."""
         x = np.asarray(x, dtype=np.float64)[..., None]
-        gauss = np.exp(-0.5 * ((x - self.means) / self.stds) ** 2) / (self.stds * np.sqrt(2 * np.pi))
+        gauss = np.exp(-0.5 * ((x - self.means) / self.stds) ** 2) / (
+            self.stds * np.sqrt(2 * np.pi)
+        )
         return gauss @ self.weights
 
     def to_dict(self) -> dict:
@@ -177,7 +179,9 @@ def histogram(
     """
     values = np.ascontiguousarray(values, dtype=np.float64).ravel()
     lo, hi = (float(r) for r in range)
-    centers, density, sample_count, nonfinite = _core.kde(values, int(bins), lo, hi, float(bandwidth))
+    centers, density, sample_count, nonfinite = _core.kde(
+        values, int(bins), lo, hi, float(bandwidth)
+    )
     analysis = _core.analyze_histogram(
         centers, density, sample_count, int(window), bool(mixture), int(max_em_iterations)
     )

@@ -26,10 +26,22 @@ from .errors import MeshError
 SUPPORTED_SUFFIXES = (".stl", ".ply", ".obj", ".off")
 
 _PLY_TYPES = {
-    "char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1",
-    "short": "i2", "int16": "i2", "ushort": "u2", "uint16": "u2",
-    "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-    "float": "f4", "float32": "f4", "double": "f8", "float64": "f8",
+    "char": "i1",
+    "int8": "i1",
+    "uchar": "u1",
+    "uint8": "u1",
+    "short": "i2",
+    "int16": "i2",
+    "ushort": "u2",
+    "uint16": "u2",
+    "int": "i4",
+    "int32": "i4",
+    "uint": "u4",
+    "uint32": "u4",
+    "float": "f4",
+    "float32": "f4",
+    "double": "f8",
+    "float64": "f8",
 }
 
 
@@ -133,7 +145,9 @@ def _parse_ply_header(data: bytes, path: Path) -> tuple[str, list[_PlyElement], 
             elements.append(_PlyElement(words[1], int(words[2]), []))
         elif words[0] == "property" and elements:
             if words[1] == "list":
-                elements[-1].properties.append((words[4], _ply_type(words[3], path), _ply_type(words[2], path)))
+                elements[-1].properties.append(
+                    (words[4], _ply_type(words[3], path), _ply_type(words[2], path))
+                )
             else:
                 elements[-1].properties.append((words[2], _ply_type(words[1], path), None))
     return byte_order, elements, body_start
@@ -223,7 +237,9 @@ def atomic_path(target: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``target``; rename it onto ``target`` on success."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    handle, temporary = tempfile.mkstemp(
+        prefix=f".{target.name}.", suffix=".tmp", dir=target.parent
+    )
     os.close(handle)
     try:
         yield Path(temporary)
@@ -254,7 +270,9 @@ def write_ply(
     face_record = _record({**face_fields, **face_properties})
     header = ["ply", "format binary_little_endian 1.0", "comment written by curvhist"]
     header.append(f"element vertex {len(vertices)}")
-    header += [f"property {_ply_name(vertex_record.dtype[n])} {n}" for n in vertex_record.dtype.names]
+    header += [
+        f"property {_ply_name(vertex_record.dtype[n])} {n}" for n in vertex_record.dtype.names
+    ]
     header.append(f"element face {len(faces)}")
     header.append("property list uchar int vertex_indices")
     header += [
@@ -272,7 +290,10 @@ def write_ply(
 def _record(columns: dict[str, np.ndarray]) -> np.ndarray:
     first = next(iter(columns.values()))
     dtype = np.dtype(
-        [(name, values.dtype.newbyteorder("<"), values.shape[1:]) for name, values in columns.items()]
+        [
+            (name, values.dtype.newbyteorder("<"), values.shape[1:])
+            for name, values in columns.items()
+        ]
     )
     record = np.empty(len(first), dtype)
     for name, values in columns.items():
@@ -280,8 +301,16 @@ def _record(columns: dict[str, np.ndarray]) -> np.ndarray:
     return record
 
 
-_PLY_NAMES = {"f8": "double", "f4": "float", "i4": "int", "u4": "uint", "i2": "short",
-              "u2": "ushort", "i1": "char", "u1": "uchar"}
+_PLY_NAMES = {
+    "f8": "double",
+    "f4": "float",
+    "i4": "int",
+    "u4": "uint",
+    "i2": "short",
+    "u2": "ushort",
+    "i1": "char",
+    "u1": "uchar",
+}
 
 
 def _ply_name(dtype: np.dtype) -> str:

@@ -34,8 +34,13 @@ class RepairReport:
     def changed_anything(self) -> bool:
         """True when vertices or faces were merged, dropped or flipped."""
         return any(
-            (self.welded_vertices, self.degenerate_faces, self.duplicate_faces,
-             self.unreferenced_vertices, self.flipped_faces)
+            (
+                self.welded_vertices,
+                self.degenerate_faces,
+                self.duplicate_faces,
+                self.unreferenced_vertices,
+                self.flipped_faces,
+            )
         )
 
     def to_dict(self) -> dict[str, int]:
@@ -87,8 +92,16 @@ class Mesh:
         Per-face scalar properties from a PLY file (e.g. ``segment``), in this mesh's face order.
     """
 
-    def __init__(self, vertices, faces, *, repairs: RepairReport | None = None,
-                 face_origin=None, face_attributes=None, source: str | None = None):
+    def __init__(
+        self,
+        vertices,
+        faces,
+        *,
+        repairs: RepairReport | None = None,
+        face_origin=None,
+        face_attributes=None,
+        source: str | None = None,
+    ):
         vertices = _as_array(vertices, np.float64, "vertices")
         faces = _as_array(faces, np.int64, "faces")
         self._core = _core.CoreMesh(vertices, faces)
@@ -186,5 +199,11 @@ def load(path: str | os.PathLike, *, weld: bool = True, orient: bool = True) -> 
     face_origin = face_origin.astype(np.int64)
     identity = len(face_origin) == len(raw.faces)
     attributes = {name: values[face_origin] for name, values in raw.face_attributes.items()}
-    return Mesh(vertices, faces, repairs=report, face_origin=None if identity else face_origin,
-                face_attributes=attributes, source=str(path))
+    return Mesh(
+        vertices,
+        faces,
+        repairs=report,
+        face_origin=None if identity else face_origin,
+        face_attributes=attributes,
+        source=str(path),
+    )

@@ -24,14 +24,27 @@ def draw_histogram(axes, histogram: Histogram, title: str) -> None:
     centers, density = histogram.centers, histogram.density
     axes.plot(centers, density, color="#1f4e79", linewidth=1.2, label="KDE density")
     if len(histogram.peak_bins):
-        axes.plot(histogram.peaks, density[histogram.peak_bins], "v", color="#c00000",
-                  markersize=5, label="peaks")
+        axes.plot(
+            histogram.peaks,
+            density[histogram.peak_bins],
+            "v",
+            color="#c00000",
+            markersize=5,
+            label="peaks",
+        )
     for i, x in enumerate(histogram.valleys):
-        axes.axvline(x, color="#7f7f7f", linestyle="--", linewidth=0.7,
-                     label="valleys" if i == 0 else None)
+        axes.axvline(
+            x, color="#7f7f7f", linestyle="--", linewidth=0.7, label="valleys" if i == 0 else None
+        )
     if histogram.mixture is not None and len(histogram.mixture):
-        axes.plot(centers, histogram.mixture.density(centers), color="#ed7d31", linewidth=0.9,
-                  linestyle=":", label=f"mixture ({len(histogram.mixture)} components)")
+        axes.plot(
+            centers,
+            histogram.mixture.density(centers),
+            color="#ed7d31",
+            linewidth=0.9,
+            linestyle=":",
+            label=f"mixture ({len(histogram.mixture)} components)",
+        )
     axes.set_xlim(*_visible_range(histogram))
     axes.set_title(title, fontsize=10)
     axes.set_xlabel("normalized curvature (x mean edge length)")
@@ -46,11 +59,14 @@ def _visible_range(histogram: Histogram) -> tuple[float, float]:
         return float(histogram.centers[0]), float(histogram.centers[-1])
     lo, hi = histogram.centers[significant[0]], histogram.centers[significant[-1]]
     margin = max(0.05 * (hi - lo), 5 * histogram.bandwidth)
-    return float(max(lo - margin, histogram.centers[0])), float(min(hi + margin, histogram.centers[-1]))
+    return float(max(lo - margin, histogram.centers[0])), float(
+        min(hi + margin, histogram.centers[-1])
+    )
 
 
-def save_histogram_figure(histograms: dict[str, Histogram], path: str | os.PathLike,
-                          title: str = "") -> None:
+def save_histogram_figure(
+    histograms: dict[str, Histogram], path: str | os.PathLike, title: str = ""
+) -> None:
     """One panel per histogram, written atomically to a PNG."""
     plt = _pyplot()
     count = len(histograms)

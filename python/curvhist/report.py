@@ -78,8 +78,13 @@ def dumps(document: dict) -> str:
 def curvature_arrays(analysis: Analysis) -> dict[str, np.ndarray]:
     curv = analysis.curvature
     return {
-        "kmin": curv.kmin, "kmax": curv.kmax, "mean": curv.mean, "gauss": curv.gauss,
-        "dmin": curv.dmin, "dmax": curv.dmax, "normals": curv.normals,
+        "kmin": curv.kmin,
+        "kmax": curv.kmax,
+        "mean": curv.mean,
+        "gauss": curv.gauss,
+        "dmin": curv.dmin,
+        "dmax": curv.dmax,
+        "normals": curv.normals,
     }
 
 
@@ -90,8 +95,9 @@ def write_curvature(path: str | os.PathLike, analysis: Analysis) -> None:
     if path.suffix.lower() == ".npz":
         with atomic_path(path) as temporary:
             with open(temporary, "wb") as stream:
-                np.savez_compressed(stream, mean_edge_length=analysis.curvature.mean_edge_length,
-                                    **arrays)
+                np.savez_compressed(
+                    stream, mean_edge_length=analysis.curvature.mean_edge_length, **arrays
+                )
     elif path.suffix.lower() == ".ply":
         scalars = {name: arrays[name] for name in ("kmin", "kmax", "mean", "gauss")}
         write_ply(path, analysis.mesh.vertices, analysis.mesh.faces, vertex_properties=scalars)
@@ -110,7 +116,8 @@ def write_analysis(analysis: Analysis, out_dir: str | os.PathLike) -> dict[str, 
     }
     out_dir.mkdir(parents=True, exist_ok=True)
     write_curvature(written["curvature"], analysis)
-    save_histogram_figure(analysis.histograms, written["histograms"],
-                          title=Path(analysis.mesh.source or "mesh").name)
+    save_histogram_figure(
+        analysis.histograms, written["histograms"], title=Path(analysis.mesh.source or "mesh").name
+    )
     write_json(written["report"], report)
     return written
