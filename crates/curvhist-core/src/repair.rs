@@ -1,9 +1,28 @@
 //! Load-time repair: weld exactly coincident vertices, drop degenerate and duplicate faces and
 //! unreferenced vertices, make face orientation consistent per connected component (outward
 //! where the component is closed). Everything done is counted in [`RepairReport`].
+//!
+//! The steps run in this order, each on the output of the previous one:
+//!
+//! 1. **weld** (optional): vertices with bit-identical coordinates (`-0.0 == 0.0`) are merged
+//!    into their first occurrence; the first occurrences keep their relative order.
+//! 2. **degenerate faces**: a face with a repeated vertex, or whose cross product of edge vectors
+//!    is exactly zero in floating point (collinear or coincident corners, no normal can be
+//!    computed), is dropped. Thin but non-zero slivers are kept: dropping them would need a
+//!    tolerance and would open holes.
+//! 3. **duplicate faces**: a face with the same vertex set as an earlier face, in any order or
+//!    orientation, is dropped; the first one is kept.
+//! 4. **unreferenced vertices** are dropped; the others keep their order.
+//! 5. **orientation** (optional): see [`RepairOptions::orient`].
+//!
+//! A mesh that needs no repair comes back unchanged: same vertices in the same order, same faces.
+//! All steps are sequential or use order-independent parallel sorts, so the result does not
+//! depend on the number of threads.
 
-use crate::error::Result;
-use crate::mesh::Mesh;
+use rayon::slice::ParallelSliceMut;
+
+use crate::error::{Error, Result};
+use crate::mesh::{vec3, Mesh};
 use crate::Vec3;
 
 /// Which repairs to run.
@@ -12,12 +31,26 @@ pub struct RepairOptions {
     /// Merge vertices with bit-identical coordinates (STL is a triangle soup).
     pub weld: bool,
     /// Make orientation consistent per component, outward on closed ones.
+    ///
+    /// Faces are connected through shared edges. Orientation is propagated breadth first from
+    /// the lowest face index through manifold edges (exactly two faces); faces on one edge must
+    /// traverse it in opposite directions. A closed orientable component (no boundary and no
+    /// non-manifold edge) is then turned outward (positive signed volume). Any other group of
+    /// faces reached by one propagation keeps the orientation of the majority of its input
+    /// faces (ties keep the lowest face as it was): an open surface has no inside, so the
+    /// input is the best guess of what the author meant.
+    ///
+    /// When `false`, the topology counts of the report (`components` to `non_manifold_edges`)
+    /// are not computed and stay 0.
     pub orient: bool,
 }
 
 impl Default for RepairOptions {
     fn default() -> Self {
-        RepairOptions { weld: true, orient: true }
+        RepairOptions {
+            weld: true,
+            orient: true,
+        }
     }
 }
 
@@ -48,9 +81,527 @@ pub struct Repaired {
     pub face_origin: Vec<u32>,
 }
 
+/// Marks "no index" in index arrays.
+const NONE: u32 = u32::MAX;
+
 /// Repair a mesh given as raw arrays (indices already validated by [`Mesh::new`]).
+///
+/// Errors: [`Error::EmptyMesh`] if no face survives (all degenerate);
+/// [`Error::InvalidParameter`] if the mesh has more faces than `u32` can index.
 pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
-    let _ = (mesh, options);
-    let _: Option<Vec3> = None;
-    unimplemented!()
+    if u32::try_from(mesh.face_count()).is_err() {
+        return Err(Error::InvalidParameter(format!(
+            "repair supports at most {} faces, the mesh has {}",
+            u32::MAX,
+            mesh.face_count()
+        )));
+    }
+    let mut report = RepairReport::default();
+    let (input_vertices, input_faces) = mesh.into_parts();
+
+    let (welded_vertices, weld_map) = if options.weld {
+        weld(&input_vertices)
+    } else {
+        (
+            input_vertices.clone(),
+            (0..input_vertices.len() as u32).collect(),
+        )
+    };
+    report.welded_vertices = input_vertices.len() - welded_vertices.len();
+    drop(input_vertices);
+
+    let mut faces: Vec<[u32; 3]> = input_faces
+        .iter()
+        .map(|face| face.map(|v| weld_map[v as usize]))
+        .collect();
+    drop(input_faces);
+    let mut face_origin: Vec<u32> = (0..faces.len() as u32).collect();
+    report.degenerate_faces = drop_degenerate_faces(&welded_vertices, &mut faces, &mut face_origin);
+    report.duplicate_faces = drop_duplicate_faces(&mut faces, &mut face_origin);
+    if faces.is_empty() {
+        return Err(Error::EmptyMesh);
+    }
+
+    let (vertices, compaction_map) = drop_unreferenced_vertices(&welded_vertices, &mut faces);
+    report.unreferenced_vertices = welded_vertices.len() - vertices.len();
+    let vertex_map = weld_map
+        .iter()
+        .map(|&welded| compaction_map[welded as usize])
+        .collect();
+
+    if options.orient {
+        orient(&vertices, &mut faces, &mut report);
+    }
+    Ok(Repaired {
+        mesh: Mesh::new(vertices, faces)?,
+        report,
+        vertex_map,
+        face_origin,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Weld
+// ---------------------------------------------------------------------------------------------
+
+/// Merge bit-identical vertices. Returns the distinct vertices in order of first occurrence and,
+/// for each input vertex, the index of its distinct vertex.
+fn weld(vertices: &[Vec3]) -> (Vec<Vec3>, Vec<u32>) {
+    let mut table = CoordinateTable::with_capacity_for(vertices.len());
+    let mut distinct: Vec<Vec3> = Vec::new();
+    let map = vertices
+        .iter()
+        .map(|&point| {
+            let key = coordinate_bits(point);
+            table.find_or_insert(key, &distinct).unwrap_or_else(|| {
+                distinct.push(point);
+                (distinct.len() - 1) as u32
+            })
+        })
+        .collect();
+    (distinct, map)
+}
+
+/// The bit patterns of the coordinates, with `-0.0` taken as `0.0` so both weld together.
+#[inline]
+fn coordinate_bits(point: Vec3) -> [u64; 3] {
+    point.map(|c| if c == 0.0 { 0 } else { c.to_bits() })
+}
+
+/// Open-addressing hash set of distinct vertices, each stored as its index into the distinct
+/// vertex list. Linear probing; the table is kept at most half full.
+struct CoordinateTable {
+    slots: Vec<u32>,
+    len: usize,
+}
+
+impl CoordinateTable {
+    fn with_capacity_for(expected: usize) -> Self {
+        // A soup repeats each vertex about six times: start small and grow if needed.
+        let slot_count = (expected / 2).max(16).next_power_of_two();
+        CoordinateTable {
+            slots: vec![NONE; slot_count],
+            len: 0,
+        }
+    }
+
+    /// The index of the vertex with these coordinate bits, or `None` after reserving a slot
+    /// for index `distinct.len()`, which the caller must then push.
+    #[inline]
+    fn find_or_insert(&mut self, key: [u64; 3], distinct: &[Vec3]) -> Option<u32> {
+        if 2 * (self.len + 1) > self.slots.len() {
+            self.grow(distinct);
+        }
+        let mask = self.slots.len() - 1;
+        let mut slot = hash_bits(key) as usize & mask;
+        loop {
+            match self.slots[slot] {
+                NONE => {
+                    self.slots[slot] = distinct.len() as u32;
+                    self.len += 1;
+                    return None;
+                }
+                index if coordinate_bits(distinct[index as usize]) == key => return Some(index),
+                _ => slot = (slot + 1) & mask,
+            }
+        }
+    }
+
+    fn grow(&mut self, distinct: &[Vec3]) {
+        let slot_count = self.slots.len() * 2;
+        let mask = slot_count - 1;
+        let mut slots = vec![NONE; slot_count];
+        for (index, &point) in distinct.iter().enumerate() {
+            let mut slot = hash_bits(coordinate_bits(point)) as usize & mask;
+            while slots[slot] != NONE {
+                slot = (slot + 1) & mask;
+            }
+            slots[slot] = index as u32;
+        }
+        self.slots = slots;
+    }
+}
+
+/// A well-mixed 64-bit hash of three coordinate bit patterns (splitmix64 finalizer per word).
+#[inline]
+fn hash_bits(key: [u64; 3]) -> u64 {
+    fn mix(mut x: u64) -> u64 {
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        x ^ (x >> 31)
+    }
+    mix(mix(mix(key[0]) ^ key[1]) ^ key[2])
+}
+
+// ---------------------------------------------------------------------------------------------
+// Degenerate, duplicate faces and unreferenced vertices
+// ---------------------------------------------------------------------------------------------
+
+/// Keep the faces (and their origins) for which `keep(position, face)` holds, in order.
+/// Returns how many were dropped.
+fn retain_faces(
+    faces: &mut Vec<[u32; 3]>,
+    face_origin: &mut Vec<u32>,
+    mut keep: impl FnMut(usize, [u32; 3]) -> bool,
+) -> usize {
+    let mut kept = 0;
+    for position in 0..faces.len() {
+        if keep(position, faces[position]) {
+            faces[kept] = faces[position];
+            face_origin[kept] = face_origin[position];
+            kept += 1;
+        }
+    }
+    let dropped = faces.len() - kept;
+    faces.truncate(kept);
+    face_origin.truncate(kept);
+    dropped
+}
+
+/// Drop faces with a repeated vertex or an exactly zero area. Returns how many were dropped.
+fn drop_degenerate_faces(
+    vertices: &[Vec3],
+    faces: &mut Vec<[u32; 3]>,
+    face_origin: &mut Vec<u32>,
+) -> usize {
+    retain_faces(faces, face_origin, |_, face| !is_degenerate(vertices, face))
+}
+
+fn is_degenerate(vertices: &[Vec3], [a, b, c]: [u32; 3]) -> bool {
+    if a == b || b == c || c == a {
+        return true;
+    }
+    let origin = vertices[a as usize];
+    let normal = vec3::cross(
+        vec3::sub(vertices[b as usize], origin),
+        vec3::sub(vertices[c as usize], origin),
+    );
+    normal == [0.0; 3]
+}
+
+/// Drop faces whose vertex set equals that of an earlier face. Returns how many were dropped.
+fn drop_duplicate_faces(faces: &mut Vec<[u32; 3]>, face_origin: &mut Vec<u32>) -> usize {
+    // Sorting by (vertex set, position) puts the first face of each set at the head of its run.
+    let mut keyed: Vec<([u32; 3], u32)> = faces
+        .iter()
+        .enumerate()
+        .map(|(position, face)| {
+            let mut set = *face;
+            set.sort_unstable();
+            (set, position as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    let mut is_duplicate = vec![false; faces.len()];
+    for pair in keyed.windows(2) {
+        if pair[0].0 == pair[1].0 {
+            is_duplicate[pair[1].1 as usize] = true;
+        }
+    }
+    retain_faces(faces, face_origin, |position, _| !is_duplicate[position])
+}
+
+/// Drop the vertices no face refers to and renumber the faces. Returns the kept vertices and,
+/// for each old vertex, its new index or [`NONE`].
+fn drop_unreferenced_vertices(vertices: &[Vec3], faces: &mut [[u32; 3]]) -> (Vec<Vec3>, Vec<u32>) {
+    let mut new_index = vec![NONE; vertices.len()];
+    for &v in faces.iter().flatten() {
+        new_index[v as usize] = 0;
+    }
+    let mut kept = Vec::with_capacity(vertices.len());
+    for (old, point) in vertices.iter().enumerate() {
+        if new_index[old] != NONE {
+            new_index[old] = kept.len() as u32;
+            kept.push(*point);
+        }
+    }
+    for v in faces.iter_mut().flatten() {
+        *v = new_index[*v as usize];
+    }
+    (kept, new_index)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Orientation
+// ---------------------------------------------------------------------------------------------
+
+/// The face across one edge of a face, when the edge is manifold.
+#[derive(Debug, Clone, Copy)]
+struct Neighbour {
+    face: u32,
+    /// Both faces traverse the shared edge in the same direction: their orientations disagree.
+    same_direction: bool,
+}
+
+/// Edge adjacency of the faces, as far as orientation needs it.
+struct FaceAdjacency {
+    /// Across side `i` of face `f` (from corner `i` to corner `i + 1`), if manifold.
+    neighbours: Vec<[Option<Neighbour>; 3]>,
+    /// The face lies on a boundary or a non-manifold edge.
+    touches_open_edge: Vec<bool>,
+    /// Pairs of faces sharing a non-manifold edge: connected, but orientation does not pass.
+    bridges: Vec<(u32, u32)>,
+    boundary_edges: usize,
+    non_manifold_edges: usize,
+}
+
+/// One side of one face, filed under its lower vertex.
+#[derive(Debug, Clone, Copy)]
+struct EdgeUse {
+    higher_vertex: u32,
+    face: u32,
+    side: u8,
+}
+
+/// Side `side` of `face` as (from, to) vertex indices.
+#[inline]
+fn side_vertices(face: [u32; 3], side: usize) -> (u32, u32) {
+    (face[side], face[(side + 1) % 3])
+}
+
+/// Build the adjacency by a counting sort of all face sides on their lower vertex, then a sort
+/// of each (short) bucket on the higher vertex: equal edges end up next to each other.
+fn face_adjacency(faces: &[[u32; 3]], vertex_count: usize) -> FaceAdjacency {
+    let mut offsets = vec![0usize; vertex_count + 1];
+    for face in faces {
+        for side in 0..3 {
+            let (from, to) = side_vertices(*face, side);
+            offsets[from.min(to) as usize + 1] += 1;
+        }
+    }
+    for v in 0..vertex_count {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut next = offsets.clone();
+    let mut uses = vec![
+        EdgeUse {
+            higher_vertex: 0,
+            face: 0,
+            side: 0
+        };
+        3 * faces.len()
+    ];
+    for (f, face) in faces.iter().enumerate() {
+        for side in 0..3 {
+            let (from, to) = side_vertices(*face, side);
+            let bucket = &mut next[from.min(to) as usize];
+            uses[*bucket] = EdgeUse {
+                higher_vertex: from.max(to),
+                face: f as u32,
+                side: side as u8,
+            };
+            *bucket += 1;
+        }
+    }
+
+    let mut adjacency = FaceAdjacency {
+        neighbours: vec![[None; 3]; faces.len()],
+        touches_open_edge: vec![false; faces.len()],
+        bridges: Vec::new(),
+        boundary_edges: 0,
+        non_manifold_edges: 0,
+    };
+    for v in 0..vertex_count {
+        let bucket = &mut uses[offsets[v]..offsets[v + 1]];
+        bucket.sort_unstable_by_key(|edge_use| (edge_use.higher_vertex, edge_use.face));
+        for same_edge in bucket.chunk_by(|a, b| a.higher_vertex == b.higher_vertex) {
+            adjacency.record_edge(faces, same_edge);
+        }
+    }
+    adjacency
+}
+
+impl FaceAdjacency {
+    /// Record one edge from all its uses (sorted by face).
+    fn record_edge(&mut self, faces: &[[u32; 3]], uses: &[EdgeUse]) {
+        match uses {
+            [only] => {
+                self.boundary_edges += 1;
+                self.touches_open_edge[only.face as usize] = true;
+            }
+            [first, second] => {
+                let forward = |u: &EdgeUse| {
+                    let (from, to) = side_vertices(faces[u.face as usize], u.side as usize);
+                    from < to
+                };
+                let same_direction = forward(first) == forward(second);
+                self.neighbours[first.face as usize][first.side as usize] = Some(Neighbour {
+                    face: second.face,
+                    same_direction,
+                });
+                self.neighbours[second.face as usize][second.side as usize] = Some(Neighbour {
+                    face: first.face,
+                    same_direction,
+                });
+            }
+            _ => {
+                self.non_manifold_edges += 1;
+                for pair in uses.windows(2) {
+                    self.bridges.push((pair[0].face, pair[1].face));
+                }
+                for edge_use in uses {
+                    self.touches_open_edge[edge_use.face as usize] = true;
+                }
+            }
+        }
+    }
+}
+
+/// Faces reached from one start face through manifold edges, with a consistent orientation
+/// where one exists. A closed component is a single patch; an open one may hold several,
+/// separated by non-manifold edges.
+struct Patches {
+    patch_of: Vec<u32>,
+    /// Face must be flipped to agree with the start face of its patch.
+    flip: Vec<bool>,
+    /// Per patch: some edge still joins two faces of disagreeing orientation.
+    conflicted: Vec<bool>,
+}
+
+impl Patches {
+    fn count(&self) -> usize {
+        self.conflicted.len()
+    }
+}
+
+/// Breadth-first propagation of orientation, each patch started from its lowest face.
+fn propagate_orientation(adjacency: &FaceAdjacency) -> Patches {
+    let face_count = adjacency.neighbours.len();
+    let mut patches = Patches {
+        patch_of: vec![NONE; face_count],
+        flip: vec![false; face_count],
+        conflicted: vec![],
+    };
+    let mut queue: Vec<u32> = Vec::new();
+    for start in 0..face_count {
+        if patches.patch_of[start] != NONE {
+            continue;
+        }
+        let patch = patches.count() as u32;
+        let mut conflicted = false;
+        patches.patch_of[start] = patch;
+        queue.clear();
+        queue.push(start as u32);
+        let mut head = 0;
+        while let Some(&face) = queue.get(head) {
+            head += 1;
+            let face_flip = patches.flip[face as usize];
+            for neighbour in adjacency.neighbours[face as usize].iter().flatten() {
+                let wanted_flip = face_flip ^ neighbour.same_direction;
+                let other = neighbour.face as usize;
+                if patches.patch_of[other] == NONE {
+                    patches.patch_of[other] = patch;
+                    patches.flip[other] = wanted_flip;
+                    queue.push(neighbour.face);
+                } else if patches.flip[other] != wanted_flip {
+                    conflicted = true;
+                }
+            }
+        }
+        patches.conflicted.push(conflicted);
+    }
+    patches
+}
+
+/// Union-find over patches joined by non-manifold edges: the component root of each patch.
+fn component_roots(patches: &Patches, bridges: &[(u32, u32)]) -> Vec<u32> {
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    let mut parent: Vec<u32> = (0..patches.count() as u32).collect();
+    for &(a, b) in bridges {
+        let root_a = find(&mut parent, patches.patch_of[a as usize]);
+        let root_b = find(&mut parent, patches.patch_of[b as usize]);
+        // The lower root wins, so roots do not depend on the order of the bridges.
+        parent[root_a.max(root_b) as usize] = root_a.min(root_b);
+    }
+    (0..patches.count() as u32)
+        .map(|p| find(&mut parent, p))
+        .collect()
+}
+
+/// Per patch: the signed volume enclosed by its faces, with the propagated flips applied,
+/// about the patch's centroid (so that a part far from the origin loses no precision).
+fn signed_volumes(vertices: &[Vec3], faces: &[[u32; 3]], patches: &Patches) -> Vec<f64> {
+    let corners = |face: [u32; 3]| face.map(|v| vertices[v as usize]);
+    let mut centroid_sums = vec![[0.0; 3]; patches.count()];
+    let mut corner_counts = vec![0usize; patches.count()];
+    for (face, &patch) in faces.iter().zip(&patches.patch_of) {
+        for corner in corners(*face) {
+            let sum = &mut centroid_sums[patch as usize];
+            *sum = vec3::add(*sum, corner);
+        }
+        corner_counts[patch as usize] += 3;
+    }
+    let centroids: Vec<Vec3> = centroid_sums
+        .iter()
+        .zip(&corner_counts)
+        .map(|(&sum, &count)| vec3::scale(sum, 1.0 / count as f64))
+        .collect();
+
+    let mut volumes = vec![0.0; patches.count()];
+    for (f, face) in faces.iter().enumerate() {
+        let patch = patches.patch_of[f] as usize;
+        let [a, b, c] = corners(*face).map(|p| vec3::sub(p, centroids[patch]));
+        let determinant = vec3::dot(a, vec3::cross(b, c));
+        let sign = if patches.flip[f] { -1.0 } else { 1.0 };
+        volumes[patch] += sign * determinant / 6.0;
+    }
+    volumes
+}
+
+/// Make orientation consistent and closed components outward; fill the topology counts.
+fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) {
+    let adjacency = face_adjacency(faces, vertices.len());
+    let mut patches = propagate_orientation(&adjacency);
+    let roots = component_roots(&patches, &adjacency.bridges);
+
+    let mut open = vec![false; patches.count()];
+    let mut flipped_counts = vec![0usize; patches.count()];
+    let mut sizes = vec![0usize; patches.count()];
+    for f in 0..faces.len() {
+        let patch = patches.patch_of[f] as usize;
+        open[patch] |= adjacency.touches_open_edge[f];
+        flipped_counts[patch] += patches.flip[f] as usize;
+        sizes[patch] += 1;
+    }
+    let is_closed = |patch: usize| !open[patch];
+    let volumes = signed_volumes(vertices, faces, &patches);
+    let invert: Vec<bool> = (0..patches.count())
+        .map(|patch| {
+            if is_closed(patch) && !patches.conflicted[patch] {
+                volumes[patch] < 0.0
+            } else {
+                2 * flipped_counts[patch] > sizes[patch]
+            }
+        })
+        .collect();
+    for (f, flip) in patches.flip.iter_mut().enumerate() {
+        *flip ^= invert[patches.patch_of[f] as usize];
+    }
+
+    for (face, &flip) in faces.iter_mut().zip(&patches.flip) {
+        if flip {
+            face.swap(1, 2);
+        }
+    }
+
+    let mut component_conflicted = vec![false; patches.count()];
+    for (patch, &root) in roots.iter().enumerate() {
+        component_conflicted[root as usize] |= patches.conflicted[patch];
+    }
+    let is_root = |patch: usize| roots[patch] as usize == patch;
+    report.flipped_faces = patches.flip.iter().filter(|&&flip| flip).count();
+    report.components = (0..patches.count()).filter(|&p| is_root(p)).count();
+    // A closed component has only manifold edges, hence is a single patch (its own root).
+    report.closed_components = (0..patches.count()).filter(|&p| is_closed(p)).count();
+    report.non_orientable_components = (0..patches.count())
+        .filter(|&p| is_root(p) && component_conflicted[p])
+        .count();
+    report.boundary_edges = adjacency.boundary_edges;
+    report.non_manifold_edges = adjacency.non_manifold_edges;
 }
