@@ -98,23 +98,19 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     }
     let mut report = RepairReport::default();
     let (input_vertices, input_faces) = mesh.into_parts();
+    let input_vertex_count = input_vertices.len();
 
     let (welded_vertices, weld_map) = if options.weld {
-        weld(&input_vertices)
+        weld(input_vertices)
     } else {
-        (
-            input_vertices.clone(),
-            (0..input_vertices.len() as u32).collect(),
-        )
+        (input_vertices, (0..input_vertex_count as u32).collect())
     };
-    report.welded_vertices = input_vertices.len() - welded_vertices.len();
-    drop(input_vertices);
+    report.welded_vertices = input_vertex_count - welded_vertices.len();
 
-    let mut faces: Vec<[u32; 3]> = input_faces
-        .iter()
-        .map(|face| face.map(|v| weld_map[v as usize]))
-        .collect();
-    drop(input_faces);
+    let mut faces = input_faces;
+    for face in &mut faces {
+        *face = face.map(|v| weld_map[v as usize]);
+    }
     let mut face_origin: Vec<u32> = (0..faces.len() as u32).collect();
     report.degenerate_faces = drop_degenerate_faces(&welded_vertices, &mut faces, &mut face_origin);
     report.duplicate_faces = drop_duplicate_faces(&mut faces, &mut face_origin);
@@ -122,8 +118,10 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
         return Err(Error::EmptyMesh);
     }
 
-    let (vertices, compaction_map) = drop_unreferenced_vertices(&welded_vertices, &mut faces);
-    report.unreferenced_vertices = welded_vertices.len() - vertices.len();
+    let mut vertices = welded_vertices;
+    let welded_vertex_count = vertices.len();
+    let compaction_map = drop_unreferenced_vertices(&mut vertices, &mut faces);
+    report.unreferenced_vertices = welded_vertex_count - vertices.len();
     let vertex_map = weld_map
         .iter()
         .map(|&welded| compaction_map[welded as usize])
@@ -146,7 +144,7 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
 
 /// Merge bit-identical vertices. Returns the distinct vertices in order of first occurrence and,
 /// for each input vertex, the index of its distinct vertex.
-fn weld(vertices: &[Vec3]) -> (Vec<Vec3>, Vec<u32>) {
+fn weld(vertices: Vec<Vec3>) -> (Vec<Vec3>, Vec<u32>) {
     let mut table = CoordinateTable::with_capacity_for(vertices.len());
     let mut distinct: Vec<Vec3> = Vec::new();
     let map = vertices
@@ -301,24 +299,26 @@ fn drop_duplicate_faces(faces: &mut Vec<[u32; 3]>, face_origin: &mut Vec<u32>) -
     retain_faces(faces, face_origin, |position, _| !is_duplicate[position])
 }
 
-/// Drop the vertices no face refers to and renumber the faces. Returns the kept vertices and,
-/// for each old vertex, its new index or [`NONE`].
-fn drop_unreferenced_vertices(vertices: &[Vec3], faces: &mut [[u32; 3]]) -> (Vec<Vec3>, Vec<u32>) {
+/// Drop the vertices no face refers to, keeping the order of the others, and renumber the
+/// faces. Returns, for each old vertex, its new index or [`NONE`].
+fn drop_unreferenced_vertices(vertices: &mut Vec<Vec3>, faces: &mut [[u32; 3]]) -> Vec<u32> {
     let mut new_index = vec![NONE; vertices.len()];
     for &v in faces.iter().flatten() {
         new_index[v as usize] = 0;
     }
-    let mut kept = Vec::with_capacity(vertices.len());
-    for (old, point) in vertices.iter().enumerate() {
+    let mut kept = 0;
+    for old in 0..vertices.len() {
         if new_index[old] != NONE {
-            new_index[old] = kept.len() as u32;
-            kept.push(*point);
+            new_index[old] = kept as u32;
+            vertices[kept] = vertices[old];
+            kept += 1;
         }
     }
+    vertices.truncate(kept);
     for v in faces.iter_mut().flatten() {
         *v = new_index[*v as usize];
     }
-    (kept, new_index)
+    new_index
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -23,9 +23,9 @@ fn messy_soup() -> (Vec<Vec3>, Vec<[u32; 3]>) {
     for f in (1..all_faces.len()).rev() {
         all_faces.swap(f, rng.below(f + 1));
     }
-    for f in 0..all_faces.len() {
+    for face in &mut all_faces {
         if rng.below(4) == 0 {
-            all_faces[f] = flip(all_faces[f]);
+            *face = flip(*face);
         }
     }
     for _ in 0..100 {
