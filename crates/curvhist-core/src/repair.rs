@@ -87,17 +87,11 @@ const NONE: u32 = u32::MAX;
 /// Repair a mesh given as raw arrays (indices already validated by [`Mesh::new`]).
 ///
 /// Errors: [`Error::EmptyMesh`] if no face survives (all degenerate);
-/// [`Error::InvalidParameter`] if the mesh has more faces than `u32` can index.
+/// [`Error::InvalidParameter`] if the mesh has more vertices or faces than `u32` can index.
 pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
-    if u32::try_from(mesh.face_count()).is_err() {
-        return Err(Error::InvalidParameter(format!(
-            "repair supports at most {} faces, the mesh has {}",
-            u32::MAX,
-            mesh.face_count()
-        )));
-    }
+    check_index_capacity(&mesh)?;
     let mut report = RepairReport::default();
-    let (input_vertices, input_faces) = mesh.into_parts();
+    let (input_vertices, mut faces) = mesh.into_parts();
     let input_vertex_count = input_vertices.len();
 
     let (welded_vertices, weld_map) = if options.weld {
@@ -107,7 +101,6 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     };
     report.welded_vertices = input_vertex_count - welded_vertices.len();
 
-    let mut faces = input_faces;
     for face in &mut faces {
         *face = face.map(|v| weld_map[v as usize]);
     }
@@ -138,6 +131,19 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     })
 }
 
+/// The maps are `u32` with `u32::MAX` reserved for "dropped".
+fn check_index_capacity(mesh: &Mesh) -> Result<()> {
+    let limit = NONE as usize;
+    if mesh.vertex_count() >= limit || mesh.face_count() >= limit {
+        return Err(Error::InvalidParameter(format!(
+            "repair supports fewer than {limit} vertices and faces, the mesh has {} and {}",
+            mesh.vertex_count(),
+            mesh.face_count()
+        )));
+    }
+    Ok(())
+}
+
 // ---------------------------------------------------------------------------------------------
 // Weld
 // ---------------------------------------------------------------------------------------------
@@ -145,19 +151,12 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
 /// Merge bit-identical vertices. Returns the distinct vertices in order of first occurrence and,
 /// for each input vertex, the index of its distinct vertex.
 fn weld(vertices: Vec<Vec3>) -> (Vec<Vec3>, Vec<u32>) {
-    let mut table = CoordinateTable::with_capacity_for(vertices.len());
-    let mut distinct: Vec<Vec3> = Vec::new();
+    let mut table = DistinctVertices::with_capacity_for(vertices.len());
     let map = vertices
         .iter()
-        .map(|&point| {
-            let key = coordinate_bits(point);
-            table.find_or_insert(key, &distinct).unwrap_or_else(|| {
-                distinct.push(point);
-                (distinct.len() - 1) as u32
-            })
-        })
+        .map(|&point| table.index_of(point))
         .collect();
-    (distinct, map)
+    (table.vertices, map)
 }
 
 /// The bit patterns of the coordinates, with `-0.0` taken as `0.0` so both weld together.
@@ -166,57 +165,58 @@ fn coordinate_bits(point: Vec3) -> [u64; 3] {
     point.map(|c| if c == 0.0 { 0 } else { c.to_bits() })
 }
 
-/// Open-addressing hash set of distinct vertices, each stored as its index into the distinct
-/// vertex list. Linear probing; the table is kept at most half full.
-struct CoordinateTable {
+/// The distinct vertices seen so far, in order, found through an open-addressing hash table of
+/// their indices (linear probing, kept at most half full).
+struct DistinctVertices {
+    vertices: Vec<Vec3>,
     slots: Vec<u32>,
-    len: usize,
 }
 
-impl CoordinateTable {
+impl DistinctVertices {
     fn with_capacity_for(expected: usize) -> Self {
         // A soup repeats each vertex about six times: start small and grow if needed.
         let slot_count = (expected / 2).max(16).next_power_of_two();
-        CoordinateTable {
+        DistinctVertices {
+            vertices: Vec::new(),
             slots: vec![NONE; slot_count],
-            len: 0,
         }
     }
 
-    /// The index of the vertex with these coordinate bits, or `None` after reserving a slot
-    /// for index `distinct.len()`, which the caller must then push.
+    /// The index of the vertex with the coordinates of `point`, appended if new.
     #[inline]
-    fn find_or_insert(&mut self, key: [u64; 3], distinct: &[Vec3]) -> Option<u32> {
-        if 2 * (self.len + 1) > self.slots.len() {
-            self.grow(distinct);
-        }
+    fn index_of(&mut self, point: Vec3) -> u32 {
+        let key = coordinate_bits(point);
         let mask = self.slots.len() - 1;
         let mut slot = hash_bits(key) as usize & mask;
         loop {
             match self.slots[slot] {
-                NONE => {
-                    self.slots[slot] = distinct.len() as u32;
-                    self.len += 1;
-                    return None;
-                }
-                index if coordinate_bits(distinct[index as usize]) == key => return Some(index),
+                NONE => return self.insert(point, slot),
+                index if coordinate_bits(self.vertices[index as usize]) == key => return index,
                 _ => slot = (slot + 1) & mask,
             }
         }
     }
 
-    fn grow(&mut self, distinct: &[Vec3]) {
-        let slot_count = self.slots.len() * 2;
+    fn insert(&mut self, point: Vec3, free_slot: usize) -> u32 {
+        let index = self.vertices.len() as u32;
+        self.vertices.push(point);
+        self.slots[free_slot] = index;
+        if 2 * self.vertices.len() > self.slots.len() {
+            self.rebuild_slots(2 * self.slots.len());
+        }
+        index
+    }
+
+    fn rebuild_slots(&mut self, slot_count: usize) {
         let mask = slot_count - 1;
-        let mut slots = vec![NONE; slot_count];
-        for (index, &point) in distinct.iter().enumerate() {
+        self.slots = vec![NONE; slot_count];
+        for (index, &point) in self.vertices.iter().enumerate() {
             let mut slot = hash_bits(coordinate_bits(point)) as usize & mask;
-            while slots[slot] != NONE {
+            while self.slots[slot] != NONE {
                 slot = (slot + 1) & mask;
             }
-            slots[slot] = index as u32;
+            self.slots[slot] = index as u32;
         }
-        self.slots = slots;
     }
 }
 
@@ -557,50 +557,74 @@ fn signed_volumes(vertices: &[Vec3], faces: &[[u32; 3]], patches: &Patches) -> V
 /// Make orientation consistent and closed components outward; fill the topology counts.
 fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) {
     let adjacency = face_adjacency(faces, vertices.len());
-    let mut patches = propagate_orientation(&adjacency);
-    let roots = component_roots(&patches, &adjacency.bridges);
+    let patches = propagate_orientation(&adjacency);
+    let closed = closed_patches(&patches, &adjacency);
+    let invert = patch_inversions(vertices, faces, &patches, &closed);
+    let mut flipped_faces = 0;
+    for (f, face) in faces.iter_mut().enumerate() {
+        if patches.flip[f] != invert[patches.patch_of[f] as usize] {
+            face.swap(1, 2);
+            flipped_faces += 1;
+        }
+    }
+    report.flipped_faces = flipped_faces;
+    count_topology(&patches, &closed, &adjacency, report);
+}
 
-    let mut open = vec![false; patches.count()];
+/// Per patch: none of its faces lies on a boundary or non-manifold edge. Such a patch is a
+/// whole closed component, since only non-manifold edges join patches.
+fn closed_patches(patches: &Patches, adjacency: &FaceAdjacency) -> Vec<bool> {
+    let mut closed = vec![true; patches.count()];
+    for (&patch, &open) in patches.patch_of.iter().zip(&adjacency.touches_open_edge) {
+        closed[patch as usize] &= !open;
+    }
+    closed
+}
+
+/// Per patch: whether to invert the propagated orientation. A closed orientable patch is
+/// inverted when it encloses a negative volume; any other when that restores the input
+/// orientation of more than half of its faces.
+fn patch_inversions(
+    vertices: &[Vec3],
+    faces: &[[u32; 3]],
+    patches: &Patches,
+    closed: &[bool],
+) -> Vec<bool> {
     let mut flipped_counts = vec![0usize; patches.count()];
     let mut sizes = vec![0usize; patches.count()];
-    for f in 0..faces.len() {
-        let patch = patches.patch_of[f] as usize;
-        open[patch] |= adjacency.touches_open_edge[f];
-        flipped_counts[patch] += patches.flip[f] as usize;
-        sizes[patch] += 1;
+    for (&patch, &flip) in patches.patch_of.iter().zip(&patches.flip) {
+        flipped_counts[patch as usize] += flip as usize;
+        sizes[patch as usize] += 1;
     }
-    let is_closed = |patch: usize| !open[patch];
-    let volumes = signed_volumes(vertices, faces, &patches);
-    let invert: Vec<bool> = (0..patches.count())
+    let volumes = signed_volumes(vertices, faces, patches);
+    (0..patches.count())
         .map(|patch| {
-            if is_closed(patch) && !patches.conflicted[patch] {
+            if closed[patch] && !patches.conflicted[patch] {
                 volumes[patch] < 0.0
             } else {
                 2 * flipped_counts[patch] > sizes[patch]
             }
         })
-        .collect();
-    for (f, flip) in patches.flip.iter_mut().enumerate() {
-        *flip ^= invert[patches.patch_of[f] as usize];
-    }
+        .collect()
+}
 
-    for (face, &flip) in faces.iter_mut().zip(&patches.flip) {
-        if flip {
-            face.swap(1, 2);
-        }
-    }
-
+/// Fill the component and edge counts of the report.
+fn count_topology(
+    patches: &Patches,
+    closed: &[bool],
+    adjacency: &FaceAdjacency,
+    report: &mut RepairReport,
+) {
+    let roots = component_roots(patches, &adjacency.bridges);
     let mut component_conflicted = vec![false; patches.count()];
     for (patch, &root) in roots.iter().enumerate() {
         component_conflicted[root as usize] |= patches.conflicted[patch];
     }
-    let is_root = |patch: usize| roots[patch] as usize == patch;
-    report.flipped_faces = patches.flip.iter().filter(|&&flip| flip).count();
-    report.components = (0..patches.count()).filter(|&p| is_root(p)).count();
-    // A closed component has only manifold edges, hence is a single patch (its own root).
-    report.closed_components = (0..patches.count()).filter(|&p| is_closed(p)).count();
+    let is_root = |patch: &usize| roots[*patch] as usize == *patch;
+    report.components = (0..patches.count()).filter(is_root).count();
+    report.closed_components = closed.iter().filter(|&&c| c).count();
     report.non_orientable_components = (0..patches.count())
-        .filter(|&p| is_root(p) && component_conflicted[p])
+        .filter(|p| is_root(p) && component_conflicted[*p])
         .count();
     report.boundary_edges = adjacency.boundary_edges;
     report.non_manifold_edges = adjacency.non_manifold_edges;

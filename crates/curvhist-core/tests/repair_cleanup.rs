@@ -47,6 +47,21 @@ fn mesh_needing_no_repair_is_returned_unchanged() {
 }
 
 #[test]
+fn larger_mesh_needing_no_repair_is_returned_unchanged() {
+    let (vertices, faces) = torus_parts(40, 30);
+    let repaired = repair(mesh(torus_parts(40, 30)), RepairOptions::default()).unwrap();
+
+    assert_eq!(repaired.mesh.vertices(), vertices.as_slice());
+    assert_eq!(repaired.mesh.faces(), faces.as_slice());
+    let expected = RepairReport {
+        components: 1,
+        closed_components: 1,
+        ..Default::default()
+    };
+    assert_eq!(repaired.report, expected);
+}
+
+#[test]
 fn negative_zero_welds_with_positive_zero() {
     let vertices = vec![
         [0.0, 0.0, 0.0],
