@@ -31,12 +31,7 @@ fn torus(rings: u32, segments: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let mut faces = Vec::with_capacity(2 * (rings * segments) as usize);
     for i in 0..rings {
         for j in 0..segments {
-            let (a, b, c, d) = (
-                index(i, j),
-                index(i + 1, j),
-                index(i + 1, j + 1),
-                index(i, j + 1),
-            );
+            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
             faces.push([a, b, c]);
             faces.push([a, c, d]);
         }
@@ -65,9 +60,7 @@ fn soup(vertices: &[Vec3], faces: &[[u32; 3]], shuffled: bool) -> Mesh {
             corners.map(|v| vertices[v as usize])
         })
         .collect();
-    let soup_faces = (0..faces.len() as u32)
-        .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
-        .collect();
+    let soup_faces = (0..faces.len() as u32).map(|f| [3 * f, 3 * f + 1, 3 * f + 2]).collect();
     Mesh::new(soup_vertices, soup_faces).expect("valid soup")
 }
 
@@ -89,15 +82,9 @@ fn main() {
     let (vertices, faces) = torus(RINGS, SEGMENTS);
     let ordered_soup = soup(&vertices, &faces, false);
     let shuffled_soup = soup(&vertices, &faces, true);
-    let welded = repair(
-        ordered_soup.clone(),
-        RepairOptions {
-            weld: true,
-            orient: false,
-        },
-    )
-    .expect("repairable")
-    .mesh;
+    let welded = repair(ordered_soup.clone(), RepairOptions { weld: true, orient: false })
+        .expect("repairable")
+        .mesh;
     let option = |weld, orient| RepairOptions { weld, orient };
 
     let full = median_seconds(&ordered_soup, option(true, true));
@@ -120,14 +107,8 @@ fn main() {
     println!("    \"cleanup_on_welded\": {cleanup:.4},");
     println!("    \"cleanup_and_orient_on_welded\": {cleanup_and_orient:.4},");
     println!("    \"weld_estimate\": {:.4},", weld_and_cleanup - cleanup);
-    println!(
-        "    \"weld_estimate_shuffled\": {:.4},",
-        weld_and_cleanup_shuffled - cleanup
-    );
-    println!(
-        "    \"orient_estimate\": {:.4}",
-        cleanup_and_orient - cleanup
-    );
+    println!("    \"weld_estimate_shuffled\": {:.4},", weld_and_cleanup_shuffled - cleanup);
+    println!("    \"orient_estimate\": {:.4}", cleanup_and_orient - cleanup);
     println!("  }}");
     println!("}}");
 }

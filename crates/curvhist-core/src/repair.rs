@@ -47,10 +47,7 @@ pub struct RepairOptions {
 
 impl Default for RepairOptions {
     fn default() -> Self {
-        RepairOptions {
-            weld: true,
-            orient: true,
-        }
+        RepairOptions { weld: true, orient: true }
     }
 }
 
@@ -115,20 +112,12 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     let welded_vertex_count = vertices.len();
     let compaction_map = drop_unreferenced_vertices(&mut vertices, &mut faces);
     report.unreferenced_vertices = welded_vertex_count - vertices.len();
-    let vertex_map = weld_map
-        .iter()
-        .map(|&welded| compaction_map[welded as usize])
-        .collect();
+    let vertex_map = weld_map.iter().map(|&welded| compaction_map[welded as usize]).collect();
 
     if options.orient {
         orient(&vertices, &mut faces, &mut report);
     }
-    Ok(Repaired {
-        mesh: Mesh::new(vertices, faces)?,
-        report,
-        vertex_map,
-        face_origin,
-    })
+    Ok(Repaired { mesh: Mesh::new(vertices, faces)?, report, vertex_map, face_origin })
 }
 
 /// The maps are `u32` with `u32::MAX` reserved for "dropped".
@@ -152,10 +141,7 @@ fn check_index_capacity(mesh: &Mesh) -> Result<()> {
 /// for each input vertex, the index of its distinct vertex.
 fn weld(vertices: Vec<Vec3>) -> (Vec<Vec3>, Vec<u32>) {
     let mut table = DistinctVertices::with_capacity_for(vertices.len());
-    let map = vertices
-        .iter()
-        .map(|&point| table.index_of(point))
-        .collect();
+    let map = vertices.iter().map(|&point| table.index_of(point)).collect();
     (table.vertices, map)
 }
 
@@ -176,10 +162,7 @@ impl DistinctVertices {
     fn with_capacity_for(expected: usize) -> Self {
         // A soup repeats each vertex about six times: start small and grow if needed.
         let slot_count = (expected / 2).max(16).next_power_of_two();
-        DistinctVertices {
-            vertices: Vec::new(),
-            slots: vec![NONE; slot_count],
-        }
+        DistinctVertices { vertices: Vec::new(), slots: vec![NONE; slot_count] }
     }
 
     /// The index of the vertex with the coordinates of `point`, appended if new.
@@ -373,23 +356,13 @@ fn face_adjacency(faces: &[[u32; 3]], vertex_count: usize) -> FaceAdjacency {
         offsets[v + 1] += offsets[v];
     }
     let mut next = offsets.clone();
-    let mut uses = vec![
-        EdgeUse {
-            higher_vertex: 0,
-            face: 0,
-            side: 0
-        };
-        3 * faces.len()
-    ];
+    let mut uses = vec![EdgeUse { higher_vertex: 0, face: 0, side: 0 }; 3 * faces.len()];
     for (f, face) in faces.iter().enumerate() {
         for side in 0..3 {
             let (from, to) = side_vertices(*face, side);
             let bucket = &mut next[from.min(to) as usize];
-            uses[*bucket] = EdgeUse {
-                higher_vertex: from.max(to),
-                face: f as u32,
-                side: side as u8,
-            };
+            uses[*bucket] =
+                EdgeUse { higher_vertex: from.max(to), face: f as u32, side: side as u8 };
             *bucket += 1;
         }
     }
@@ -425,14 +398,10 @@ impl FaceAdjacency {
                     from < to
                 };
                 let same_direction = forward(first) == forward(second);
-                self.neighbours[first.face as usize][first.side as usize] = Some(Neighbour {
-                    face: second.face,
-                    same_direction,
-                });
-                self.neighbours[second.face as usize][second.side as usize] = Some(Neighbour {
-                    face: first.face,
-                    same_direction,
-                });
+                self.neighbours[first.face as usize][first.side as usize] =
+                    Some(Neighbour { face: second.face, same_direction });
+                self.neighbours[second.face as usize][second.side as usize] =
+                    Some(Neighbour { face: first.face, same_direction });
             }
             _ => {
                 self.non_manifold_edges += 1;
@@ -519,9 +488,7 @@ fn component_roots(patches: &Patches, bridges: &[(u32, u32)]) -> Vec<u32> {
         // The lower root wins, so roots do not depend on the order of the bridges.
         parent[root_a.max(root_b) as usize] = root_a.min(root_b);
     }
-    (0..patches.count() as u32)
-        .map(|p| find(&mut parent, p))
-        .collect()
+    (0..patches.count() as u32).map(|p| find(&mut parent, p)).collect()
 }
 
 /// Per patch: the signed volume enclosed by its faces, with the propagated flips applied,
@@ -623,9 +590,8 @@ fn count_topology(
     let is_root = |patch: &usize| roots[*patch] as usize == *patch;
     report.components = (0..patches.count()).filter(is_root).count();
     report.closed_components = closed.iter().filter(|&&c| c).count();
-    report.non_orientable_components = (0..patches.count())
-        .filter(|p| is_root(p) && component_conflicted[*p])
-        .count();
+    report.non_orientable_components =
+        (0..patches.count()).filter(|p| is_root(p) && component_conflicted[*p]).count();
     report.boundary_edges = adjacency.boundary_edges;
     report.non_manifold_edges = adjacency.non_manifold_edges;
 }

@@ -22,10 +22,7 @@ fn cube_soup_welds_to_eight_vertices_and_twelve_faces() {
     // Every soup vertex maps to the welded vertex at the same position.
     let soup_vertices = soup(&vertices, &faces).0;
     for (input, &output) in repaired.vertex_map.iter().enumerate() {
-        assert_eq!(
-            repaired.mesh.vertices()[output as usize],
-            soup_vertices[input]
-        );
+        assert_eq!(repaired.mesh.vertices()[output as usize], soup_vertices[input]);
     }
 }
 
@@ -38,11 +35,7 @@ fn mesh_needing_no_repair_is_returned_unchanged() {
     assert_eq!(repaired.mesh.faces(), faces.as_slice());
     assert_eq!(repaired.vertex_map, (0..8).collect::<Vec<u32>>());
     assert_eq!(repaired.face_origin, (0..12).collect::<Vec<u32>>());
-    let expected = RepairReport {
-        components: 1,
-        closed_components: 1,
-        ..Default::default()
-    };
+    let expected = RepairReport { components: 1, closed_components: 1, ..Default::default() };
     assert_eq!(repaired.report, expected);
 }
 
@@ -53,11 +46,7 @@ fn larger_mesh_needing_no_repair_is_returned_unchanged() {
 
     assert_eq!(repaired.mesh.vertices(), vertices.as_slice());
     assert_eq!(repaired.mesh.faces(), faces.as_slice());
-    let expected = RepairReport {
-        components: 1,
-        closed_components: 1,
-        ..Default::default()
-    };
+    let expected = RepairReport { components: 1, closed_components: 1, ..Default::default() };
     assert_eq!(repaired.report, expected);
 }
 
@@ -72,11 +61,7 @@ fn negative_zero_welds_with_positive_zero() {
         [-1.0, 0.0, 0.0],
     ];
     let faces = vec![[0, 1, 2], [3, 4, 5]];
-    let repaired = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    )
-    .unwrap();
+    let repaired = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default()).unwrap();
 
     assert_eq!(repaired.mesh.vertex_count(), 4);
     assert_eq!(repaired.report.welded_vertices, 2);
@@ -86,18 +71,9 @@ fn negative_zero_welds_with_positive_zero() {
 
 #[test]
 fn nearly_equal_vertices_are_not_welded() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1e-300, 0.0, 0.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1e-300, 0.0, 0.0]];
     let faces = vec![[0, 1, 2], [3, 2, 1]];
-    let repaired = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    )
-    .unwrap();
+    let repaired = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default()).unwrap();
     assert_eq!(repaired.mesh.vertex_count(), 4);
     assert_eq!(repaired.report.welded_vertices, 0);
 }
@@ -105,10 +81,7 @@ fn nearly_equal_vertices_are_not_welded() {
 #[test]
 fn weld_can_be_switched_off() {
     let (vertices, faces) = cube_parts();
-    let options = RepairOptions {
-        weld: false,
-        orient: true,
-    };
+    let options = RepairOptions { weld: false, orient: true };
     let repaired = repair(mesh(soup(&vertices, &faces)), options).unwrap();
 
     assert_eq!(repaired.mesh.vertex_count(), 36);
@@ -127,11 +100,7 @@ fn degenerate_and_duplicate_faces_are_dropped_and_counted() {
     faces.push([4, 5, 6]); // 14: exact repeat of face 2
     faces.push([1, 0, 2]); // 15: face 0 in the other orientation
     faces.push([2, 3, 1]); // 16: face 1 rotated
-    let repaired = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    )
-    .unwrap();
+    let repaired = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default()).unwrap();
 
     assert_eq!(repaired.report.degenerate_faces, 2);
     assert_eq!(repaired.report.duplicate_faces, 3);
@@ -145,18 +114,9 @@ fn degenerate_and_duplicate_faces_are_dropped_and_counted() {
 #[test]
 fn faces_made_degenerate_by_welding_are_dropped() {
     // Vertex 3 coincides with vertex 1: face [1, 2, 3] collapses once welded.
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 0.0, 0.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
     let faces = vec![[0, 1, 2], [1, 2, 3]];
-    let repaired = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    )
-    .unwrap();
+    let repaired = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default()).unwrap();
 
     assert_eq!(repaired.report.welded_vertices, 1);
     assert_eq!(repaired.report.degenerate_faces, 1);
@@ -175,21 +135,11 @@ fn unreferenced_vertices_are_dropped_keeping_order() {
         [8.0, 8.0, 8.0], // unreferenced
     ];
     let faces = vec![[1, 3, 4]];
-    let repaired = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    )
-    .unwrap();
+    let repaired = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default()).unwrap();
 
     assert_eq!(repaired.report.unreferenced_vertices, 3);
-    assert_eq!(
-        repaired.vertex_map,
-        vec![u32::MAX, 0, u32::MAX, 1, 2, u32::MAX]
-    );
-    assert_eq!(
-        repaired.mesh.vertices(),
-        &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
-    );
+    assert_eq!(repaired.vertex_map, vec![u32::MAX, 0, u32::MAX, 1, 2, u32::MAX]);
+    assert_eq!(repaired.mesh.vertices(), &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
     assert_eq!(repaired.mesh.faces(), &[[0, 1, 2]]);
 }
 
@@ -197,10 +147,7 @@ fn unreferenced_vertices_are_dropped_keeping_order() {
 fn all_degenerate_input_is_an_empty_mesh_error() {
     let vertices = vec![[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]];
     let faces = vec![[0, 1, 2], [0, 0, 1], [2, 2, 2]];
-    let result = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    );
+    let result = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default());
     assert_eq!(result.unwrap_err(), Error::EmptyMesh);
 }
 
@@ -208,9 +155,6 @@ fn all_degenerate_input_is_an_empty_mesh_error() {
 fn faces_degenerate_only_after_welding_are_an_empty_mesh_error() {
     let vertices = vec![[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
     let faces = vec![[0, 1, 2]];
-    let result = repair(
-        Mesh::new(vertices, faces).unwrap(),
-        RepairOptions::default(),
-    );
+    let result = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default());
     assert_eq!(result.unwrap_err(), Error::EmptyMesh);
 }

@@ -14,11 +14,7 @@ fn messy_soup() -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let mut all_vertices = vertices.clone();
     all_vertices.extend(translate(&vertices, [10.0, 0.0, 0.0]));
     let mut all_faces = faces.clone();
-    all_faces.extend(
-        faces
-            .iter()
-            .map(|face| face.map(|v| v + vertices.len() as u32)),
-    );
+    all_faces.extend(faces.iter().map(|face| face.map(|v| v + vertices.len() as u32)));
     let mut rng = Rng(42);
     for f in (1..all_faces.len()).rev() {
         all_faces.swap(f, rng.below(f + 1));
@@ -39,20 +35,11 @@ fn messy_soup() -> (Vec<Vec3>, Vec<[u32; 3]>) {
 fn run() -> Outcome {
     let repaired = repair(mesh(messy_soup()), RepairOptions::default()).unwrap();
     let (vertices, faces) = repaired.mesh.into_parts();
-    (
-        vertices,
-        faces,
-        repaired.report,
-        repaired.vertex_map,
-        repaired.face_origin,
-    )
+    (vertices, faces, repaired.report, repaired.vertex_map, repaired.face_origin)
 }
 
 fn run_on_threads(threads: usize) -> Outcome {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(run)
 }
 

@@ -107,13 +107,8 @@ fn open_strip_with_one_flipped_face_follows_the_majority() {
 #[test]
 fn non_manifold_book_is_counted_without_propagation() {
     // Three pages hinged on the edge from vertex 0 to vertex 1.
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 0.5],
-        [-1.0, 0.0, 0.5],
-        [0.0, 1.0, 0.5],
-    ];
+    let vertices =
+        vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.5], [-1.0, 0.0, 0.5], [0.0, 1.0, 0.5]];
     let faces = vec![[0, 1, 2], [0, 1, 3], [1, 0, 4]];
     let repaired = repair_default(Mesh::new(vertices, faces.clone()).unwrap());
 
@@ -141,10 +136,8 @@ fn moebius_strip_is_non_orientable() {
 fn torus_soup_with_scattered_flips_is_repaired() {
     let (vertices, faces) = torus_parts(24, 16);
     let mut rng = Rng(7);
-    let scrambled: Vec<[u32; 3]> = faces
-        .iter()
-        .map(|&face| if rng.below(3) == 0 { flip(face) } else { face })
-        .collect();
+    let scrambled: Vec<[u32; 3]> =
+        faces.iter().map(|&face| if rng.below(3) == 0 { flip(face) } else { face }).collect();
     let flipped_in_input = scrambled.iter().zip(&faces).filter(|(a, b)| a != b).count();
     let repaired = repair_default(mesh(soup(&vertices, &scrambled)));
 
@@ -159,10 +152,7 @@ fn torus_soup_with_scattered_flips_is_repaired() {
 fn orientation_can_be_switched_off() {
     let (vertices, faces) = cube_parts();
     let inside_out: Vec<[u32; 3]> = faces.iter().map(|&face| flip(face)).collect();
-    let options = RepairOptions {
-        weld: true,
-        orient: false,
-    };
+    let options = RepairOptions { weld: true, orient: false };
     let repaired = repair(Mesh::new(vertices, inside_out.clone()).unwrap(), options).unwrap();
 
     assert_eq!(repaired.mesh.faces(), inside_out.as_slice());

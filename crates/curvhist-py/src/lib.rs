@@ -12,9 +12,11 @@ use curvhist_core::normals::{self, NormalWeighting};
 use curvhist_core::repair::{self, RepairOptions, RepairReport};
 use curvhist_core::topology::Topology;
 use curvhist_core::{Error, Mesh, Vec3};
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyValueError, PyRuntimeError};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::OnceLock;
@@ -30,7 +32,10 @@ fn to_py_error(error: Error) -> PyErr {
 
 // ---- array conversion -------------------------------------------------------------------
 
-fn rows3<T: numpy::Element + Copy>(array: &PyReadonlyArray2<'_, T>, what: &str) -> PyResult<Vec<[T; 3]>> {
+fn rows3<T: numpy::Element + Copy>(
+    array: &PyReadonlyArray2<'_, T>,
+    what: &str,
+) -> PyResult<Vec<[T; 3]>> {
     let shape = array.shape();
     if shape[1] != 3 {
         return Err(MeshError::new_err(format!("{what} must have shape (n, 3), got {shape:?}")));
@@ -41,7 +46,10 @@ fn rows3<T: numpy::Element + Copy>(array: &PyReadonlyArray2<'_, T>, what: &str) 
     Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
 }
 
-fn mesh_from_arrays(vertices: &PyReadonlyArray2<'_, f64>, faces: &PyReadonlyArray2<'_, i64>) -> PyResult<Mesh> {
+fn mesh_from_arrays(
+    vertices: &PyReadonlyArray2<'_, f64>,
+    faces: &PyReadonlyArray2<'_, i64>,
+) -> PyResult<Mesh> {
     let vertices = rows3(vertices, "vertices")?;
     let faces = rows3(faces, "faces")?;
     Mesh::from_i64_faces(vertices, &faces).map_err(to_py_error)
@@ -91,7 +99,10 @@ impl CoreMesh {
 #[pymethods]
 impl CoreMesh {
     #[new]
-    fn new(vertices: PyReadonlyArray2<'_, f64>, faces: PyReadonlyArray2<'_, i64>) -> PyResult<Self> {
+    fn new(
+        vertices: PyReadonlyArray2<'_, f64>,
+        faces: PyReadonlyArray2<'_, i64>,
+    ) -> PyResult<Self> {
         let mesh = mesh_from_arrays(&vertices, &faces)?;
         Ok(CoreMesh { mesh, topology: OnceLock::new() })
     }
@@ -112,7 +123,10 @@ impl CoreMesh {
         PyArray1::from_slice(py, &self.topology(py).boundary_vertex)
     }
 
-    fn vertex_neighbors<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>) {
+    fn vertex_neighbors<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>) {
         let csr = &self.topology(py).vertex_neighbors;
         let offsets: Vec<u64> = csr.offsets.iter().map(|&o| o as u64).collect();
         (PyArray1::from_vec(py, offsets), PyArray1::from_slice(py, &csr.indices))
@@ -123,7 +137,11 @@ impl CoreMesh {
         array_n3(py, normals)
     }
 
-    fn vertex_normals<'py>(&self, py: Python<'py>, weighting: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn vertex_normals<'py>(
+        &self,
+        py: Python<'py>,
+        weighting: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let weighting = parse_weighting(weighting)?;
         let topology = self.topology(py);
         let normals = py.detach(|| normals::vertex_normals(&self.mesh, topology, weighting));
@@ -131,7 +149,12 @@ impl CoreMesh {
     }
 
     /// Principal curvatures (Beniere et al.), returned as a dict of arrays.
-    fn curvature<'py>(&self, py: Python<'py>, rings: usize, weighting: &str) -> PyResult<Bound<'py, PyDict>> {
+    fn curvature<'py>(
+        &self,
+        py: Python<'py>,
+        rings: usize,
+        weighting: &str,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let options = CurvatureOptions { rings, normal_weighting: parse_weighting(weighting)? };
         let topology = self.topology(py);
         let result = py
@@ -189,9 +212,8 @@ fn repair_mesh<'py>(
     orient: bool,
 ) -> PyResult<RepairOutput<'py>> {
     let mesh = mesh_from_arrays(&vertices, &faces)?;
-    let repaired = py
-        .detach(|| repair::repair(mesh, RepairOptions { weld, orient }))
-        .map_err(to_py_error)?;
+    let repaired =
+        py.detach(|| repair::repair(mesh, RepairOptions { weld, orient })).map_err(to_py_error)?;
     let report = report_dict(py, &repaired.report)?;
     let faces_out = faces_array(py, repaired.mesh.faces())?;
     let (vertices_out, _) = repaired.mesh.into_parts();
@@ -213,7 +235,12 @@ fn spec(bins: usize, lo: f64, hi: f64, bandwidth: f64) -> HistogramSpec {
 type KdeOutput<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, usize, usize);
 
 fn kde_output(py: Python<'_>, h: Histogram) -> KdeOutput<'_> {
-    (PyArray1::from_vec(py, h.centers), PyArray1::from_vec(py, h.density), h.sample_count, h.nonfinite_count)
+    (
+        PyArray1::from_vec(py, h.centers),
+        PyArray1::from_vec(py, h.density),
+        h.sample_count,
+        h.nonfinite_count,
+    )
 }
 
 /// Kernel-density histogram (eq. 4-5): (centers, density, sample_count, nonfinite_count).
@@ -226,7 +253,8 @@ fn kde<'py>(
     hi: f64,
     bandwidth: f64,
 ) -> PyResult<KdeOutput<'py>> {
-    let values = values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
+    let values =
+        values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
     let spec = spec(bins, lo, hi, bandwidth);
     let h = py.detach(|| histogram::kde(values, &spec)).map_err(to_py_error)?;
     Ok(kde_output(py, h))
@@ -242,20 +270,25 @@ fn kde_brute_force<'py>(
     hi: f64,
     bandwidth: f64,
 ) -> PyResult<KdeOutput<'py>> {
-    let values = values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
+    let values =
+        values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
     let spec = spec(bins, lo, hi, bandwidth);
     let h = py.detach(|| histogram::kde_brute_force(values, &spec)).map_err(to_py_error)?;
     Ok(kde_output(py, h))
 }
 
 #[pyfunction]
-fn second_derivative<'py>(py: Python<'py>, density: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn second_derivative<'py>(
+    py: Python<'py>,
+    density: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     Ok(PyArray1::from_vec(py, analysis::second_derivative(density.as_slice()?)))
 }
 
 fn mixture_dict<'py>(py: Python<'py>, m: &Mixture) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let components: Vec<(f64, f64, f64)> = m.components.iter().map(|c| (c.weight, c.mean, c.std)).collect();
+    let components: Vec<(f64, f64, f64)> =
+        m.components.iter().map(|c| (c.weight, c.mean, c.std)).collect();
     d.set_item("components", components)?;
     d.set_item("iterations", m.iterations)?;
     d.set_item("converged", m.converged)?;

@@ -9,9 +9,8 @@ use curvhist_core::{Mesh, Vec3};
 
 /// The unit cube, 8 vertices (index = x + 2y + 4z), 12 outward faces.
 pub fn cube_parts() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let vertices = (0..8)
-        .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
-        .collect();
+    let vertices =
+        (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
     let faces = vec![
         [0, 2, 1],
         [1, 2, 3], // z = 0
@@ -31,14 +30,8 @@ pub fn cube_parts() -> (Vec<Vec3>, Vec<[u32; 3]>) {
 
 /// Every face gets its own three vertices, as in a binary STL file.
 pub fn soup(vertices: &[Vec3], faces: &[[u32; 3]]) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let soup_vertices = faces
-        .iter()
-        .flatten()
-        .map(|&v| vertices[v as usize])
-        .collect();
-    let soup_faces = (0..faces.len() as u32)
-        .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
-        .collect();
+    let soup_vertices = faces.iter().flatten().map(|&v| vertices[v as usize]).collect();
+    let soup_faces = (0..faces.len() as u32).map(|f| [3 * f, 3 * f + 1, 3 * f + 2]).collect();
     (soup_vertices, soup_faces)
 }
 
@@ -52,9 +45,7 @@ pub fn translate(vertices: &[Vec3], offset: Vec3) -> Vec<Vec3> {
 
 /// A strip of `quads` unit squares along x, two consistently oriented triangles each.
 pub fn strip_parts(quads: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let vertices = (0..=quads)
-        .flat_map(|i| [[i as f64, 0.0, 0.0], [i as f64, 1.0, 0.0]])
-        .collect();
+    let vertices = (0..=quads).flat_map(|i| [[i as f64, 0.0, 0.0], [i as f64, 1.0, 0.0]]).collect();
     let faces = (0..quads)
         .flat_map(|i| {
             let (a, b, c, d) = (2 * i, 2 * i + 1, 2 * i + 2, 2 * i + 3);
@@ -72,11 +63,7 @@ pub fn moebius_parts(quads: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let t = TAU * i as f64 / quads as f64;
         let center = [3.0 * t.cos(), 3.0 * t.sin(), 0.0];
         // The width direction turns half a turn while going once around.
-        let across = [
-            (t / 2.0).cos() * t.cos(),
-            (t / 2.0).cos() * t.sin(),
-            (t / 2.0).sin(),
-        ];
+        let across = [(t / 2.0).cos() * t.cos(), (t / 2.0).cos() * t.sin(), (t / 2.0).sin()];
         vertices.push(vec3::add(center, across));
         vertices.push(vec3::sub(center, across));
     }
@@ -84,11 +71,7 @@ pub fn moebius_parts(quads: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     for i in 0..quads {
         let (a, b) = (2 * i, 2 * i + 1);
         // After the last quad the strip comes back with its two sides exchanged.
-        let (c, d) = if i + 1 < quads {
-            (a + 2, b + 2)
-        } else {
-            (1, 0)
-        };
+        let (c, d) = if i + 1 < quads { (a + 2, b + 2) } else { (1, 0) };
         faces.push([a, c, d]);
         faces.push([a, d, b]);
     }
@@ -111,12 +94,7 @@ pub fn torus_parts(rings: u32, segments: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let mut faces = Vec::new();
     for i in 0..rings {
         for j in 0..segments {
-            let (a, b, c, d) = (
-                index(i, j),
-                index(i + 1, j),
-                index(i + 1, j + 1),
-                index(i, j + 1),
-            );
+            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
             faces.push([a, b, c]);
             faces.push([a, c, d]);
         }
@@ -142,9 +120,7 @@ pub fn signed_volume(mesh: &Mesh) -> f64 {
 /// No directed edge is used twice: neighbouring faces traverse shared edges oppositely.
 pub fn is_consistently_oriented(faces: &[[u32; 3]]) -> bool {
     let mut directed = HashSet::new();
-    faces
-        .iter()
-        .all(|f| (0..3).all(|side| directed.insert((f[side], f[(side + 1) % 3]))))
+    faces.iter().all(|f| (0..3).all(|side| directed.insert((f[side], f[(side + 1) % 3]))))
 }
 
 /// A small deterministic pseudo-random generator (xorshift64*), for shuffles in tests.
