@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::mesh::vec3::{cross, dot, normalized, scale, sub};
+use crate::mesh::vec3::{cross, dot, normalized, sub};
 use crate::mesh::Mesh;
 use crate::normals::NormalWeighting;
 use crate::topology::{RingScratch, Topology};
@@ -117,15 +117,34 @@ pub fn principal_curvatures_weighted(
     };
     // Enough vertices per task that the per-task scratch costs nothing next to the work.
     const VERTICES_PER_TASK: usize = 4096;
-    let per_vertex: Vec<Option<Principal>> = (0..mesh.vertex_count())
+    let ((kmin, kmax), (dmin, dmax)): PrincipalColumns = (0..mesh.vertex_count())
         .into_par_iter()
         .with_min_len(VERTICES_PER_TASK)
         .map_init(RingScratch::new, |scratch, v| {
-            estimator.at_vertex(v, scratch)
+            let p = estimator
+                .at_vertex(v, scratch)
+                .unwrap_or(Principal::UNDEFINED);
+            ((p.kmin, p.kmax), (p.dmin, p.dmax))
         })
-        .collect();
-    Ok(Curvature::assemble(&per_vertex, normals))
+        .unzip();
+    Ok(Curvature {
+        mean: kmin
+            .par_iter()
+            .zip(&kmax)
+            .map(|(k1, k2)| 0.5 * (k1 + k2))
+            .collect(),
+        gauss: kmin.par_iter().zip(&kmax).map(|(k1, k2)| k1 * k2).collect(),
+        undefined_count: kmin.par_iter().filter(|k| k.is_nan()).count(),
+        kmin,
+        kmax,
+        dmin,
+        dmax,
+        normals: normals.to_vec(),
+    })
 }
+
+/// (kmin, kmax), (dmin, dmax): one entry a vertex.
+type PrincipalColumns = ((Vec<f64>, Vec<f64>), (Vec<Vec3>, Vec<Vec3>));
 
 /// Normals and principal curvatures in one call.
 pub fn compute(mesh: &Mesh, topology: &Topology, options: &CurvatureOptions) -> Result<Curvature> {
@@ -176,26 +195,13 @@ struct Principal {
     dmax: Vec3,
 }
 
-impl Curvature {
-    fn assemble(per_vertex: &[Option<Principal>], normals: &[Vec3]) -> Curvature {
-        let undefined = Principal {
-            kmin: f64::NAN,
-            kmax: f64::NAN,
-            dmin: [f64::NAN; 3],
-            dmax: [f64::NAN; 3],
-        };
-        let principal: Vec<Principal> = per_vertex.iter().map(|p| p.unwrap_or(undefined)).collect();
-        Curvature {
-            kmin: principal.iter().map(|p| p.kmin).collect(),
-            kmax: principal.iter().map(|p| p.kmax).collect(),
-            mean: principal.iter().map(|p| 0.5 * (p.kmin + p.kmax)).collect(),
-            gauss: principal.iter().map(|p| p.kmin * p.kmax).collect(),
-            dmin: principal.iter().map(|p| p.dmin).collect(),
-            dmax: principal.iter().map(|p| p.dmax).collect(),
-            normals: normals.to_vec(),
-            undefined_count: per_vertex.iter().filter(|p| p.is_none()).count(),
-        }
-    }
+impl Principal {
+    const UNDEFINED: Principal = Principal {
+        kmin: f64::NAN,
+        kmax: f64::NAN,
+        dmin: [f64::NAN; 3],
+        dmax: [f64::NAN; 3],
+    };
 }
 
 /// Everything the per-vertex estimate reads.
@@ -286,19 +292,27 @@ impl TangentFrame {
     /// Eigen-decomposition of the second fundamental form [[a, b], [b, c]] in this frame.
     fn principal(&self, a: f64, b: f64, c: f64) -> Principal {
         let mean = 0.5 * (a + c);
-        let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-        // Euler's formula k(phi) = mean + radius cos(2 (phi - theta)) peaks at phi = theta.
-        let theta = 0.5 * (2.0 * b).atan2(a - c);
-        let (sin, cos) = theta.sin_cos();
-        let along = |u: f64, v: f64| {
-            let d = [0, 1, 2].map(|i| u * self.e1[i] + v * self.e2[i]);
-            scale(d, 1.0 / dot(d, d).sqrt())
+        let half_difference = 0.5 * (a - c);
+        let radius = half_difference.hypot(b);
+        // Eigenvector of kmax = mean + radius, from whichever row of (A - kmax I) is better
+        // conditioned; any direction will do at an umbilic (radius = 0).
+        let (x, y) = if half_difference >= 0.0 {
+            (half_difference + radius, b)
+        } else {
+            (b, radius - half_difference)
         };
+        let length = x.hypot(y);
+        let (x, y) = if length > 0.0 {
+            (x / length, y / length)
+        } else {
+            (1.0, 0.0)
+        };
+        let along = |u: f64, v: f64| [0, 1, 2].map(|i| u * self.e1[i] + v * self.e2[i]);
         Principal {
             kmin: mean - radius,
             kmax: mean + radius,
-            dmin: along(-sin, cos),
-            dmax: along(cos, sin),
+            dmin: along(-y, x),
+            dmax: along(x, y),
         }
     }
 }
@@ -346,7 +360,7 @@ impl EulerFit {
         let determinant = m00 * cofactor00 + m01 * cofactor01 + m02 * cofactor02;
         let mean_eigenvalue = (m00 + m11 + m22) / 3.0;
         let condition = determinant / (mean_eigenvalue * mean_eigenvalue * mean_eigenvalue);
-        if !(condition > MIN_FIT_CONDITION) {
+        if condition.is_nan() || condition <= MIN_FIT_CONDITION {
             return None;
         }
         let cofactor11 = m00 * m22 - m02 * m02;

@@ -58,13 +58,31 @@ impl Topology {
     pub fn build(mesh: &Mesh) -> Topology {
         let vertex_count = mesh.vertex_count();
         let faces = mesh.faces();
-        let edges = EdgeTable::build(faces, vertex_count);
+        // The stages are independent once the edges are known: run them side by side.
+        let (vertex_faces, edges) = rayon::join(
+            || vertex_faces(faces, vertex_count),
+            || EdgeTable::build(faces, vertex_count),
+        );
+        let ((vertex_neighbors, face_neighbors), (boundary_vertex, mean_edge_length)) = rayon::join(
+            || {
+                rayon::join(
+                    || edges.vertex_neighbors(vertex_count),
+                    || edges.face_neighbors(faces.len()),
+                )
+            },
+            || {
+                rayon::join(
+                    || edges.boundary_vertices(vertex_count),
+                    || edges.mean_length(mesh.vertices()),
+                )
+            },
+        );
         Topology {
-            vertex_neighbors: edges.vertex_neighbors(vertex_count),
-            vertex_faces: vertex_faces(faces, vertex_count),
-            face_neighbors: edges.face_neighbors(faces.len()),
-            boundary_vertex: edges.boundary_vertices(vertex_count),
-            mean_edge_length: edges.mean_length(mesh.vertices()),
+            vertex_neighbors,
+            vertex_faces,
+            face_neighbors,
+            boundary_vertex,
+            mean_edge_length,
             edge_count: edges.len(),
             boundary_edge_count: edges.count_with_faces(|n| n == 1),
             non_manifold_edge_count: edges.count_with_faces(|n| n > 2),
