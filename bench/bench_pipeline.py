@@ -23,7 +23,9 @@ For each size, a fresh interpreter (so that peak memory is that size's alone) ti
 
 Peak memory is ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` of the measuring interpreter
 (``VmHWM`` of ``/proc/self/status`` is recorded too as a cross-check), in bytes and in bytes
-per triangle. The ring-1 pipeline's peak is taken before the rings-3 curvature runs.
+per triangle. The ring-1 pipeline's peak is taken before the rings-3 curvature runs. The meshes
+are generated in a separate interpreter too: on Linux a child started by ``subprocess``
+(vfork + exec) inherits its parent's ``ru_maxrss``, so the driver must stay small.
 
 Run (prints one JSON document to stdout)::
 
