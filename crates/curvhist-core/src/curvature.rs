@@ -18,9 +18,31 @@ use crate::Vec3;
 /// Options of the curvature estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurvatureOptions {
-    /// Neighbourhood of the eq.-3 samples, in rings of the mesh graph (1 = one ring).
+    /// Neighbourhood of the eq.-3 samples, in rings of the mesh graph (1 = one ring, the
+    /// neighbours of the paper). Default 1; must be at least 1.
+    ///
+    /// Raising it averages noise out, at a cost linear in the number of samples (about 6, 18,
+    /// 36, 60 for rings 1 to 4). One ring is very sensitive to noise: measured RMS (median)
+    /// error of kmin and kmax in units of 1/r, Max normals, irregular meshes with
+    /// r / mean edge of about 25 (sphere) and 15 (cylinder), vertices moved along the normal
+    /// by Gaussian noise of sigma x mean edge (`tests/geometry_accuracy.rs`):
+    ///
+    /// | surface | sigma | rings 1 | rings 2 | rings 3 | rings 4 |
+    /// |---|---|---|---|---|---|
+    /// | sphere r=10 | 0 | 0.000 | 0.000 | 0.000 | 0.000 |
+    /// | sphere r=10 | 0.05 | 3.61 (0.80) | 0.57 (0.28) | 0.29 (0.14) | 0.17 (0.08) |
+    /// | sphere r=10 | 0.15 | 8.49 (2.12) | 1.44 (0.76) | 0.72 (0.37) | 0.44 (0.22) |
+    /// | sphere r=10 | 0.30 | 13.7 (3.28) | 2.21 (1.24) | 1.15 (0.63) | 0.72 (0.39) |
+    /// | cylinder r=5 | 0 | 0.032 | 0.007 | 0.004 | 0.002 |
+    /// | cylinder r=5 | 0.05 | 2.14 (0.36) | 0.22 (0.14) | 0.11 (0.07) | 0.07 (0.05) |
+    /// | cylinder r=5 | 0.15 | 3.00 (1.01) | 0.57 (0.36) | 0.29 (0.19) | 0.18 (0.12) |
+    /// | cylinder r=5 | 0.30 | 4.90 (1.63) | 0.87 (0.57) | 0.43 (0.29) | 0.27 (0.18) |
+    ///
+    /// Wider rings also blur curvature across sharp edges between primitives, which these
+    /// smooth test surfaces do not show.
     pub rings: usize,
-    /// Weighting of the vertex normals.
+    /// Weighting of the vertex normals. Default [`NormalWeighting::Max`], see there for the
+    /// comparison.
     pub normal_weighting: NormalWeighting,
 }
 
@@ -45,7 +67,7 @@ pub struct Curvature {
     /// Unit principal directions (tangent), `dmin` for `kmin`.
     pub dmin: Vec<Vec3>,
     pub dmax: Vec<Vec3>,
-    /// The vertex normals the estimate used.
+    /// The vertex normals the estimate used, scaled to unit length (NaN where zero or NaN).
     pub normals: Vec<Vec3>,
     /// Vertices where the fit was undefined (NaN).
     pub undefined_count: usize,
@@ -53,6 +75,17 @@ pub struct Curvature {
 
 /// Weight of each eq.-3 sample in the least-squares fit of eq. 1, `d` being the distance from
 /// the vertex to the neighbour.
+///
+/// Uniform is the most accurate in every case measured (`tests/geometry_accuracy.rs`: sphere,
+/// cylinder, torus, rings 1 to 4, noise 0 to 0.3 mean edge); distance weights throw away
+/// the averaging that the outer rings bring. Cylinder r=5, Max normals, RMS error in units of
+/// 1/r at rings 1 / 2 / 4:
+///
+/// | weighting | no noise | noise 0.15 mean edge |
+/// |---|---|---|
+/// | Uniform | 0.032 / 0.007 / 0.002 | 3.00 / 0.57 / 0.18 |
+/// | 1 / d | 0.034 / 0.011 / 0.006 | 3.04 / 0.72 / 0.33 |
+/// | 1 / d^2 | 0.037 / 0.019 / 0.014 | 3.12 / 0.98 / 0.65 |
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SampleWeighting {
     /// Every neighbour counts the same.
@@ -87,8 +120,9 @@ const MIN_TANGENT_FRACTION: f64 = 1e-6;
 
 /// Estimate principal curvatures with given vertex normals.
 ///
-/// `rings`: neighbourhood of the samples in graph rings (1 = one ring, the paper's choice);
-/// wider rings smooth noise but bias curved regions. Errors: [`Error::InvalidParameter`] for
+/// `rings`: neighbourhood of the samples in graph rings, see [`CurvatureOptions::rings`].
+/// Vertices with fewer than 3 usable samples, nearly parallel sample directions or a NaN
+/// normal get NaN and are counted in `undefined_count`. Errors: [`Error::InvalidParameter`] for
 /// `rings = 0`, [`Error::LengthMismatch`] if `normals` or `topology` do not match the mesh.
 pub fn principal_curvatures(
     mesh: &Mesh,
@@ -108,9 +142,14 @@ pub fn principal_curvatures_weighted(
     sample_weighting: SampleWeighting,
 ) -> Result<Curvature> {
     check_inputs(mesh, topology, normals, rings)?;
+    // Eq. 3 needs unit normals: a sphere's N = (P - C) / r is what makes it give 1 / r.
+    let normals: Vec<Vec3> = normals
+        .par_iter()
+        .map(|&n| normalized(n).unwrap_or([f64::NAN; 3]))
+        .collect();
     let estimator = Estimator {
         points: mesh.vertices(),
-        normals,
+        normals: &normals,
         topology,
         rings,
         sample_weighting,
@@ -139,7 +178,7 @@ pub fn principal_curvatures_weighted(
         kmax,
         dmin,
         dmax,
-        normals: normals.to_vec(),
+        normals,
     })
 }
 

@@ -11,6 +11,23 @@ use crate::Vec3;
 const UNDEFINED: Vec3 = [f64::NAN; 3];
 
 /// How face normals are weighted into a vertex normal.
+///
+/// Measured effect on the curvature (`tests/geometry_accuracy.rs`): RMS error of kmin and
+/// kmax in units of 1/r, one ring, irregular meshes (jittered vertices, random diagonals,
+/// r / mean edge of 15 to 25; mean of 3 seeds), without and with Gaussian noise of
+/// 0.05 mean edge along the normal:
+///
+/// | weighting | sphere r=10 | cylinder r=5 | torus R=10 r=3 | cylinder, noise | torus, noise |
+/// |---|---|---|---|---|---|
+/// | Area | 0.347 | 0.212 | 0.278 | 0.77 | 0.54 |
+/// | Angle | 0.186 | 0.085 | 0.118 | 0.97 | 0.62 |
+/// | Max | 0.000 | 0.032 | 0.025 | 1.00 | 0.66 |
+///
+/// Max is exact on spheres and 3 to 10 times more accurate than the others on clean
+/// irregular meshes; from noise of about 0.02 mean edge on, Area is 15 to 30% better (at any
+/// ring count), the others being close behind. Max is the default of
+/// [`crate::curvature::CurvatureOptions`] because it loses little where it loses and gains
+/// much where it gains; for raw noisy scans, Area with more rings is the better choice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NormalWeighting {
     /// Weight by face area.

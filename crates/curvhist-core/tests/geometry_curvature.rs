@@ -359,3 +359,12 @@ fn nan_normal_makes_its_vertex_nan_only() {
         .iter()
         .all(|&v| (curvature.kmax[v as usize] - 0.1).abs() < 1e-3));
 }
+
+#[test]
+fn normals_of_any_length_are_scaled_to_unit() {
+    let surface = sphere(10.0, 3, UNIFORM);
+    let topology = Topology::build(&surface.mesh);
+    let long: Vec<[f64; 3]> = surface.normals.iter().map(|n| n.map(|c| 3.0 * c)).collect();
+    let curvature = principal_curvatures(&surface.mesh, &topology, &long, 1).unwrap();
+    assert!(curvature.kmax.iter().all(|&k| (k - 0.1).abs() < 1e-9));
+}

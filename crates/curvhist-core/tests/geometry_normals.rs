@@ -75,7 +75,7 @@ fn max_weighting_is_exact_on_an_irregular_sphere() {
     };
     // Exact up to rounding (about 1e-6 degrees here), against degrees for the others.
     assert!(worst_angle(NormalWeighting::Max) < 1e-4);
-    // The others are not exact on irregular meshes, which is why Max is the default.
+    // The others are off by degrees on irregular meshes.
     assert!(worst_angle(NormalWeighting::Area) > 1e-3);
     assert!(worst_angle(NormalWeighting::Angle) > 1e-3);
 }

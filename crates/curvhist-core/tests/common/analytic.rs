@@ -413,10 +413,11 @@ pub fn interior_vertices(topology: &Topology, depth: usize) -> Vec<usize> {
 }
 
 /// Error of an estimate against the truth over some vertices, in units of `reference`
-/// curvature (e.g. 1 / radius): root mean square and maximum over kmin and kmax.
+/// curvature (e.g. 1 / radius): root mean square, median and maximum over kmin and kmax.
 #[derive(Debug, Clone, Copy)]
 pub struct CurvatureError {
     pub rms: f64,
+    pub median: f64,
     pub max: f64,
     /// Vertices among those measured whose estimate was NaN.
     pub undefined: usize,
@@ -428,26 +429,28 @@ pub fn curvature_error(
     vertices: &[usize],
     reference: f64,
 ) -> CurvatureError {
-    let (mut sum_squares, mut max, mut count, mut undefined) = (0.0, 0.0f64, 0usize, 0usize);
-    for &v in vertices {
-        if estimate.kmin[v].is_nan() {
-            undefined += 1;
-            continue;
-        }
-        for error in [
-            estimate.kmin[v] - truth.kmin[v],
-            estimate.kmax[v] - truth.kmax[v],
-        ] {
-            let relative = error.abs() / reference;
-            sum_squares += relative * relative;
-            max = max.max(relative);
-            count += 1;
-        }
-    }
+    let defined: Vec<usize> = vertices
+        .iter()
+        .copied()
+        .filter(|&v| !estimate.kmin[v].is_nan())
+        .collect();
+    let mut errors: Vec<f64> = defined
+        .iter()
+        .flat_map(|&v| {
+            [
+                estimate.kmin[v] - truth.kmin[v],
+                estimate.kmax[v] - truth.kmax[v],
+            ]
+        })
+        .map(|error| error.abs() / reference)
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    let mean_square = errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64;
     CurvatureError {
-        rms: (sum_squares / count.max(1) as f64).sqrt(),
-        max,
-        undefined,
+        rms: mean_square.sqrt(),
+        median: errors.get(errors.len() / 2).copied().unwrap_or(f64::NAN),
+        max: errors.last().copied().unwrap_or(f64::NAN),
+        undefined: vertices.len() - defined.len(),
     }
 }
 
