@@ -29,21 +29,13 @@ fn median_seconds<T>(mut work: impl FnMut() -> T) -> f64 {
 
 fn cpu_model() -> String {
     let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let model = info
-        .lines()
-        .find_map(|l| l.strip_prefix("model name"))
-        .unwrap_or(": unknown");
+    let model = info.lines().find_map(|l| l.strip_prefix("model name")).unwrap_or(": unknown");
     model.trim_start_matches([' ', '\t', ':']).replace('"', "'")
 }
 
 fn main() {
-    let surface = analytic::torus(
-        10.0,
-        3.0,
-        1000,
-        500,
-        analytic::Tessellation::Irregular { seed: 1 },
-    );
+    let surface =
+        analytic::torus(10.0, 3.0, 1000, 500, analytic::Tessellation::Irregular { seed: 1 });
     let mesh = &surface.mesh;
     let topology = Topology::build(mesh);
     let normals = vertex_normals(mesh, &topology, NormalWeighting::Max);
@@ -54,20 +46,10 @@ fn main() {
         format!("\"vertices\": {}", mesh.vertex_count()),
         format!("\"faces\": {}", mesh.face_count()),
         format!("\"runs_per_figure\": {RUNS}"),
-        format!(
-            "\"topology_s\": {:.4}",
-            median_seconds(|| Topology::build(mesh))
-        ),
-        format!(
-            "\"face_normals_s\": {:.4}",
-            median_seconds(|| face_normals(mesh))
-        ),
+        format!("\"topology_s\": {:.4}", median_seconds(|| Topology::build(mesh))),
+        format!("\"face_normals_s\": {:.4}", median_seconds(|| face_normals(mesh))),
     ];
-    for weighting in [
-        NormalWeighting::Area,
-        NormalWeighting::Angle,
-        NormalWeighting::Max,
-    ] {
+    for weighting in [NormalWeighting::Area, NormalWeighting::Angle, NormalWeighting::Max] {
         let seconds = median_seconds(|| vertex_normals(mesh, &topology, weighting));
         fields.push(format!(
             "\"vertex_normals_{}_s\": {seconds:.4}",

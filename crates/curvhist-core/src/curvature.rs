@@ -48,10 +48,7 @@ pub struct CurvatureOptions {
 
 impl Default for CurvatureOptions {
     fn default() -> Self {
-        CurvatureOptions {
-            rings: 1,
-            normal_weighting: NormalWeighting::Max,
-        }
+        CurvatureOptions { rings: 1, normal_weighting: NormalWeighting::Max }
     }
 }
 
@@ -143,35 +140,22 @@ pub fn principal_curvatures_weighted(
 ) -> Result<Curvature> {
     check_inputs(mesh, topology, normals, rings)?;
     // Eq. 3 needs unit normals: a sphere's N = (P - C) / r is what makes it give 1 / r.
-    let normals: Vec<Vec3> = normals
-        .par_iter()
-        .map(|&n| normalized(n).unwrap_or([f64::NAN; 3]))
-        .collect();
-    let estimator = Estimator {
-        points: mesh.vertices(),
-        normals: &normals,
-        topology,
-        rings,
-        sample_weighting,
-    };
+    let normals: Vec<Vec3> =
+        normals.par_iter().map(|&n| normalized(n).unwrap_or([f64::NAN; 3])).collect();
+    let estimator =
+        Estimator { points: mesh.vertices(), normals: &normals, topology, rings, sample_weighting };
     // Enough vertices per task that the per-task scratch costs nothing next to the work.
     const VERTICES_PER_TASK: usize = 4096;
     let ((kmin, kmax), (dmin, dmax)): PrincipalColumns = (0..mesh.vertex_count())
         .into_par_iter()
         .with_min_len(VERTICES_PER_TASK)
         .map_init(RingScratch::new, |scratch, v| {
-            let p = estimator
-                .at_vertex(v, scratch)
-                .unwrap_or(Principal::UNDEFINED);
+            let p = estimator.at_vertex(v, scratch).unwrap_or(Principal::UNDEFINED);
             ((p.kmin, p.kmax), (p.dmin, p.dmax))
         })
         .unzip();
     Ok(Curvature {
-        mean: kmin
-            .par_iter()
-            .zip(&kmax)
-            .map(|(k1, k2)| 0.5 * (k1 + k2))
-            .collect(),
+        mean: kmin.par_iter().zip(&kmax).map(|(k1, k2)| 0.5 * (k1 + k2)).collect(),
         gauss: kmin.par_iter().zip(&kmax).map(|(k1, k2)| k1 * k2).collect(),
         undefined_count: kmin.par_iter().filter(|k| k.is_nan()).count(),
         kmin,
@@ -213,14 +197,9 @@ fn check_inputs(mesh: &Mesh, topology: &Topology, normals: &[Vec3], rings: usize
     }
     let consistent = adjacency.offsets.last() == Some(&adjacency.indices.len())
         && adjacency.offsets.windows(2).all(|w| w[0] <= w[1])
-        && adjacency
-            .indices
-            .iter()
-            .all(|&v| (v as usize) < vertex_count);
+        && adjacency.indices.iter().all(|&v| (v as usize) < vertex_count);
     if !consistent {
-        return Err(Error::InvalidParameter(
-            "topology does not belong to this mesh".into(),
-        ));
+        return Err(Error::InvalidParameter("topology does not belong to this mesh".into()));
     }
     Ok(())
 }
@@ -235,12 +214,8 @@ struct Principal {
 }
 
 impl Principal {
-    const UNDEFINED: Principal = Principal {
-        kmin: f64::NAN,
-        kmax: f64::NAN,
-        dmin: [f64::NAN; 3],
-        dmax: [f64::NAN; 3],
-    };
+    const UNDEFINED: Principal =
+        Principal { kmin: f64::NAN, kmax: f64::NAN, dmin: [f64::NAN; 3], dmax: [f64::NAN; 3] };
 }
 
 /// Everything the per-vertex estimate reads.
@@ -300,12 +275,7 @@ impl Estimator<'_> {
         }
         let inverse_length = 1.0 / squared_tangent.sqrt();
         let (cos, sin) = (x * inverse_length, y * inverse_length);
-        fit.add(
-            cos,
-            sin,
-            normal_curvature,
-            self.sample_weighting.weight(squared_distance),
-        );
+        fit.add(cos, sin, normal_curvature, self.sample_weighting.weight(squared_distance));
     }
 }
 
@@ -322,10 +292,7 @@ impl TangentFrame {
         let mut axis = [0.0; 3];
         axis[smallest] = 1.0;
         let e1 = normalized(cross(axis, normal))?;
-        Some(TangentFrame {
-            e1,
-            e2: cross(normal, e1),
-        })
+        Some(TangentFrame { e1, e2: cross(normal, e1) })
     }
 
     /// Eigen-decomposition of the second fundamental form [[a, b], [b, c]] in this frame.
@@ -341,11 +308,7 @@ impl TangentFrame {
             (b, radius - half_difference)
         };
         let length = x.hypot(y);
-        let (x, y) = if length > 0.0 {
-            (x / length, y / length)
-        } else {
-            (1.0, 0.0)
-        };
+        let (x, y) = if length > 0.0 { (x / length, y / length) } else { (1.0, 0.0) };
         let along = |u: f64, v: f64| [0, 1, 2].map(|i| u * self.e1[i] + v * self.e2[i]);
         Principal {
             kmin: mean - radius,

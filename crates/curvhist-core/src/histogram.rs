@@ -262,8 +262,3 @@ fn add_gaussian_run(bins: &mut [f64], factors: &[f64], start: f64, ratio: f64) {
     }
 }
 
-/// The literal O(n x bins) sum of eq. 4 (reference for tests).
-pub fn kde_brute_force(values: &[f64], spec: &HistogramSpec) -> Result<Histogram> {
-    let _ = (values, spec);
-    unimplemented!()
-}

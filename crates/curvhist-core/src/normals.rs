@@ -64,21 +64,15 @@ pub fn vertex_normals(mesh: &Mesh, topology: &Topology, weighting: NormalWeighti
             if v >= rows {
                 return UNDEFINED;
             }
-            let sum = topology
-                .vertex_faces
-                .row(v)
-                .iter()
-                .fold([0.0; 3], |sum, &f| {
-                    match faces
-                        .get(f as usize)
-                        .map(|face| corner_normal(vertices, face, v, weighting))
-                    {
-                        Some(contribution) if contribution.iter().all(|c| c.is_finite()) => {
-                            add(sum, contribution)
-                        }
-                        _ => sum,
+            let sum = topology.vertex_faces.row(v).iter().fold([0.0; 3], |sum, &f| {
+                match faces.get(f as usize).map(|face| corner_normal(vertices, face, v, weighting))
+                {
+                    Some(contribution) if contribution.iter().all(|c| c.is_finite()) => {
+                        add(sum, contribution)
                     }
-                });
+                    _ => sum,
+                }
+            });
             normalized(sum).unwrap_or(UNDEFINED)
         })
         .collect()

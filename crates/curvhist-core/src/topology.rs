@@ -167,9 +167,7 @@ impl RingScratch {
 /// The corners of a face that do not repeat an earlier corner (all three unless degenerate).
 #[inline]
 fn distinct_corners(face: &[u32; 3]) -> impl Iterator<Item = u32> + '_ {
-    (0..3)
-        .filter(move |&k| !face[..k].contains(&face[k]))
-        .map(move |k| face[k])
+    (0..3).filter(move |&k| !face[..k].contains(&face[k])).map(move |k| face[k])
 }
 
 /// The three edges of a face as (lower, upper) vertex pairs, self-loops left out.
@@ -259,13 +257,7 @@ impl EdgeTable {
             }
         }
         edge_offsets.push(edge_faces.len());
-        EdgeTable {
-            endpoints,
-            faces: Csr {
-                offsets: edge_offsets,
-                indices: edge_faces,
-            },
-        }
+        EdgeTable { endpoints, faces: Csr { offsets: edge_offsets, indices: edge_faces } }
     }
 
     fn len(&self) -> usize {
@@ -273,9 +265,7 @@ impl EdgeTable {
     }
 
     fn count_with_faces(&self, predicate: impl Fn(usize) -> bool) -> usize {
-        (0..self.len())
-            .filter(|&e| predicate(self.faces.row(e).len()))
-            .count()
+        (0..self.len()).filter(|&e| predicate(self.faces.row(e).len())).count()
     }
 
     /// One-ring rows. Edges come sorted by lower endpoint, so each row receives first its
@@ -304,9 +294,7 @@ impl EdgeTable {
         let mut counts = vec![0u32; face_count];
         for edge in 0..self.len() {
             let sharing = self.faces.row(edge);
-            sharing
-                .iter()
-                .for_each(|&f| counts[f as usize] += sharing.len() as u32 - 1);
+            sharing.iter().for_each(|&f| counts[f as usize] += sharing.len() as u32 - 1);
         }
         let offsets = offsets_from_counts(&counts);
         let mut cursor = offsets[..face_count].to_vec();
@@ -320,9 +308,7 @@ impl EdgeTable {
                 }
             }
         }
-        par_for_each_row(&offsets, &mut indices, &|row: &mut [u32]| {
-            row.sort_unstable()
-        });
+        par_for_each_row(&offsets, &mut indices, &|row: &mut [u32]| row.sort_unstable());
         remove_duplicates_in_sorted_rows(Csr { offsets, indices })
     }
 

@@ -16,11 +16,8 @@ use curvhist_core::curvature::{principal_curvatures_weighted, SampleWeighting};
 use curvhist_core::normals::{vertex_normals, NormalWeighting};
 use curvhist_core::topology::Topology;
 
-const NORMAL_WEIGHTINGS: [NormalWeighting; 3] = [
-    NormalWeighting::Area,
-    NormalWeighting::Angle,
-    NormalWeighting::Max,
-];
+const NORMAL_WEIGHTINGS: [NormalWeighting; 3] =
+    [NormalWeighting::Area, NormalWeighting::Angle, NormalWeighting::Max];
 const SAMPLE_WEIGHTINGS: [SampleWeighting; 3] = [
     SampleWeighting::Uniform,
     SampleWeighting::InverseDistance,
@@ -35,11 +32,7 @@ struct TestSurface {
 }
 
 fn sphere_r10(tessellation: Tessellation) -> TestSurface {
-    let resolution = if tessellation == Tessellation::Uniform {
-        5
-    } else {
-        40
-    };
+    let resolution = if tessellation == Tessellation::Uniform { 5 } else { 40 };
     TestSurface {
         name: "sphere r=10",
         mesh: sphere(10.0, resolution, tessellation),
@@ -75,12 +68,7 @@ fn error_of(
     let estimate =
         principal_curvatures_weighted(mesh, &topology, &normals, rings, sample_weighting).unwrap();
     let interior = interior_vertices(&topology, 5);
-    curvature_error(
-        &estimate,
-        &surface.mesh,
-        &interior,
-        surface.reference_curvature,
-    )
+    curvature_error(&estimate, &surface.mesh, &interior, surface.reference_curvature)
 }
 
 /// Mean of the RMS and of the median errors over the irregular seeds.
@@ -88,10 +76,8 @@ fn mean_over_seeds(
     build: fn(Tessellation) -> TestSurface,
     measure: impl Fn(&TestSurface) -> CurvatureError,
 ) -> (f64, f64) {
-    let errors: Vec<CurvatureError> = SEEDS
-        .iter()
-        .map(|&seed| measure(&build(Tessellation::Irregular { seed })))
-        .collect();
+    let errors: Vec<CurvatureError> =
+        SEEDS.iter().map(|&seed| measure(&build(Tessellation::Irregular { seed }))).collect();
     let mean =
         |f: fn(&CurvatureError) -> f64| errors.iter().map(f).sum::<f64>() / SEEDS.len() as f64;
     (mean(|e| e.rms), mean(|e| e.median))
@@ -104,15 +90,10 @@ fn normal_weighting_accuracy() {
     for build in [sphere_r10, cylinder_r5, torus_r10_r3] {
         let name = build(Tessellation::Uniform).name;
         for (i, weighting) in NORMAL_WEIGHTINGS.into_iter().enumerate() {
-            let uniform = error_of(
-                &build(Tessellation::Uniform),
-                weighting,
-                1,
-                SampleWeighting::Uniform,
-            );
-            let (rms, median) = mean_over_seeds(build, |s| {
-                error_of(s, weighting, 1, SampleWeighting::Uniform)
-            });
+            let uniform =
+                error_of(&build(Tessellation::Uniform), weighting, 1, SampleWeighting::Uniform);
+            let (rms, median) =
+                mean_over_seeds(build, |s| error_of(s, weighting, 1, SampleWeighting::Uniform));
             println!(
                 "{name:>15} {:>6}: {:.4} / {:.4} | {rms:.4} / {median:.4}",
                 format!("{weighting:?}"),
@@ -156,10 +137,7 @@ fn noise_rings_and_sample_weighting() {
     for build in [sphere_r10, cylinder_r5] {
         let clean = build(Tessellation::Irregular { seed: 21 });
         for sigma in [0.05, 0.15, 0.3] {
-            let noisy = TestSurface {
-                mesh: clean.mesh.with_normal_noise(sigma, 99),
-                ..clean
-            };
+            let noisy = TestSurface { mesh: clean.mesh.with_normal_noise(sigma, 99), ..clean };
             for sample_weighting in SAMPLE_WEIGHTINGS {
                 let errors: Vec<CurvatureError> = (1..=4)
                     .map(|rings| error_of(&noisy, NormalWeighting::Max, rings, sample_weighting))
@@ -175,11 +153,7 @@ fn noise_rings_and_sample_weighting() {
                     format!("{sample_weighting:?}")
                 );
                 // Wider rings average the noise out.
-                assert!(
-                    errors[3].rms < errors[0].rms,
-                    "{} sigma {sigma}",
-                    clean.name
-                );
+                assert!(errors[3].rms < errors[0].rms, "{} sigma {sigma}", clean.name);
             }
         }
     }
@@ -191,10 +165,7 @@ fn noise_and_normal_weighting() {
     for build in [sphere_r10, cylinder_r5, torus_r10_r3] {
         let clean = build(Tessellation::Irregular { seed: 22 });
         for sigma in [0.01, 0.02, 0.05, 0.15] {
-            let noisy = TestSurface {
-                mesh: clean.mesh.with_normal_noise(sigma, 98),
-                ..clean
-            };
+            let noisy = TestSurface { mesh: clean.mesh.with_normal_noise(sigma, 98), ..clean };
             for weighting in NORMAL_WEIGHTINGS {
                 let line: String = (1..=4)
                     .map(|rings| {
@@ -202,11 +173,7 @@ fn noise_and_normal_weighting() {
                         format!("  {rings}: {:.3} ({:.3})", e.rms, e.median)
                     })
                     .collect();
-                println!(
-                    "{:>15} {sigma:.2} {:>6}{line}",
-                    noisy.name,
-                    format!("{weighting:?}")
-                );
+                println!("{:>15} {sigma:.2} {:>6}{line}", noisy.name, format!("{weighting:?}"));
             }
         }
     }

@@ -35,18 +35,14 @@ fn relative_error(value: f64, truth: f64, reference: f64) -> f64 {
 #[test]
 fn default_options_are_one_ring_and_max_normals() {
     let options = CurvatureOptions::default();
-    assert_eq!(
-        (options.rings, options.normal_weighting),
-        (1, NormalWeighting::Max)
-    );
+    assert_eq!((options.rings, options.normal_weighting), (1, NormalWeighting::Max));
 }
 
 #[test]
 fn sphere_gives_plus_one_over_radius_everywhere() {
-    for (name, surface) in [
-        ("icosphere", sphere(10.0, 4, UNIFORM)),
-        ("cube sphere", sphere(10.0, 24, IRREGULAR)),
-    ] {
+    for (name, surface) in
+        [("icosphere", sphere(10.0, 4, UNIFORM)), ("cube sphere", sphere(10.0, 24, IRREGULAR))]
+    {
         let (_, curvature) = estimate(&surface.mesh);
         assert_eq!(curvature.undefined_count, 0, "{name}");
         for v in 0..surface.mesh.vertex_count() {
@@ -70,12 +66,7 @@ fn sphere_gives_plus_one_over_radius_everywhere() {
 #[test]
 fn sphere_with_inward_normals_gives_minus_one_over_radius() {
     let surface = sphere(10.0, 24, IRREGULAR);
-    let flipped: Vec<[u32; 3]> = surface
-        .mesh
-        .faces()
-        .iter()
-        .map(|&[a, b, c]| [a, c, b])
-        .collect();
+    let flipped: Vec<[u32; 3]> = surface.mesh.faces().iter().map(|&[a, b, c]| [a, c, b]).collect();
     let (_, curvature) = estimate(&Mesh::new(surface.mesh.vertices().to_vec(), flipped).unwrap());
     assert!(curvature
         .kmin
@@ -103,24 +94,15 @@ fn check_cylinder(surface: &AnalyticMesh, within_5_percent: f64, axis_within_10_
     let reference = 0.2;
     let (topology, curvature) = estimate(&surface.mesh);
     let interior = interior_vertices(&topology, 1);
-    let kmax_rate = pass_rate(&interior, |v| {
-        relative_error(curvature.kmax[v], reference, reference) < 0.05
-    });
-    let kmin_rate = pass_rate(&interior, |v| {
-        relative_error(curvature.kmin[v], 0.0, reference) < 0.05
-    });
-    let axis_rate = pass_rate(&interior, |v| {
-        line_angle_degrees(curvature.dmin[v], [0.0, 0.0, 1.0]) < 10.0
-    });
+    let kmax_rate =
+        pass_rate(&interior, |v| relative_error(curvature.kmax[v], reference, reference) < 0.05);
+    let kmin_rate =
+        pass_rate(&interior, |v| relative_error(curvature.kmin[v], 0.0, reference) < 0.05);
+    let axis_rate =
+        pass_rate(&interior, |v| line_angle_degrees(curvature.dmin[v], [0.0, 0.0, 1.0]) < 10.0);
     assert!(kmax_rate >= within_5_percent, "kmax within 5%: {kmax_rate}");
-    assert!(
-        kmin_rate >= within_5_percent,
-        "kmin within 5% of 1/r: {kmin_rate}"
-    );
-    assert!(
-        axis_rate >= axis_within_10_degrees,
-        "dmin within 10 degrees of the axis: {axis_rate}"
-    );
+    assert!(kmin_rate >= within_5_percent, "kmin within 5% of 1/r: {kmin_rate}");
+    assert!(axis_rate >= axis_within_10_degrees, "dmin within 10 degrees of the axis: {axis_rate}");
 }
 
 #[test]
@@ -143,27 +125,15 @@ fn check_torus(surface: &AnalyticMesh, within_5_percent: f64) {
         relative_error(curvature.kmin[v], surface.kmin[v], reference) < 0.05
             && relative_error(curvature.kmax[v], surface.kmax[v], reference) < 0.05
     });
-    assert!(
-        rate >= within_5_percent,
-        "kmin and kmax within 5% of 1/r: {rate}"
-    );
+    assert!(rate >= within_5_percent, "kmin and kmax within 5% of 1/r: {rate}");
     // Where |kmin| is clearly non-zero, the sign of the Gaussian curvature must be right.
-    let clear: Vec<usize> = all
-        .iter()
-        .copied()
-        .filter(|&v| surface.kmin[v].abs() > 0.05)
-        .collect();
-    let sign_rate = pass_rate(&clear, |v| {
-        (curvature.gauss[v] > 0.0) == (surface.kmin[v] > 0.0)
-    });
+    let clear: Vec<usize> = all.iter().copied().filter(|&v| surface.kmin[v].abs() > 0.05).collect();
+    let sign_rate = pass_rate(&clear, |v| (curvature.gauss[v] > 0.0) == (surface.kmin[v] > 0.0));
     assert!(sign_rate >= 0.99, "Gaussian curvature sign: {sign_rate}");
     let direction_rate = pass_rate(&clear, |v| {
         line_angle_degrees(curvature.dmin[v], surface.dmin[v].unwrap()) < 10.0
     });
-    assert!(
-        direction_rate >= 0.95,
-        "dmin along the parallels: {direction_rate}"
-    );
+    assert!(direction_rate >= 0.95, "dmin along the parallels: {direction_rate}");
 }
 
 #[test]
@@ -204,12 +174,7 @@ fn invariant_under_vertex_reordering() {
     for (old, &p) in surface.mesh.vertices().iter().enumerate() {
         vertices[new_index[old] as usize] = p;
     }
-    let faces = surface
-        .mesh
-        .faces()
-        .iter()
-        .map(|f| f.map(|v| new_index[v as usize]))
-        .collect();
+    let faces = surface.mesh.faces().iter().map(|f| f.map(|v| new_index[v as usize])).collect();
     let (_, before) = estimate(&surface.mesh);
     let (_, after) = estimate(&Mesh::new(vertices, faces).unwrap());
     for (old, &new) in new_index.iter().enumerate() {
@@ -223,37 +188,20 @@ fn invariant_under_vertex_reordering() {
 fn same_result_with_any_thread_count() {
     let surface = torus(10.0, 3.0, 200, 60, IRREGULAR);
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let topology = Topology::build(&surface.mesh);
-            let options = CurvatureOptions {
-                rings: 2,
-                ..CurvatureOptions::default()
-            };
+            let options = CurvatureOptions { rings: 2, ..CurvatureOptions::default() };
             let curvature = compute(&surface.mesh, &topology, &options).unwrap();
-            (
-                topology.mean_edge_length.to_bits(),
-                curvature.kmin,
-                curvature.kmax,
-                curvature.dmin,
-            )
+            (topology.mean_edge_length.to_bits(), curvature.kmin, curvature.kmax, curvature.dmin)
         })
     };
     let single = run(1);
     for threads in [2, 3, 8] {
         let (edge, kmin, kmax, dmin) = run(threads);
         assert_eq!(edge, single.0);
-        assert!(kmin
-            .iter()
-            .zip(&single.1)
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
-        assert!(kmax
-            .iter()
-            .zip(&single.2)
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(kmin.iter().zip(&single.1).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(kmax.iter().zip(&single.2).all(|(a, b)| a.to_bits() == b.to_bits()));
         assert!(dmin
             .iter()
             .flatten()
@@ -267,16 +215,10 @@ fn wider_rings_stay_accurate_on_a_smooth_sphere() {
     let surface = sphere(10.0, 24, IRREGULAR);
     let topology = Topology::build(&surface.mesh);
     for rings in 1..=4 {
-        let options = CurvatureOptions {
-            rings,
-            ..CurvatureOptions::default()
-        };
+        let options = CurvatureOptions { rings, ..CurvatureOptions::default() };
         let curvature = compute(&surface.mesh, &topology, &options).unwrap();
         assert!(
-            curvature
-                .kmax
-                .iter()
-                .all(|&k| relative_error(k, 0.1, 0.1) < 0.02),
+            curvature.kmax.iter().all(|&k| relative_error(k, 0.1, 0.1) < 0.02),
             "rings = {rings}"
         );
     }
@@ -290,41 +232,22 @@ fn bad_arguments_are_errors() {
     let zero_rings = principal_curvatures(&surface.mesh, &topology, normals, 0);
     assert!(matches!(zero_rings, Err(Error::InvalidParameter(_))));
     let short = principal_curvatures(&surface.mesh, &topology, &normals[1..], 1);
-    assert!(matches!(
-        short,
-        Err(Error::LengthMismatch {
-            what: "normals",
-            ..
-        })
-    ));
+    assert!(matches!(short, Err(Error::LengthMismatch { what: "normals", .. })));
     let other_topology = Topology::build(&sphere(1.0, 2, UNIFORM).mesh);
     let mismatched = principal_curvatures(&surface.mesh, &other_topology, normals, 1);
     assert!(matches!(mismatched, Err(Error::LengthMismatch { .. })));
 }
 
 fn all_nan(curvature: &Curvature, v: usize) -> bool {
-    [
-        curvature.kmin[v],
-        curvature.kmax[v],
-        curvature.mean[v],
-        curvature.gauss[v],
-    ]
-    .iter()
-    .all(|k| k.is_nan())
-        && curvature.dmin[v]
-            .iter()
-            .chain(&curvature.dmax[v])
-            .all(|c| c.is_nan())
+    [curvature.kmin[v], curvature.kmax[v], curvature.mean[v], curvature.gauss[v]]
+        .iter()
+        .all(|k| k.is_nan())
+        && curvature.dmin[v].iter().chain(&curvature.dmax[v]).all(|c| c.is_nan())
 }
 
 #[test]
 fn too_few_neighbours_or_isolated_vertex_is_nan_and_counted() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [4.0, 4.0, 4.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [4.0, 4.0, 4.0]];
     let (_, curvature) = estimate(&Mesh::new(vertices, vec![[0, 1, 2]]).unwrap());
     assert!((0..4).all(|v| all_nan(&curvature, v)));
     assert_eq!(curvature.undefined_count, 4);
@@ -333,12 +256,7 @@ fn too_few_neighbours_or_isolated_vertex_is_nan_and_counted() {
 #[test]
 fn nearly_parallel_directions_are_nan() {
     // Vertex 0 sees its three neighbours within a fraction of a degree of the x axis.
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.002, 0.0],
-        [2.0, 0.0, 0.0],
-        [3.0, -0.002, 0.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.002, 0.0], [2.0, 0.0, 0.0], [3.0, -0.002, 0.0]];
     let (_, curvature) = estimate(&Mesh::new(vertices, vec![[0, 2, 1], [0, 3, 2]]).unwrap());
     assert!(all_nan(&curvature, 0));
 }

@@ -9,11 +9,8 @@ use curvhist_core::normals::{face_normals, vertex_normals, NormalWeighting};
 use curvhist_core::topology::Topology;
 use curvhist_core::Mesh;
 
-const ALL: [NormalWeighting; 3] = [
-    NormalWeighting::Area,
-    NormalWeighting::Angle,
-    NormalWeighting::Max,
-];
+const ALL: [NormalWeighting; 3] =
+    [NormalWeighting::Area, NormalWeighting::Angle, NormalWeighting::Max];
 
 fn is_nan_vector(v: [f64; 3]) -> bool {
     v.iter().all(|c| c.is_nan())
@@ -28,12 +25,7 @@ fn face_normal_follows_the_right_hand_rule() {
 
 #[test]
 fn degenerate_face_and_isolated_vertex_give_nan() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [2.0, 0.0, 0.0],
-        [9.0, 9.0, 9.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [9.0, 9.0, 9.0]];
     let mesh = Mesh::new(vertices, vec![[0, 1, 2]]).unwrap();
     let topology = Topology::build(&mesh);
     assert!(is_nan_vector(face_normals(&mesh)[0]));
@@ -45,12 +37,7 @@ fn degenerate_face_and_isolated_vertex_give_nan() {
 
 #[test]
 fn degenerate_neighbour_face_is_ignored() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]];
     // Face 1 has a zero-length edge (vertices 0 and 3 coincide).
     let mesh = Mesh::new(vertices, vec![[0, 1, 2], [0, 3, 1]]).unwrap();
     let topology = Topology::build(&mesh);
@@ -86,10 +73,8 @@ fn all_weightings_point_outward_on_a_closed_surface() {
     let topology = Topology::build(&surface.mesh);
     for weighting in ALL {
         let normals = vertex_normals(&surface.mesh, &topology, weighting);
-        let outward = normals
-            .iter()
-            .zip(&surface.normals)
-            .all(|(&n, &truth)| dot(n, truth) > 0.999);
+        let outward =
+            normals.iter().zip(&surface.normals).all(|(&n, &truth)| dot(n, truth) > 0.999);
         assert!(outward, "{weighting:?}");
     }
 }

@@ -16,12 +16,7 @@ fn rows(csr: &Csr) -> Vec<Vec<u32>> {
 
 fn tetrahedron() -> Mesh {
     let s = 1.0 / 2f64.sqrt();
-    let vertices = vec![
-        [1.0, 0.0, -s],
-        [-1.0, 0.0, -s],
-        [0.0, 1.0, s],
-        [0.0, -1.0, s],
-    ];
+    let vertices = vec![[1.0, 0.0, -s], [-1.0, 0.0, -s], [0.0, 1.0, s], [0.0, -1.0, s]];
     Mesh::new(vertices, vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]]).unwrap()
 }
 
@@ -42,11 +37,7 @@ fn tetrahedron_is_complete_and_closed() {
     );
     assert_eq!(topology.boundary_vertex, vec![false; 4]);
     assert_eq!(
-        (
-            topology.edge_count,
-            topology.boundary_edge_count,
-            topology.non_manifold_edge_count
-        ),
+        (topology.edge_count, topology.boundary_edge_count, topology.non_manifold_edge_count),
         (6, 0, 0)
     );
     assert!((topology.mean_edge_length - 2.0).abs() < 1e-12);
@@ -54,29 +45,17 @@ fn tetrahedron_is_complete_and_closed() {
 
 #[test]
 fn two_triangles_have_a_boundary_of_four_edges() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [0.0, 1.0, 0.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
     let topology = Topology::build(&Mesh::new(vertices, vec![[0, 1, 2], [0, 2, 3]]).unwrap());
     assert_eq!(
         rows(&topology.vertex_neighbors),
         vec![vec![1, 2, 3], vec![0, 2], vec![0, 1, 3], vec![0, 2]]
     );
-    assert_eq!(
-        rows(&topology.vertex_faces),
-        vec![vec![0, 1], vec![0], vec![0, 1], vec![1]]
-    );
+    assert_eq!(rows(&topology.vertex_faces), vec![vec![0, 1], vec![0], vec![0, 1], vec![1]]);
     assert_eq!(rows(&topology.face_neighbors), vec![vec![1], vec![0]]);
     assert_eq!(topology.boundary_vertex, vec![true; 4]);
     assert_eq!(
-        (
-            topology.edge_count,
-            topology.boundary_edge_count,
-            topology.non_manifold_edge_count
-        ),
+        (topology.edge_count, topology.boundary_edge_count, topology.non_manifold_edge_count),
         (5, 4, 0)
     );
     assert!((topology.mean_edge_length - (4.0 + 2f64.sqrt()) / 5.0).abs() < 1e-12);
@@ -84,27 +63,15 @@ fn two_triangles_have_a_boundary_of_four_edges() {
 
 #[test]
 fn book_of_three_pages_has_one_non_manifold_edge() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [-1.0, 0.0, 0.0],
-    ];
+    let vertices =
+        vec![[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]];
     let topology =
         Topology::build(&Mesh::new(vertices, vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]]).unwrap());
-    assert_eq!(
-        rows(&topology.face_neighbors),
-        vec![vec![1, 2], vec![0, 2], vec![0, 1]]
-    );
+    assert_eq!(rows(&topology.face_neighbors), vec![vec![1, 2], vec![0, 2], vec![0, 1]]);
     assert_eq!(rows(&topology.vertex_neighbors)[0], vec![1, 2, 3, 4]);
     assert_eq!(rows(&topology.vertex_neighbors)[2], vec![0, 1]);
     assert_eq!(
-        (
-            topology.edge_count,
-            topology.boundary_edge_count,
-            topology.non_manifold_edge_count
-        ),
+        (topology.edge_count, topology.boundary_edge_count, topology.non_manifold_edge_count),
         (7, 6, 1)
     );
     // The spine has three faces, so it is not a boundary edge; its ends are on the page edges.
@@ -113,12 +80,7 @@ fn book_of_three_pages_has_one_non_manifold_edge() {
 
 #[test]
 fn isolated_vertex_has_empty_rows() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [5.0, 5.0, 5.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [5.0, 5.0, 5.0]];
     let topology = Topology::build(&Mesh::new(vertices, vec![[0, 1, 2]]).unwrap());
     assert!(topology.vertex_neighbors.row(3).is_empty());
     assert!(topology.vertex_faces.row(3).is_empty());
@@ -129,12 +91,7 @@ fn isolated_vertex_has_empty_rows() {
 
 #[test]
 fn degenerate_faces_do_not_panic_or_create_self_loops() {
-    let vertices = vec![
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-    ];
+    let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]];
     let faces = vec![[0, 1, 2], [1, 1, 2], [3, 3, 3], [2, 1, 3]];
     let topology = Topology::build(&Mesh::new(vertices, faces).unwrap());
     for v in 0..4 {
@@ -168,14 +125,7 @@ fn euler_characteristic_of_closed_surfaces() {
         assert_eq!(topology.boundary_edge_count, 0, "{name}");
         assert_eq!(topology.non_manifold_edge_count, 0, "{name}");
         assert_eq!(2 * topology.edge_count, 3 * mesh.face_count(), "{name}");
-        assert!(
-            topology
-                .face_neighbors
-                .offsets
-                .windows(2)
-                .all(|w| w[1] - w[0] == 3),
-            "{name}"
-        );
+        assert!(topology.face_neighbors.offsets.windows(2).all(|w| w[1] - w[0] == 3), "{name}");
     }
 }
 
@@ -184,10 +134,7 @@ fn open_cylinder_boundary_is_its_two_rims() {
     let around = 24;
     let topology = Topology::build(&cylinder(5.0, 20.0, around, 10, IRREGULAR).mesh);
     assert_eq!(topology.boundary_edge_count, 2 * around);
-    assert_eq!(
-        topology.boundary_vertex.iter().filter(|&&b| b).count(),
-        2 * around
-    );
+    assert_eq!(topology.boundary_vertex.iter().filter(|&&b| b).count(), 2 * around);
 }
 
 #[test]
@@ -206,9 +153,7 @@ fn rows_are_sorted_symmetric_and_consistent_with_faces() {
             assert!(topology.vertex_faces.row(v as usize).contains(&(f as u32)));
         }
     }
-    let ring_lengths: f64 = (0..neighbors.len())
-        .map(|v| neighbors.row(v).len() as f64)
-        .sum();
+    let ring_lengths: f64 = (0..neighbors.len()).map(|v| neighbors.row(v).len() as f64).sum();
     assert_eq!(ring_lengths as usize, 2 * topology.edge_count);
 }
 
@@ -231,9 +176,7 @@ fn ring_neighborhoods_grow_like_the_hexagonal_lattice() {
     let centre = (cells / 2) * (cells + 1) + cells / 2;
     let mut scratch = RingScratch::new();
     for (rings, expected) in [(0, 0), (1, 6), (2, 18), (3, 36), (4, 60)] {
-        let ring = topology
-            .ring_neighborhood(centre, rings, &mut scratch)
-            .to_vec();
+        let ring = topology.ring_neighborhood(centre, rings, &mut scratch).to_vec();
         assert_eq!(ring.len(), expected, "rings = {rings}");
         assert!(!ring.contains(&(centre as u32)));
         let mut unique = ring.clone();
@@ -241,7 +184,5 @@ fn ring_neighborhoods_grow_like_the_hexagonal_lattice() {
         unique.dedup();
         assert_eq!(unique.len(), ring.len());
     }
-    assert!(topology
-        .ring_neighborhood(10_000, 2, &mut scratch)
-        .is_empty());
+    assert!(topology.ring_neighborhood(10_000, 2, &mut scratch).is_empty());
 }

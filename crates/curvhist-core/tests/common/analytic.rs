@@ -112,14 +112,12 @@ impl AnalyticMesh {
 
 /// Square [0, side]^2 in the plane z = 0, normal +z, `cells` quads a side.
 pub fn plane(side: f64, cells: usize, tessellation: Tessellation) -> AnalyticMesh {
-    parametric(cells, cells, [false, false], tessellation, |u, v| {
-        SurfacePoint {
-            point: [side * u, side * v, 0.0],
-            normal: [0.0, 0.0, 1.0],
-            kmin: 0.0,
-            kmax: 0.0,
-            dmin: None,
-        }
+    parametric(cells, cells, [false, false], tessellation, |u, v| SurfacePoint {
+        point: [side * u, side * v, 0.0],
+        normal: [0.0, 0.0, 1.0],
+        kmin: 0.0,
+        kmax: 0.0,
+        dmin: None,
     })
 }
 
@@ -196,22 +194,15 @@ fn parametric(
                 du = if on_u_edge { 0.0 } else { rng.symmetric(0.25) };
                 dv = if on_v_edge { 0.0 } else { rng.symmetric(0.25) };
             }
-            points.push(surface(
-                (i as f64 + du) / cells_u as f64,
-                (j as f64 + dv) / cells_v as f64,
-            ));
+            points
+                .push(surface((i as f64 + du) / cells_u as f64, (j as f64 + dv) / cells_v as f64));
         }
     }
 
     let mut faces = Vec::with_capacity(2 * cells_u * cells_v);
     for j in 0..cells_v {
         for i in 0..cells_u {
-            let [a, b, c, d] = [
-                index(i, j),
-                index(i + 1, j),
-                index(i + 1, j + 1),
-                index(i, j + 1),
-            ];
+            let [a, b, c, d] = [index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1)];
             let other_diagonal = rng.as_mut().is_some_and(|rng| rng.coin());
             if other_diagonal {
                 faces.extend([[a, b, d], [b, c, d]]);
@@ -333,12 +324,8 @@ fn jittered_cube_sphere(cells: usize, rng: &mut Rng) -> (Vec<Vec3>, Vec<[u32; 3]
             };
             for s in 0..n {
                 for t in 0..n {
-                    let [a, b, c, d] = [
-                        vertex(s, t),
-                        vertex(s + 1, t),
-                        vertex(s + 1, t + 1),
-                        vertex(s, t + 1),
-                    ];
+                    let [a, b, c, d] =
+                        [vertex(s, t), vertex(s + 1, t), vertex(s + 1, t + 1), vertex(s, t + 1)];
                     if rng.coin() {
                         faces.extend([[a, b, d], [b, c, d]]);
                     } else {
@@ -352,11 +339,7 @@ fn jittered_cube_sphere(cells: usize, rng: &mut Rng) -> (Vec<Vec3>, Vec<[u32; 3]
     // 1 / cells radians.
     let jitter = 0.2 / cells as f64;
     for d in directions.iter_mut() {
-        let offset = [
-            rng.symmetric(jitter),
-            rng.symmetric(jitter),
-            rng.symmetric(jitter),
-        ];
+        let offset = [rng.symmetric(jitter), rng.symmetric(jitter), rng.symmetric(jitter)];
         let tangential = sub(offset, scale(*d, dot(offset, *d)));
         *d = normalized(add(*d, tangential)).unwrap();
     }
@@ -369,17 +352,9 @@ pub fn rotated_scaled(m: &AnalyticMesh, axis: Vec3, angle: f64, factor: f64) -> 
     let (sin, cos) = angle.sin_cos();
     // Rodrigues' rotation formula.
     let rotate = |v: Vec3| {
-        add(
-            add(scale(v, cos), scale(cross(k, v), sin)),
-            scale(k, dot(k, v) * (1.0 - cos)),
-        )
+        add(add(scale(v, cos), scale(cross(k, v), sin)), scale(k, dot(k, v) * (1.0 - cos)))
     };
-    let vertices = m
-        .mesh
-        .vertices()
-        .iter()
-        .map(|&p| scale(rotate(p), factor))
-        .collect();
+    let vertices = m.mesh.vertices().iter().map(|&p| scale(rotate(p), factor)).collect();
     AnalyticMesh {
         mesh: Mesh::new(vertices, m.mesh.faces().to_vec()).unwrap(),
         normals: m.normals.iter().map(|&n| rotate(n)).collect(),
@@ -429,19 +404,11 @@ pub fn curvature_error(
     vertices: &[usize],
     reference: f64,
 ) -> CurvatureError {
-    let defined: Vec<usize> = vertices
-        .iter()
-        .copied()
-        .filter(|&v| !estimate.kmin[v].is_nan())
-        .collect();
+    let defined: Vec<usize> =
+        vertices.iter().copied().filter(|&v| !estimate.kmin[v].is_nan()).collect();
     let mut errors: Vec<f64> = defined
         .iter()
-        .flat_map(|&v| {
-            [
-                estimate.kmin[v] - truth.kmin[v],
-                estimate.kmax[v] - truth.kmax[v],
-            ]
-        })
+        .flat_map(|&v| [estimate.kmin[v] - truth.kmin[v], estimate.kmax[v] - truth.kmax[v]])
         .map(|error| error.abs() / reference)
         .collect();
     errors.sort_by(f64::total_cmp);
@@ -456,8 +423,5 @@ pub fn curvature_error(
 
 /// Angle in degrees between two lines (directions up to sign).
 pub fn line_angle_degrees(a: Vec3, b: Vec3) -> f64 {
-    (dot(a, b).abs() / (norm(a) * norm(b)))
-        .min(1.0)
-        .acos()
-        .to_degrees()
+    (dot(a, b).abs() / (norm(a) * norm(b))).min(1.0).acos().to_degrees()
 }
