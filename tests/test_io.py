@@ -16,31 +16,33 @@ def sphere():
     return icosphere(10.0, 2)
 
 
-@pytest.mark.parametrize("file_type", ["ply", "stl", "obj", "off"])
-@pytest.mark.parametrize("encoding", ["binary", "ascii"])
-def test_every_format_loads_the_same_geometry(tmp_path, sphere, file_type, encoding):
+EXPORTS = {
+    "binary-ply": ("ply", {"file_type": "ply", "encoding": "binary"}),
+    "ascii-ply": ("ply", {"file_type": "ply", "encoding": "ascii"}),
+    "binary-stl": ("stl", {"file_type": "stl"}),
+    "ascii-stl": ("stl", {"file_type": "stl_ascii"}),
+    "obj": ("obj", {"file_type": "obj"}),
+    "off": ("off", {"file_type": "off"}),
+}
+
+
+@pytest.mark.parametrize("variant", sorted(EXPORTS))
+def test_every_format_loads_the_same_geometry(tmp_path, sphere, variant):
     vertices, faces = sphere
-    if file_type in ("obj", "off") and encoding == "binary":
-        pytest.skip("OBJ and OFF are text formats")
-    path = tmp_path / f"sphere.{file_type}"
-    exported = (
-        trimesh.Trimesh(vertices, faces, process=False).export(
-            file_type=file_type, encoding=encoding
-        )
-        if file_type in ("ply", "stl")
-        else trimesh.Trimesh(vertices, faces, process=False).export(file_type=file_type)
-    )
+    suffix, options = EXPORTS[variant]
+    exported = trimesh.Trimesh(vertices, faces, process=False).export(**options)
+    path = tmp_path / f"sphere.{suffix}"
     path.write_bytes(exported if isinstance(exported, bytes) else exported.encode())
     mesh = curvhist.load(path)
     assert mesh.vertex_count == len(vertices) and mesh.face_count == len(faces)
-    # Same surface: every loaded vertex is one of the originals (STL is float32).
-    tolerance = 1e-5 if file_type == "stl" else 1e-9
-    distances, _ = trimesh.proximity.ProximityQuery(trimesh.Trimesh(vertices, faces)).vertex(
-        mesh.vertices
-    )
-    assert distances.max() < tolerance
-    if file_type == "ply":
-        assert np.array_equal(mesh.vertices, vertices) and np.array_equal(mesh.faces, faces)
+    if suffix == "stl":  # a soup, welded: same surface, vertex order of first appearance
+        distances, _ = trimesh.proximity.ProximityQuery(trimesh.Trimesh(vertices, faces)).vertex(
+            mesh.vertices
+        )
+        assert distances.max() < 1e-5
+    else:  # indexed formats keep the file's order (trimesh writes float32 or 8 digits)
+        assert np.allclose(mesh.vertices, vertices, atol=1e-5)
+        assert np.array_equal(mesh.faces, faces)
 
 
 def test_binary_stl_soup_is_welded_without_warning(tmp_path, sphere):
@@ -81,7 +83,13 @@ def test_inconsistent_orientation_is_repaired_outward(tmp_path, sphere):
     write_ply(path, vertices, flipped[:, ::-1])  # mostly inward, some outward
     with pytest.warns(UserWarning, match="flipped"):
         mesh = curvhist.load(path)
-    assert np.array_equal(mesh.faces, faces)
+    assert np.array_equal(_canonical(mesh.faces), _canonical(faces))
+
+
+def _canonical(faces: np.ndarray) -> np.ndarray:
+    """Rotate each face so its smallest index comes first (same orientation, same face)."""
+    shift = np.argmin(faces, axis=1)
+    return np.take_along_axis(faces, (shift[:, None] + np.arange(3)) % 3, axis=1)
 
 
 def test_non_manifold_mesh_loads(tmp_path):
@@ -109,7 +117,7 @@ def _write(tmp_path, name, content: bytes):
         ("missing.ply", None, "not found"),
         ("mesh.xyz", b"1 2 3\n", "unknown mesh format"),
         ("empty.stl", b"", "empty"),
-        ("short.stl", b"\0" * 84 + b"\1" * 30, "truncated"),
+        ("short.stl", b"\0" * 80 + (10).to_bytes(4, "little") + b"\1" * 30, "truncated"),
     ],
 )
 def test_bad_files_raise_mesh_error(tmp_path, name, content, message):

@@ -99,6 +99,17 @@ def build_parser() -> argparse.ArgumentParser:
     hist.add_argument("--plot", metavar="PNG", help="also save a plot with peaks and valleys")
     hist.add_argument("--json", action="store_true", help="print the summary as JSON")
     hist.set_defaults(run=_run_histogram)
+
+    from . import evaluate
+
+    scorer = commands.add_parser(
+        "evaluate",
+        help="score a predicted segmentation against ground truth",
+        description="Compare per-face labels with a ground-truth part (synthetic set format or "
+        "a labelled mesh): one-primitive share, Hungarian IoU matching, F1, over- "
+        "and under-segmentation.",
+    )
+    evaluate.add_arguments(scorer)
     return parser
 
 
