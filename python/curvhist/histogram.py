@@ -93,9 +93,14 @@ class Histogram:
     sample_count : int
         Finite values used (n of eq. 4); ``nonfinite_count`` NaN or infinite values were left out.
     peak_bins, valley_bins : (k,) int64
-        Bin indices of the robust peaks and valleys (Section 3.2.1).
+        Bin indices of the significant peaks (modes holding at least ``min_mode_mass`` of the
+        values) and of the valleys bracketing them: the deepest bin between consecutive peaks
+        and the feet outside the first and last.
+    raw_peak_bins, raw_valley_bins : (k,) int64
+        Every robust peak and valley of Section 3.2.1 (second-derivative extrema in a sliding
+        window), including the bumps of isolated values in sparse tails.
     peaks, valleys : (k,) float64
-        Their positions (bin centres).
+        Positions (bin centres) of the significant peaks and valleys.
     mean, std : float
         Mean and standard deviation of the density.
     mixture : Mixture or None
@@ -109,6 +114,8 @@ class Histogram:
     nonfinite_count: int
     peak_bins: np.ndarray
     valley_bins: np.ndarray
+    raw_peak_bins: np.ndarray
+    raw_valley_bins: np.ndarray
     mean: float
     std: float
     mixture: Mixture | None
@@ -138,6 +145,8 @@ class Histogram:
             "std": self.std,
             "peaks": self.peaks.tolist(),
             "valleys": self.valleys.tolist(),
+            "raw_peak_count": len(self.raw_peak_bins),
+            "raw_valley_count": len(self.raw_valley_bins),
             "mixture": self.mixture.to_dict() if self.mixture else None,
         }
 
@@ -151,6 +160,7 @@ def histogram(
     window: int = 3,
     mixture: bool = True,
     max_em_iterations: int = 200,
+    min_mode_mass: float = 0.005,
 ) -> Histogram:
     """Kernel-density histogram of ``values`` (eq. 4-5) and its analysis (Section 3.2).
 
@@ -171,7 +181,10 @@ def histogram(
     window : int, default 3
         Half-width in bins of the sliding window of robust peaks and valleys.
     mixture : bool, default True
-        Fit the Gaussian mixture.
+        Fit the Gaussian mixture (one component per significant mode to start with).
+    min_mode_mass : float, default 0.005
+        Share of the values a mode must hold to count as a peak. Lower it to see smaller
+        features; the raw extrema are always in ``raw_peak_bins``.
 
     Returns
     -------
@@ -183,7 +196,13 @@ def histogram(
         values, int(bins), lo, hi, float(bandwidth)
     )
     analysis = _core.analyze_histogram(
-        centers, density, sample_count, int(window), bool(mixture), int(max_em_iterations)
+        centers,
+        density,
+        sample_count,
+        int(window),
+        bool(mixture),
+        int(max_em_iterations),
+        float(min_mode_mass),
     )
     return Histogram(
         centers=centers,
@@ -193,6 +212,8 @@ def histogram(
         nonfinite_count=int(nonfinite),
         peak_bins=np.asarray(analysis["peaks"], dtype=np.int64),
         valley_bins=np.asarray(analysis["valleys"], dtype=np.int64),
+        raw_peak_bins=np.asarray(analysis["raw_peaks"], dtype=np.int64),
+        raw_valley_bins=np.asarray(analysis["raw_valleys"], dtype=np.int64),
         mean=float(analysis["mean"]),
         std=float(analysis["std"]),
         mixture=Mixture.from_core(analysis["mixture"]) if analysis["mixture"] else None,

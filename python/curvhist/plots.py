@@ -46,9 +46,13 @@ def draw_histogram(axes, histogram: Histogram, title: str) -> None:
             label=f"mixture ({len(histogram.mixture)} components)",
         )
     axes.set_xlim(*_visible_range(histogram))
+    # Log scale: the dominant peak is tens of times higher than the features beside it.
+    top = max(float(density.max(initial=0.0)), 1e-12)
+    axes.set_yscale("log")
+    axes.set_ylim(top * 1e-4, top * 2.0)
     axes.set_title(title, fontsize=10)
     axes.set_xlabel("normalized curvature (x mean edge length)")
-    axes.set_ylabel("density")
+    axes.set_ylabel("density (log)")
     axes.legend(fontsize=7, loc="upper right")
 
 

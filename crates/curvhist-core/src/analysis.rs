@@ -46,11 +46,18 @@ pub struct AnalysisOptions {
     pub fit_mixture: bool,
     /// EM iteration limit.
     pub max_em_iterations: usize,
+    /// Share of the histogram's mass a mode must hold to be significant ([`significant_modes`]).
+    pub min_mode_mass: f64,
 }
 
 impl Default for AnalysisOptions {
     fn default() -> Self {
-        AnalysisOptions { window: 3, fit_mixture: true, max_em_iterations: 200 }
+        AnalysisOptions {
+            window: 3,
+            fit_mixture: true,
+            max_em_iterations: 200,
+            min_mode_mass: DEFAULT_MIN_MODE_MASS,
+        }
     }
 }
 
@@ -71,7 +78,11 @@ pub struct Moments {
 /// Everything Section 3.2 derives from one histogram.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HistogramAnalysis {
+    /// The robust extrema of Sec. 3.2.1, every one of them.
     pub extrema: Extrema,
+    /// The peaks whose mode holds at least `min_mode_mass`, the deepest valley between each
+    /// consecutive pair and the outer feet ([`significant_modes`]).
+    pub significant: Extrema,
     pub moments: Moments,
     /// `None` when the histogram is empty or `fit_mixture` is off.
     pub mixture: Option<Mixture>,
@@ -79,6 +90,9 @@ pub struct HistogramAnalysis {
 
 /// Default of [`significant_valleys`]: the segmentation pilot's 0.3 of the dominant peak.
 pub const DEFAULT_VALLEY_FRACTION: f64 = 0.3;
+
+/// Default of [`AnalysisOptions::min_mode_mass`]: a mode must hold 0.5% of the values.
+pub const DEFAULT_MIN_MODE_MASS: f64 = 0.005;
 
 /// Relative level of density and |D2| below which a bin is empty tail (see the module notes).
 const NEGLIGIBLE: f64 = 1e-9;
@@ -278,13 +292,65 @@ pub fn moments(histogram: &Histogram) -> Moments {
 /// change of 1e-8 or `max_em_iterations`.
 pub fn analyze(histogram: &Histogram, options: &AnalysisOptions) -> HistogramAnalysis {
     let extrema = peaks_and_valleys(&histogram.density, options.window);
+    let significant = significant_modes(&histogram.density, &extrema, options.min_mode_mass);
     let moments = moments(histogram);
     let mixture = if options.fit_mixture && histogram.sample_count > 0 {
-        fit_mixture(histogram, &extrema, options.max_em_iterations)
+        fit_mixture(histogram, &significant, options.max_em_iterations)
     } else {
         None
     };
-    HistogramAnalysis { extrema, moments, mixture }
+    HistogramAnalysis { extrema, significant, moments, mixture }
+}
+
+/// The modes that hold at least `min_mass` of the histogram's mass.
+///
+/// In the sparse tails of a curvature histogram every isolated vertex makes a bump of its own,
+/// which the robust extrema of Sec. 3.2.1 report as a peak. Such a bump is a fluctuation, not a
+/// "dominant curvature value". So the lightest mode (its mass between the deepest valleys to
+/// its neighbouring peaks) is merged into its neighbours, repeatedly, until every remaining mode
+/// holds `min_mass`, or one is left. The valleys returned are the deepest bins between
+/// consecutive remaining peaks plus, outside the first and last peak, the nearest robust valley
+/// (the foot of the extreme bump), so that consecutive valley pairs bracket every mode.
+pub fn significant_modes(density: &[f64], extrema: &Extrema, min_mass: f64) -> Extrema {
+    let total: f64 = density.iter().sum();
+    let mut peaks = extrema.peaks.clone();
+    if !(total > 0.0) || check_indices(density, extrema).is_err() {
+        return Extrema::default();
+    }
+    while peaks.len() > 1 {
+        let current = Extrema { peaks: peaks.clone(), valleys: Vec::new() };
+        let boundaries = mode_boundaries(density, &current).unwrap_or_default();
+        let masses = mode_masses(density, &boundaries);
+        let (lightest, mass) = masses
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::INFINITY), |best, (i, m)| if m < best.1 { (i, m) } else { best });
+        if mass >= min_mass * total {
+            break;
+        }
+        peaks.remove(lightest);
+    }
+    let current = Extrema { peaks: peaks.clone(), valleys: Vec::new() };
+    let mut valleys = mode_boundaries(density, &current).unwrap_or_default();
+    if let (Some(&first), Some(&last)) = (peaks.first(), peaks.last()) {
+        if let Some(&foot) = extrema.valleys.iter().rev().find(|&&v| v < first) {
+            valleys.insert(0, foot);
+        }
+        if let Some(&foot) = extrema.valleys.iter().find(|&&v| v > last) {
+            valleys.push(foot);
+        }
+    }
+    Extrema { peaks, valleys }
+}
+
+/// Mass of each interval between consecutive boundaries (the histogram ends included).
+fn mode_masses(density: &[f64], boundaries: &[usize]) -> Vec<f64> {
+    let mut edges = Vec::with_capacity(boundaries.len() + 2);
+    edges.push(0);
+    edges.extend_from_slice(boundaries);
+    edges.push(density.len());
+    edges.windows(2).map(|pair| density[pair[0]..pair[1]].iter().sum()).collect()
 }
 
 fn fit_mixture(histogram: &Histogram, extrema: &Extrema, max_iterations: usize) -> Option<Mixture> {

@@ -234,3 +234,33 @@ fn analyze_skips_the_mixture_when_asked_or_empty() {
     assert!(analysis.mixture.is_none());
     assert_eq!(analysis.extrema, Extrema::default());
 }
+
+#[test]
+fn sparse_tail_bumps_are_not_significant_modes() {
+    // Two real modes plus 40 isolated values spread over the right tail (as the vertices of a
+    // sharp edge are): each isolated value makes a robust peak of its own.
+    let mut values =
+        mixture_samples(&[gaussian(0.7, 0.0, 0.01), gaussian(0.3, 0.3, 0.02)], 20_000, 5);
+    values.extend((0..40).map(|i| 0.6 + 0.03 * i as f64));
+    let histogram = kde(&values, &HistogramSpec::default()).unwrap();
+    let analysis = analyze(&histogram, &AnalysisOptions::default());
+    assert!(analysis.extrema.peaks.len() > 30, "raw peaks: {}", analysis.extrema.peaks.len());
+    assert_eq!(analysis.significant.peaks.len(), 2);
+    assert_near_bin(analysis.significant.peaks[0], 0.0, 2);
+    assert_near_bin(analysis.significant.peaks[1], 0.3, 2);
+    // Valleys bracket each mode: the foot left of the first, one between, the foot right of the last.
+    let valleys = &analysis.significant.valleys;
+    assert_eq!(valleys.len(), 3);
+    assert!(valleys[0] < default_bin_of(0.0) && valleys[2] > default_bin_of(0.3));
+    assert!(valleys[1] > default_bin_of(0.05) && valleys[1] < default_bin_of(0.25));
+    let mixture = analysis.mixture.unwrap();
+    assert!(mixture.converged, "EM did not converge in {} iterations", mixture.iterations);
+}
+
+#[test]
+fn significant_modes_keep_at_least_the_dominant_peak() {
+    let histogram = sampled_histogram(&[gaussian(1.0, 0.1, 0.02)], 50, 9);
+    let analysis =
+        analyze(&histogram, &AnalysisOptions { min_mode_mass: 0.9, ..Default::default() });
+    assert_eq!(analysis.significant.peaks.len(), 1);
+}

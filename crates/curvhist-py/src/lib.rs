@@ -298,8 +298,10 @@ fn mixture_dict<'py>(py: Python<'py>, m: &Mixture) -> PyResult<Bound<'py, PyDict
 
 fn analysis_dict<'py>(py: Python<'py>, a: &HistogramAnalysis) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("peaks", a.extrema.peaks.clone())?;
-    d.set_item("valleys", a.extrema.valleys.clone())?;
+    d.set_item("raw_peaks", a.extrema.peaks.clone())?;
+    d.set_item("raw_valleys", a.extrema.valleys.clone())?;
+    d.set_item("peaks", a.significant.peaks.clone())?;
+    d.set_item("valleys", a.significant.valleys.clone())?;
     d.set_item("mean", a.moments.mean)?;
     d.set_item("std", a.moments.std)?;
     match &a.mixture {
@@ -319,6 +321,7 @@ fn analyze_histogram<'py>(
     window: usize,
     fit_mixture: bool,
     max_em_iterations: usize,
+    min_mode_mass: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let histogram = Histogram {
         centers: centers.as_slice()?.to_vec(),
@@ -329,7 +332,7 @@ fn analyze_histogram<'py>(
     if histogram.centers.len() != histogram.density.len() {
         return Err(PyValueError::new_err("centers and density must have the same length"));
     }
-    let options = AnalysisOptions { window, fit_mixture, max_em_iterations };
+    let options = AnalysisOptions { window, fit_mixture, max_em_iterations, min_mode_mass };
     let result = py.detach(|| analysis::analyze(&histogram, &options));
     analysis_dict(py, &result)
 }
