@@ -314,7 +314,7 @@ pub fn analyze(histogram: &Histogram, options: &AnalysisOptions) -> HistogramAna
 pub fn significant_modes(density: &[f64], extrema: &Extrema, min_mass: f64) -> Extrema {
     let total: f64 = density.iter().sum();
     let mut peaks = extrema.peaks.clone();
-    if !(total > 0.0) || check_indices(density, extrema).is_err() {
+    if total.is_nan() || total <= 0.0 || check_indices(density, extrema).is_err() {
         return Extrema::default();
     }
     while peaks.len() > 1 {
