@@ -313,6 +313,7 @@ fn analysis_dict<'py>(py: Python<'py>, a: &HistogramAnalysis) -> PyResult<Bound<
 
 /// Peaks, valleys, moments and mixture of a histogram (Section 3.2).
 #[pyfunction]
+#[allow(clippy::too_many_arguments)] // the fields of AnalysisOptions, one argument each
 fn analyze_histogram<'py>(
     py: Python<'py>,
     centers: PyReadonlyArray1<'py, f64>,
