@@ -15,8 +15,9 @@ For each size, a fresh interpreter (so that peak memory is that size's alone) ti
 * ``curvature``: ``curvhist.curvature(mesh)`` with ``rings=1`` (``curvature_rings3``: ``rings=3``);
 * ``histograms``: ``curvhist.histogram(curv.normalized(name), mixture=False)`` for mean, kmin,
   kmax and gauss;
-* ``analysis``: ``curvhist._core.analyze_histogram`` (peaks, valleys, moments, mixture) on
-  those four histograms;
+* ``analysis``: peaks, valleys, moments and Gaussian mixture of those four histograms, timed
+  as ``curvhist.histogram(values)`` (mixture on) minus ``curvhist._core.kde(values, ...)``,
+  best of 3 each;
 * ``total`` = load + topology + normals + curvature (rings 1) + histograms + analysis;
 * ``trimesh_load_stl``: ``trimesh.load`` of the STL with its default processing (welding), in
   its own interpreter, for comparison.
@@ -219,9 +220,19 @@ def _child_generate(triangles: int, folder: Path, noise: float, seed: int) -> di
             "stl_bytes": (folder / "torus.stl").stat().st_size}
 
 
+def _best_of(count: int, function) -> float:
+    best = float("inf")
+    for _ in range(count):
+        start = time.perf_counter()
+        function()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def _child_pipeline(ply: Path) -> dict:
     import curvhist
     from curvhist import _core
+    from curvhist.histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE
 
     baseline = _peak_rss()
     seconds, rss_after = {}, {}
@@ -243,9 +254,15 @@ def _child_pipeline(ply: Path) -> dict:
             f"histogram_{name}",
             lambda name=name: curvhist.histogram(curv.normalized(name), mixture=False),
         )
-    for name, hist in histograms.items():
-        stage(f"analysis_{name}", lambda hist=hist: _core.analyze_histogram(
-            hist.centers, hist.density, hist.sample_count, 3, True, 200))
+    # Analysis = the histogram call with the mixture minus its KDE part (best of 3 each, as
+    # these are milliseconds), so that the timing follows the public call's current options.
+    lo, hi = DEFAULT_RANGE
+    for name in CURVATURE_NAMES:
+        values = np.ascontiguousarray(curv.normalized(name))
+        full = _best_of(3, lambda v=values: curvhist.histogram(v, mixture=True))
+        kde = _best_of(3, lambda v=values: _core.kde(v, DEFAULT_BINS, lo, hi, DEFAULT_BANDWIDTH))
+        seconds[f"analysis_{name}"] = max(full - kde, 0.0)
+        seconds[f"histogram_with_mixture_{name}"] = full
     seconds["histograms"] = sum(seconds[f"histogram_{n}"] for n in CURVATURE_NAMES)
     seconds["analysis"] = sum(seconds[f"analysis_{n}"] for n in CURVATURE_NAMES)
     seconds["total"] = sum(
@@ -339,7 +356,7 @@ def bench_size(triangles: int, folder: Path, noise: float, repeat: int, log) -> 
         "trimesh_load": {k: trimesh_runs[0][k] for k in ("vertices", "triangles", "trimesh")},
         "undefined_curvature": {"rings1": best["undefined_curvature_rings1"],
                                 "rings3": best["undefined_curvature_rings3"]},
-        "seconds": {k: round(v, 4) for k, v in seconds.items()},
+        "seconds": {k: round(v, 5) for k, v in seconds.items()},
         "seconds_note": "minimum over repeats" if repeat > 1 else "single run",
         "peak_rss_bytes": peak,
         "peak_rss_bytes_per_triangle": round(peak / faces, 1),

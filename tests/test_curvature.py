@@ -163,3 +163,37 @@ def test_bad_rings_are_rejected():
         curvhist.curvature(mesh, rings=0)
     with pytest.raises(ValueError):
         curvhist.curvature(mesh, normals="bogus")
+
+
+DETERMINISM_SCRIPT = """
+import hashlib, sys
+import numpy as np
+import curvhist
+mesh = curvhist.load(sys.argv[1])
+curv = curvhist.curvature(mesh, rings=2)
+hist = curvhist.histogram(curv.normalized("mean"))
+digest = hashlib.sha256()
+for array in (curv.kmin, curv.kmax, curv.dmin, curv.dmax, hist.density, hist.mixture.means):
+    digest.update(np.ascontiguousarray(array).tobytes())
+print(digest.hexdigest())
+"""
+
+
+def test_results_are_bit_identical_whatever_the_thread_count(sample_mesh_path):
+    import os
+    import subprocess
+    import sys
+
+    digests = set()
+    for threads in ("1", "2", "3"):
+        env = {**os.environ, "RAYON_NUM_THREADS": threads}
+        result = subprocess.run(
+            [sys.executable, "-c", DETERMINISM_SCRIPT, str(sample_mesh_path)],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=True,
+            timeout=120,
+        )
+        digests.add(result.stdout.strip())
+    assert len(digests) == 1
