@@ -60,9 +60,11 @@ def _meshio(path: Path):
 
 
 def readers() -> tuple[list[tuple[str, object]], dict[str, str]]:
-    found = [("curvhist.load", _curvhist),
-             ("trimesh.load (default processing)", _trimesh),
-             ("trimesh.load (process=False)", lambda path: _trimesh(path, process=False))]
+    found = [
+        ("curvhist.load", _curvhist),
+        ("trimesh.load (default processing)", _trimesh),
+        ("trimesh.load (process=False)", lambda path: _trimesh(path, process=False)),
+    ]
     missing = {}
     try:
         import meshio  # noqa: F401
@@ -81,9 +83,13 @@ def measure(reader, path: Path, repeat: int) -> dict:
             warnings.simplefilter("ignore")
             counts = reader(path)
         times.append(time.perf_counter() - start)
-    return {"seconds_min": round(min(times), 4),
-            "seconds_median": round(statistics.median(times), 4),
-            "runs": [round(t, 4) for t in times], "vertices": counts[0], "triangles": counts[1]}
+    return {
+        "seconds_min": round(min(times), 4),
+        "seconds_median": round(statistics.median(times), 4),
+        "runs": [round(t, 4) for t in times],
+        "vertices": counts[0],
+        "triangles": counts[1],
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -108,8 +114,7 @@ def main(argv: list[str] | None = None) -> int:
                     row = measure(reader, path, args.repeat)
                 except Exception as error:  # a reader failing is a result, not a crash
                     row = {"error": f"{type(error).__name__}: {error}"}
-                results.append({"file": kind, "bytes": path.stat().st_size, "reader": label,
-                                **row})
+                results.append({"file": kind, "bytes": path.stat().st_size, "reader": label, **row})
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -124,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     document = {
         "benchmark": "bench_load",
         "mesh": f"torus R=10 r=3, {len(faces)} triangles, {len(vertices)} vertices, "
-                "normal noise 0.05 mean edge; binary PLY float32, binary STL",
+        "normal noise 0.05 mean edge; binary PLY float32, binary STL",
         "machine": machine_info(),
         "versions": versions,
         "unavailable": missing,

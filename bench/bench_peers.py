@@ -63,8 +63,11 @@ def run_curvhist(vertices, faces, rings):
         return curv.kmin, curv.kmax
 
     (low, high), seconds = _timed(compute)
-    return {"values": (low, high), "seconds": seconds,
-            "convention": "kmin <= kmax, convex positive (outward normals)"}
+    return {
+        "values": (low, high),
+        "seconds": seconds,
+        "convention": "kmin <= kmax, convex positive (outward normals)",
+    }
 
 
 def run_libigl(vertices, faces, radius):
@@ -75,8 +78,12 @@ def run_libigl(vertices, faces, radius):
     result, seconds = _timed(lambda: igl.principal_curvature(vertices, faces, radius=radius))
     _pd1, _pd2, pv1, pv2 = result[:4]
     bad = len(result[4]) if len(result) > 4 else None
-    return {"values": (np.asarray(pv2), np.asarray(pv1)), "seconds": seconds, "bad_vertices": bad,
-            "convention": "PV1 = maximal, PV2 = minimal curvature"}
+    return {
+        "values": (np.asarray(pv2), np.asarray(pv1)),
+        "seconds": seconds,
+        "bad_vertices": bad,
+        "convention": "PV1 = maximal, PV2 = minimal curvature",
+    }
 
 
 def run_meshlab(vertices, faces, method):
@@ -84,6 +91,7 @@ def run_meshlab(vertices, faces, method):
 
     values, seconds = {}, {}
     for mode in ("Min Curvature", "Max Curvature"):
+
         def compute(mode=mode):
             meshes = pymeshlab.MeshSet()
             meshes.add_mesh(pymeshlab.Mesh(vertices, faces))
@@ -94,9 +102,12 @@ def run_meshlab(vertices, faces, method):
             return mesh.vertex_scalar_array().astype(np.float64)
 
         values[mode], seconds[mode] = _timed(compute)
-    return {"values": (values["Min Curvature"], values["Max Curvature"]),
-            "seconds": seconds["Min Curvature"], "seconds_both": sum(seconds.values()),
-            "convention": "vertex quality after curvcolormethod 'Min Curvature' / 'Max Curvature'"}
+    return {
+        "values": (values["Min Curvature"], values["Max Curvature"]),
+        "seconds": seconds["Min Curvature"],
+        "seconds_both": sum(seconds.values()),
+        "convention": "vertex quality after curvcolormethod 'Min Curvature' / 'Max Curvature'",
+    }
 
 
 def align(low, high, convex_mask):
@@ -123,21 +134,30 @@ def errors(kmin, kmax, true_kmin, true_kmax, edge):
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", default="100k,1m", help="triangle counts (default 100k,1m)")
-    parser.add_argument("--noise", default="0,0.05,0.15",
-                        help="normal noise levels in mean edge lengths (default 0,0.05,0.15)")
+    parser.add_argument(
+        "--noise",
+        default="0,0.05,0.15",
+        help="normal noise levels in mean edge lengths (default 0,0.05,0.15)",
+    )
     parser.add_argument("--curvhist-rings", default="1,2,3")
     parser.add_argument("--libigl-radius", default="2,5")
     parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
     args = parser.parse_args(argv)
 
-    methods = [(f"curvhist rings={k}", run_curvhist, int(k))
-               for k in args.curvhist_rings.split(",") if k.strip()]
+    methods = [
+        (f"curvhist rings={k}", run_curvhist, int(k))
+        for k in args.curvhist_rings.split(",")
+        if k.strip()
+    ]
     unavailable = {}
     try:
         import igl
 
-        methods += [(f"libigl radius={k}", run_libigl, int(k))
-                    for k in args.libigl_radius.split(",") if k.strip()]
+        methods += [
+            (f"libigl radius={k}", run_libigl, int(k))
+            for k in args.libigl_radius.split(",")
+            if k.strip()
+        ]
         igl_version = getattr(igl, "__version__", None)
     except ImportError as error:
         unavailable["libigl"] = str(error)
@@ -155,7 +175,8 @@ def main(argv: list[str] | None = None) -> int:
 
         igl_version = igl_version or (version("libigl") if "libigl" not in unavailable else None)
         meshlab_version = meshlab_version or (
-            version("pymeshlab") if "pymeshlab" not in unavailable else None)
+            version("pymeshlab") if "pymeshlab" not in unavailable else None
+        )
     except Exception:  # metadata is informative only
         pass
 
@@ -173,10 +194,17 @@ def main(argv: list[str] | None = None) -> int:
                     result = runner(vertices, faces, parameter)
                 low, high = result.pop("values")
                 kmin, kmax, sign, swapped = align(low, high, convex)
-                row = {"method": label, "triangles": len(faces), "vertices": len(vertices),
-                       "noise_over_mean_edge": noise, "mean_edge_length": edge,
-                       "sign_applied": sign, "share_max_output_below_min_output": swapped,
-                       **result, **errors(kmin, kmax, true_kmin, true_kmax, edge)}
+                row = {
+                    "method": label,
+                    "triangles": len(faces),
+                    "vertices": len(vertices),
+                    "noise_over_mean_edge": noise,
+                    "mean_edge_length": edge,
+                    "sign_applied": sign,
+                    "share_max_output_below_min_output": swapped,
+                    **result,
+                    **errors(kmin, kmax, true_kmin, true_kmax, edge),
+                }
                 if label == "meshlab Normal Cycles":
                     # MeshLab's normal-cycle values grow with the square of the mesh scale (they
                     # are integrated over a vertex area, not divided by it). Report also the
@@ -185,20 +213,24 @@ def main(argv: list[str] | None = None) -> int:
                     if nc_scale is None:
                         nc_scale = float(np.nanmedian(kmax / true_kmax))  # first noise level
                     row["oracle_scale"] = nc_scale
-                    row["oracle_scaled"] = errors(kmin / nc_scale, kmax / nc_scale,
-                                                  true_kmin, true_kmax, edge)
+                    row["oracle_scaled"] = errors(
+                        kmin / nc_scale, kmax / nc_scale, true_kmin, true_kmax, edge
+                    )
                 rows.append(row)
-                print(f"  {label:28s} {row['seconds']:7.2f}s  kmin {row['kmin_median']:.4f}/"
-                      f"{row['kmin_p90']:.4f}  kmax {row['kmax_median']:.4f}/{row['kmax_p90']:.4f}",
-                      file=sys.stderr, flush=True)
+                print(
+                    f"  {label:28s} {row['seconds']:7.2f}s  kmin {row['kmin_median']:.4f}/"
+                    f"{row['kmin_p90']:.4f}  kmax {row['kmax_median']:.4f}/{row['kmax_p90']:.4f}",
+                    file=sys.stderr,
+                    flush=True,
+                )
 
     document = {
         "benchmark": "bench_peers",
         "mesh": "torus R=10 r=3, jittered grid (0.15 cell), random diagonals, normal noise",
         "units": "errors: |k_est - k_true| x mean edge length (normalized curvature); "
-                 "the paper's kernel width is h = 0.01 in these units",
+        "the paper's kernel width is h = 0.01 in these units",
         "sign_note": "each method's values are multiplied by the sign that makes them positive on "
-                     "the convex outer torus (sign_applied), then sorted into kmin <= kmax",
+        "the convex outer torus (sign_applied), then sorted into kmin <= kmax",
         "versions": {"libigl": igl_version, "pymeshlab": meshlab_version},
         "unavailable": unavailable,
         "machine": machine_info(),
@@ -214,8 +246,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| triangles | noise | method | seconds | kmin med / p90 | kmax med / p90 |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| triangles | noise | method | seconds | kmin med / p90 | kmax med / p90 |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
         variants = [(row["method"], row)]
         if "oracle_scaled" in row:
@@ -224,7 +258,8 @@ def markdown(rows: list[dict]) -> str:
             lines.append(
                 f"| {row['triangles']} | {row['noise_over_mean_edge']} | {label} | "
                 f"{row['seconds']:.2f} | {err['kmin_median']:.4f} / {err['kmin_p90']:.4f} | "
-                f"{err['kmax_median']:.4f} / {err['kmax_p90']:.4f} |")
+                f"{err['kmax_median']:.4f} / {err['kmax_p90']:.4f} |"
+            )
     return "\n".join(lines)
 
 

@@ -59,8 +59,9 @@ CURVATURE_NAMES = ("mean", "kmin", "kmax", "gauss")
 # ---- analytic torus mesh (shared by bench_peers.py and bench_load.py) ----------------------
 
 
-def torus_grid(triangles: int, *, R: float = TORUS_R, r: float = TORUS_r,
-               jitter: float = 0.15, seed: int = 0):
+def torus_grid(
+    triangles: int, *, R: float = TORUS_R, r: float = TORUS_r, jitter: float = 0.15, seed: int = 0
+):
     """Triangulated torus with about ``triangles`` faces, vertices exactly on the surface.
 
     The grid has ``nu`` cells around the axis and ``nv`` around the tube with
@@ -146,8 +147,10 @@ def write_binary_stl(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Non
     corners = vertices.astype("<f4")[faces]
     normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-30)
-    records = np.zeros(len(faces), np.dtype(
-        [("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]))
+    records = np.zeros(
+        len(faces),
+        np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")]),
+    )
     records["normal"] = normals
     records["corners"] = corners
     with open(path, "wb") as stream:
@@ -215,9 +218,13 @@ def _child_generate(triangles: int, folder: Path, noise: float, seed: int) -> di
     vertices, faces, _kmin, _kmax, edge = noisy_torus(triangles, noise, seed=seed)
     write_binary_ply(folder / "torus.ply", vertices, faces)
     write_binary_stl(folder / "torus.stl", vertices, faces)
-    return {"triangles": len(faces), "vertices": len(vertices), "clean_mean_edge": edge,
-            "ply_bytes": (folder / "torus.ply").stat().st_size,
-            "stl_bytes": (folder / "torus.stl").stat().st_size}
+    return {
+        "triangles": len(faces),
+        "vertices": len(vertices),
+        "clean_mean_edge": edge,
+        "ply_bytes": (folder / "torus.ply").stat().st_size,
+        "stl_bytes": (folder / "torus.stl").stat().st_size,
+    }
 
 
 def _best_of(count: int, function) -> float:
@@ -295,9 +302,14 @@ def _child_load_stl(stl: Path) -> dict:
     start = time.perf_counter()
     mesh = curvhist.load(stl)
     elapsed = time.perf_counter() - start
-    return {"seconds": elapsed, "vertices": mesh.vertex_count, "triangles": mesh.face_count,
-            "repairs": mesh.repairs.describe(), "rss_baseline_bytes": baseline,
-            "peak_rss_bytes": _peak_rss()}
+    return {
+        "seconds": elapsed,
+        "vertices": mesh.vertex_count,
+        "triangles": mesh.face_count,
+        "repairs": mesh.repairs.describe(),
+        "rss_baseline_bytes": baseline,
+        "peak_rss_bytes": _peak_rss(),
+    }
 
 
 def _child_trimesh(stl: Path) -> dict:
@@ -307,9 +319,14 @@ def _child_trimesh(stl: Path) -> dict:
     start = time.perf_counter()
     mesh = trimesh.load(str(stl))
     elapsed = time.perf_counter() - start
-    return {"seconds": elapsed, "vertices": len(mesh.vertices), "triangles": len(mesh.faces),
-            "trimesh": trimesh.__version__, "rss_baseline_bytes": baseline,
-            "peak_rss_bytes": _peak_rss()}
+    return {
+        "seconds": elapsed,
+        "vertices": len(mesh.vertices),
+        "triangles": len(mesh.faces),
+        "trimesh": trimesh.__version__,
+        "rss_baseline_bytes": baseline,
+        "peak_rss_bytes": _peak_rss(),
+    }
 
 
 def run_child(*arguments: str) -> dict:
@@ -317,8 +334,9 @@ def run_child(*arguments: str) -> dict:
     command = [sys.executable, str(Path(__file__).resolve()), "--child", *arguments]
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     if done.returncode != 0:
-        raise RuntimeError(f"{' '.join(arguments)} failed ({done.returncode}):\n"
-                           f"{done.stderr[-3000:]}")
+        raise RuntimeError(
+            f"{' '.join(arguments)} failed ({done.returncode}):\n{done.stderr[-3000:]}"
+        )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -354,16 +372,19 @@ def bench_size(triangles: int, folder: Path, noise: float, repeat: int, log) -> 
         "repairs_ply": best["repairs"],
         "stl_load": {k: stl_runs[0][k] for k in ("vertices", "triangles", "repairs")},
         "trimesh_load": {k: trimesh_runs[0][k] for k in ("vertices", "triangles", "trimesh")},
-        "undefined_curvature": {"rings1": best["undefined_curvature_rings1"],
-                                "rings3": best["undefined_curvature_rings3"]},
+        "undefined_curvature": {
+            "rings1": best["undefined_curvature_rings1"],
+            "rings3": best["undefined_curvature_rings3"],
+        },
         "seconds": {k: round(v, 5) for k, v in seconds.items()},
         "seconds_note": "minimum over repeats" if repeat > 1 else "single run",
         "peak_rss_bytes": peak,
         "peak_rss_bytes_per_triangle": round(peak / faces, 1),
         "peak_rss_vmhwm_bytes": best["peak_rss_vmhwm_bytes"],
         "rss_baseline_bytes": best["rss_baseline_bytes"],
-        "peak_rss_above_baseline_bytes_per_triangle":
-            round((peak - best["rss_baseline_bytes"]) / faces, 1),
+        "peak_rss_above_baseline_bytes_per_triangle": round(
+            (peak - best["rss_baseline_bytes"]) / faces, 1
+        ),
         "peak_rss_with_rings3_bytes": max(r["peak_rss_with_rings3_bytes"] for r in runs),
         "peak_rss_after_stage_bytes": best["peak_rss_after_stage_bytes"],
         "peak_rss_load_stl_bytes": max(r["peak_rss_bytes"] for r in stl_runs),
@@ -374,13 +395,19 @@ def bench_size(triangles: int, folder: Path, noise: float, repeat: int, log) -> 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--sizes", default="100k,1m,3.4m",
-                        help="comma-separated triangle counts, e.g. 100k,1m,3.4m")
+    parser.add_argument(
+        "--sizes", default="100k,1m,3.4m", help="comma-separated triangle counts, e.g. 100k,1m,3.4m"
+    )
     parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
-    parser.add_argument("--noise", type=float, default=0.05,
-                        help="normal noise in mean edge lengths (default 0.05)")
-    parser.add_argument("--repeat", type=int, default=1,
-                        help="fresh-interpreter runs per size; stage times are the minimum")
+    parser.add_argument(
+        "--noise", type=float, default=0.05, help="normal noise in mean edge lengths (default 0.05)"
+    )
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="fresh-interpreter runs per size; stage times are the minimum",
+    )
     parser.add_argument("--workdir", type=Path, help="folder for the mesh files (default: temp)")
     parser.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -408,14 +435,15 @@ def main(argv: list[str] | None = None) -> int:
     document = {
         "benchmark": "bench_pipeline",
         "mesh": f"torus R={TORUS_R} r={TORUS_r}, jittered grid (0.15 cell), random diagonals, "
-                f"normal noise {args.noise} mean edge; binary PLY (float32) and binary STL",
+        f"normal noise {args.noise} mean edge; binary PLY (float32) and binary STL",
         "machine": machine_info(),
         "sizes": [],
     }
     try:
         for triangles in sizes:
             document["sizes"].append(
-                bench_size(triangles, root / str(triangles), args.noise, args.repeat, log))
+                bench_size(triangles, root / str(triangles), args.noise, args.repeat, log)
+            )
     finally:
         if args.workdir is None:
             shutil.rmtree(root, ignore_errors=True)

@@ -184,23 +184,38 @@ def part_truth(name: str, folder: Path, clean) -> dict:
         if not mask.any() or group["type"] not in TYPES:
             continue
         tmin, tmax, sign, residual, k_curved = primitive_truth(
-            group["type"], group["params"], vertices[mask], normals[mask])
+            group["type"], group["params"], vertices[mask], normals[mask]
+        )
         kmin[mask], kmax[mask], kind[mask] = tmin, tmax, group["type"]
         if k_curved is not None:
             curved[mask] = k_curved
         residuals[group["type"]] = max(residuals.get(group["type"], 0.0), residual)
         flags = {primitives[i].get("convex") for i in group["face_ids"]}
-        record = {"group": group["group"], "type": group["type"], "vertices": int(mask.sum()),
-                  "geometric_sign": sign, "convex_flags": sorted(str(f) for f in flags)}
+        record = {
+            "group": group["group"],
+            "type": group["type"],
+            "vertices": int(mask.sum()),
+            "geometric_sign": sign,
+            "convex_flags": sorted(str(f) for f in flags),
+        }
         if group["type"] != "plane" and flags != {sign > 0}:
             flag_mismatches.append(record)
         if group["type"] == "cylinder":
             record["radius_over_mean_edge"] = group["params"]["radius"] / clean.mean_edge_length
         groups.append(record)
-    return {"kmin": kmin, "kmax": kmax, "curved": curved, "kind": kind, "pure": pure,
-            "distance": distance, "group": np.where(pure, low, -1), "groups": groups,
-            "flag_mismatches": flag_mismatches, "residuals": residuals,
-            "mean_edge_length": clean.mean_edge_length}
+    return {
+        "kmin": kmin,
+        "kmax": kmax,
+        "curved": curved,
+        "kind": kind,
+        "pure": pure,
+        "distance": distance,
+        "group": np.where(pure, low, -1),
+        "groups": groups,
+        "flag_mismatches": flag_mismatches,
+        "residuals": residuals,
+        "mean_edge_length": clean.mean_edge_length,
+    }
 
 
 # ---- measurement ----------------------------------------------------------------------------
@@ -211,11 +226,16 @@ def load_exact(curvhist, path: Path, vertices: int, faces: int):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         mesh = curvhist.load(path)
-    if (mesh.vertex_count, mesh.face_count) != (vertices, faces) or mesh.face_origin is not None \
-            or mesh.repairs.changed_anything:
-        raise SystemExit(f"{path.name}: load changed the mesh ({mesh.repairs.describe()}; "
-                         f"{mesh.vertex_count} vertices, {mesh.face_count} faces); labels would "
-                         "not line up")
+    if (
+        (mesh.vertex_count, mesh.face_count) != (vertices, faces)
+        or mesh.face_origin is not None
+        or mesh.repairs.changed_anything
+    ):
+        raise SystemExit(
+            f"{path.name}: load changed the mesh ({mesh.repairs.describe()}; "
+            f"{mesh.vertex_count} vertices, {mesh.face_count} faces); labels would "
+            "not line up"
+        )
     return mesh, [str(w.message) for w in caught]
 
 
@@ -248,12 +268,19 @@ def evaluate(records: list[dict], min_rings: int) -> dict:
         else:
             mask = arrays["kind"] == group
         if mask.any():
-            summary[group] = stats(arrays["dmin"][mask], arrays["dmax"][mask],
-                                   arrays["smin"][mask], arrays["smax"][mask])
+            summary[group] = stats(
+                arrays["dmin"][mask],
+                arrays["dmax"][mask],
+                arrays["smin"][mask],
+                arrays["smax"][mask],
+            )
     cylinders = arrays["kind"] == "cylinder"
     bias = {}
-    for label, mask in (("all", cylinders), ("convex", cylinders & (arrays["sign"] > 0)),
-                        ("concave", cylinders & (arrays["sign"] < 0))):
+    for label, mask in (
+        ("all", cylinders),
+        ("convex", cylinders & (arrays["sign"] > 0)),
+        ("concave", cylinders & (arrays["sign"] < 0)),
+    ):
         values = arrays["rel"][mask]
         values = values[np.isfinite(values)]
         bias[label] = round(float(np.median(values)), 4) if len(values) else None
@@ -270,8 +297,16 @@ def per_vertex_errors(curv, truth: dict) -> dict:
     with np.errstate(invalid="ignore", divide="ignore"):
         rel = (est_curved - curved) / curved
     sign = np.sign(np.nan_to_num(curved))
-    return {"dmin": np.abs(smin), "dmax": np.abs(smax), "smin": smin, "smax": smax,
-            "rel": rel, "sign": sign, "kind": truth["kind"], "truth": truth}
+    return {
+        "dmin": np.abs(smin),
+        "dmax": np.abs(smax),
+        "smin": smin,
+        "smax": smax,
+        "rel": rel,
+        "sign": sign,
+        "kind": truth["kind"],
+        "truth": truth,
+    }
 
 
 def per_cylinder_bias(records: list[dict], min_rings: int) -> list[dict]:
@@ -285,27 +320,47 @@ def per_cylinder_bias(records: list[dict], min_rings: int) -> list[dict]:
             values = rec["rel"][mask]
             values = values[np.isfinite(values)]
             if len(values):
-                rows.append({"part": rec["part"], "group": group["group"],
-                             "radius_over_mean_edge": round(group["radius_over_mean_edge"], 2),
-                             "convex": group["geometric_sign"] > 0, "vertices": len(values),
-                             "median_relative_error": round(float(np.median(values)), 4)})
+                rows.append(
+                    {
+                        "part": rec["part"],
+                        "group": group["group"],
+                        "radius_over_mean_edge": round(group["radius_over_mean_edge"], 2),
+                        "convex": group["geometric_sign"] > 0,
+                        "vertices": len(values),
+                        "median_relative_error": round(float(np.median(values)), 4),
+                    }
+                )
     return rows
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--data", type=Path, default=DEFAULT_DATA,
-                        help=f"folder of the synthetic parts (default {DEFAULT_DATA})")
-    parser.add_argument("--min-rings", type=int, default=2,
-                        help="minimum graph distance of a used vertex to another primitive")
-    parser.add_argument("--weighting", choices=WEIGHTINGS,
-                        help="weighting for rings 2-4 (default: the best at rings 1)")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=DEFAULT_DATA,
+        help=f"folder of the synthetic parts (default {DEFAULT_DATA})",
+    )
+    parser.add_argument(
+        "--min-rings",
+        type=int,
+        default=2,
+        help="minimum graph distance of a used vertex to another primitive",
+    )
+    parser.add_argument(
+        "--weighting",
+        choices=WEIGHTINGS,
+        help="weighting for rings 2-4 (default: the best at rings 1)",
+    )
     parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
     args = parser.parse_args(argv)
 
     if not args.data.is_dir():
-        print(f"error: the synthetic data folder {args.data} is missing (it lives in "
-              "/work/shared/data/synthetic; pass --data to point elsewhere)", file=sys.stderr)
+        print(
+            f"error: the synthetic data folder {args.data} is missing (it lives in "
+            "/work/shared/data/synthetic; pass --data to point elsewhere)",
+            file=sys.stderr,
+        )
         return 2
     parts = sorted(p.name[: -len(".gt.json")] for p in args.data.glob("*.gt.json"))
     if not parts:
@@ -350,8 +405,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def score(weighting: str) -> float:
         summary = results[f"rings=1 normals={weighting}"]
-        values = [s["selection"]["all"][f"{k}_p90"] for s in summary.values() for k in
-                  ("kmin", "kmax")]
+        values = [
+            s["selection"]["all"][f"{k}_p90"] for s in summary.values() for k in ("kmin", "kmax")
+        ]
         return float(np.mean(values))
 
     scores = {w: round(score(w), 4) for w in WEIGHTINGS}
@@ -363,9 +419,16 @@ def main(argv: list[str] | None = None) -> int:
     for selection in ("selection", "interior"):
         best_rings[selection] = {}
         for variant in VARIANTS:
-            candidates = {k: np.mean([r[variant][selection]["all"]["kmin_p90"],
-                                      r[variant][selection]["all"]["kmax_p90"]])
-                          for k, r in results.items() if k.endswith(f"normals={chosen}")}
+            candidates = {
+                k: np.mean(
+                    [
+                        r[variant][selection]["all"]["kmin_p90"],
+                        r[variant][selection]["all"]["kmax_p90"],
+                    ]
+                )
+                for k, r in results.items()
+                if k.endswith(f"normals={chosen}")
+            }
             best_rings[selection][variant] = min(candidates, key=candidates.get)
 
     document = {
@@ -374,21 +437,24 @@ def main(argv: list[str] | None = None) -> int:
         "parts": parts,
         "variants": list(VARIANTS),
         "units": "errors in kernel widths h = 0.01 of normalized curvature: "
-                 "|k_est - k_true| x e / h, e = mean edge length of the analysed mesh",
+        "|k_est - k_true| x e / h, e = mean edge length of the analysed mesh",
         "selection": f"vertices whose faces are all in one primitive group, >= {args.min_rings} "
-                     f"rings from other groups ('selection') or >= {INTERIOR_RINGS} ('interior')",
+        f"rings from other groups ('selection') or >= {INTERIOR_RINGS} ('interior')",
         "weighting_scores_rings1": scores,
         "weighting_rule": "lowest mean over variants of the p90 error (kmin, kmax) over all "
-                          "selected vertices at rings=1",
+        "selected vertices at rings=1",
         "chosen_weighting": chosen,
         "best_rings_by_p90": best_rings,
         "ground_truth_checks": {
-            part: {"max_residual_by_type": t["residuals"],
-                   "convex_flag_disagrees_with_mesh_normals": t["flag_mismatches"],
-                   "selected_vertices": int((t["pure"] & (t["distance"] >= args.min_rings)).sum()),
-                   "interior_vertices": int((t["pure"] & (t["distance"] >= INTERIOR_RINGS)).sum()),
-                   "vertices": int(len(t["pure"]))}
-            for part, t in truths.items()},
+            part: {
+                "max_residual_by_type": t["residuals"],
+                "convex_flag_disagrees_with_mesh_normals": t["flag_mismatches"],
+                "selected_vertices": int((t["pure"] & (t["distance"] >= args.min_rings)).sum()),
+                "interior_vertices": int((t["pure"] & (t["distance"] >= INTERIOR_RINGS)).sum()),
+                "vertices": int(len(t["pure"])),
+            }
+            for part, t in truths.items()
+        },
         "load_warnings": notes,
         "results": results,
         "seconds": round(time.perf_counter() - started, 1),
@@ -421,32 +487,58 @@ def markdown(results: dict, chosen: str) -> str:
             return "-"
         return f"{summary[f'kmin_{stat}']:.2f} / {summary[f'kmax_{stat}']:.2f}"
 
-    out = ["", "Errors in h = 0.01 (normalized curvature), kmin / kmax; selection = >= 2 rings "
-           f"from other primitives; rings 2-4 use normals={chosen}.", ""]
-    for title, selection, stat in (("All vertices, median", "selection", "median"),
-                                   ("All vertices, p90", "selection", "p90"),
-                                   ("Curved primitives only, median", "selection", "median"),
-                                   ("Interior (>= 5 rings), all vertices, p90", "interior", "p90")):
+    out = [
+        "",
+        "Errors in h = 0.01 (normalized curvature), kmin / kmax; selection = >= 2 rings "
+        f"from other primitives; rings 2-4 use normals={chosen}.",
+        "",
+    ]
+    for title, selection, stat in (
+        ("All vertices, median", "selection", "median"),
+        ("All vertices, p90", "selection", "p90"),
+        ("Curved primitives only, median", "selection", "median"),
+        ("Interior (>= 5 rings), all vertices, p90", "interior", "p90"),
+    ):
         group = "curved" if "Curved" in title else "all"
         out += [f"**{title}**", "", header, rule]
         for config, by_variant in results.items():
-            out.append(f"| {config} | " + " | ".join(
-                cell(by_variant[v][selection].get(group), stat) for v in VARIANTS) + " |")
+            out.append(
+                f"| {config} | "
+                + " | ".join(cell(by_variant[v][selection].get(group), stat) for v in VARIANTS)
+                + " |"
+            )
         out.append("")
-    out += ["**Median error per primitive type (kmin / kmax)**", "",
-            "| type | config | " + " | ".join(VARIANTS) + " |", "|---" * (len(VARIANTS) + 2) + "|"]
+    out += [
+        "**Median error per primitive type (kmin / kmax)**",
+        "",
+        "| type | config | " + " | ".join(VARIANTS) + " |",
+        "|---" * (len(VARIANTS) + 2) + "|",
+    ]
     for kind in TYPES:
         for config, by_variant in results.items():
-            out.append(f"| {kind} | {config} | " + " | ".join(
-                cell(by_variant[v]["selection"].get(kind), "median") for v in VARIANTS) + " |")
-    out += ["", "**Cylinder bias: median relative error of the curved principal curvature "
-            "(all / convex / concave)**", "", header, rule]
+            out.append(
+                f"| {kind} | {config} | "
+                + " | ".join(cell(by_variant[v]["selection"].get(kind), "median") for v in VARIANTS)
+                + " |"
+            )
+    out += [
+        "",
+        "**Cylinder bias: median relative error of the curved principal curvature "
+        "(all / convex / concave)**",
+        "",
+        header,
+        rule,
+    ]
     for config, by_variant in results.items():
         cells = []
         for v in VARIANTS:
             b = by_variant[v]["selection"]["cylinder_relative_bias"]
-            cells.append(" / ".join("-" if b[k] is None else f"{100 * b[k]:+.1f}%"
-                                    for k in ("all", "convex", "concave")))
+            cells.append(
+                " / ".join(
+                    "-" if b[k] is None else f"{100 * b[k]:+.1f}%"
+                    for k in ("all", "convex", "concave")
+                )
+            )
         out.append(f"| {config} | " + " | ".join(cells) + " |")
     return "\n".join(out)
 

@@ -1,8 +1,9 @@
 """Mesh files in and out: STL, PLY, OBJ, OFF.
 
 Binary PLY and binary STL, the formats of scanners and CAD exports, are parsed here with numpy
-(one ``frombuffer`` call, no Python loop over elements): trimesh needs about 1.7 s to read and
-weld a 1M-triangle binary STL, this path about 0.1 s (``bench/bench_load.py``). ASCII PLY, ASCII
+(one ``frombuffer`` call, no Python loop over elements). Measured by ``bench/bench_load.py``
+for 1M triangles on 2 cores: binary STL read + weld + repair 0.41 s against 2.19 s for
+``trimesh.load`` with its default processing; binary PLY 0.26 s against 0.36 s. ASCII PLY, ASCII
 STL, OBJ and OFF go through trimesh with ``process=False`` so that the file's vertex order is
 kept. Welding and the other repairs run in the Rust core (:func:`curvhist._core.repair_mesh`).
 

@@ -101,10 +101,13 @@ class Mesh:
         face_origin=None,
         face_attributes=None,
         source: str | None = None,
+        _core_mesh=None,
     ):
-        vertices = _as_array(vertices, np.float64, "vertices")
-        faces = _as_array(faces, np.int64, "faces")
-        self._core = _core.CoreMesh(vertices, faces)
+        if _core_mesh is None:  # a user's arrays: copy, so later changes to them cannot desync
+            vertices = _as_array(vertices, np.float64, "vertices")
+            faces = _as_array(faces, np.int64, "faces")
+            _core_mesh = _core.CoreMesh(vertices, faces)
+        self._core = _core_mesh
         vertices.flags.writeable = False
         faces.flags.writeable = False
         self.vertices = vertices
@@ -187,18 +190,20 @@ def load(path: str | os.PathLike, *, weld: bool = True, orient: bool = True) -> 
     raw = read_mesh_file(path)
     if len(raw.vertices) == 0 or len(raw.faces) == 0:
         raise MeshError(f"mesh is empty (no vertices or no faces): {Path(path).name}")
-    vertices, faces, report, _vertex_map, face_origin = _core.repair_mesh(
+    core_mesh, vertices, faces, report, _vertex_map, face_origin = _core.repair_mesh(
         np.ascontiguousarray(raw.vertices, np.float64),
         np.ascontiguousarray(raw.faces, np.int64),
         weld or raw.is_soup,
         orient,
     )
+    attributes = {name: values[face_origin] for name, values in raw.face_attributes.items()}
+    is_soup, file_face_count = raw.is_soup, len(raw.faces)
+    del raw  # the file's arrays: free them before the mesh's topology is built
     report = RepairReport(**report)
-    if _worth_warning(report, raw.is_soup):
+    if _worth_warning(report, is_soup):
         warnings.warn(f"{Path(path).name}: {report.describe()}", UserWarning, stacklevel=2)
     face_origin = face_origin.astype(np.int64)
-    identity = len(face_origin) == len(raw.faces)
-    attributes = {name: values[face_origin] for name, values in raw.face_attributes.items()}
+    identity = len(face_origin) == file_face_count
     return Mesh(
         vertices,
         faces,
@@ -206,4 +211,5 @@ def load(path: str | os.PathLike, *, weld: bool = True, orient: bool = True) -> 
         face_origin=None if identity else face_origin,
         face_attributes=attributes,
         source=str(path),
+        _core_mesh=core_mesh,
     )

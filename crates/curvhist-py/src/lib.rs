@@ -32,10 +32,11 @@ fn to_py_error(error: Error) -> PyErr {
 
 // ---- array conversion -------------------------------------------------------------------
 
-fn rows3<T: numpy::Element + Copy>(
-    array: &PyReadonlyArray2<'_, T>,
+/// View an (n, 3) C-contiguous array as rows without copying.
+fn rows3<'a, T: numpy::Element + bytemuck::Pod>(
+    array: &'a PyReadonlyArray2<'_, T>,
     what: &str,
-) -> PyResult<Vec<[T; 3]>> {
+) -> PyResult<&'a [[T; 3]]> {
     let shape = array.shape();
     if shape[1] != 3 {
         return Err(MeshError::new_err(format!("{what} must have shape (n, 3), got {shape:?}")));
@@ -43,16 +44,16 @@ fn rows3<T: numpy::Element + Copy>(
     let flat = array
         .as_slice()
         .map_err(|_| PyValueError::new_err(format!("{what} must be C-contiguous")))?;
-    Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    Ok(bytemuck::cast_slice(flat))
 }
 
 fn mesh_from_arrays(
     vertices: &PyReadonlyArray2<'_, f64>,
     faces: &PyReadonlyArray2<'_, i64>,
 ) -> PyResult<Mesh> {
-    let vertices = rows3(vertices, "vertices")?;
+    let vertices = rows3(vertices, "vertices")?.to_vec();
     let faces = rows3(faces, "faces")?;
-    Mesh::from_i64_faces(vertices, &faces).map_err(to_py_error)
+    Mesh::from_i64_faces(vertices, faces).map_err(to_py_error)
 }
 
 fn array_n3<'py>(py: Python<'py>, rows: Vec<Vec3>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -195,6 +196,7 @@ fn report_dict<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, Py
 }
 
 type RepairOutput<'py> = (
+    CoreMesh,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<i64>>,
     Bound<'py, PyDict>,
@@ -202,7 +204,8 @@ type RepairOutput<'py> = (
     Bound<'py, PyArray1<u32>>,
 );
 
-/// Validate and repair; returns (vertices, faces, report, vertex_map, face_origin).
+/// Validate and repair; returns (core mesh, vertices, faces, report, vertex_map, face_origin).
+/// The core mesh is the repaired mesh itself, so it is not validated and copied a second time.
 #[pyfunction]
 fn repair_mesh<'py>(
     py: Python<'py>,
@@ -215,10 +218,12 @@ fn repair_mesh<'py>(
     let repaired =
         py.detach(|| repair::repair(mesh, RepairOptions { weld, orient })).map_err(to_py_error)?;
     let report = report_dict(py, &repaired.report)?;
+    let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
     let faces_out = faces_array(py, repaired.mesh.faces())?;
-    let (vertices_out, _) = repaired.mesh.into_parts();
+    let core = CoreMesh { mesh: repaired.mesh, topology: OnceLock::new() };
     Ok((
-        array_n3(py, vertices_out)?,
+        core,
+        vertices_out,
         faces_out,
         report,
         PyArray1::from_vec(py, repaired.vertex_map),
