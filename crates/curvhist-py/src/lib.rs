@@ -238,14 +238,24 @@ fn spec(bins: usize, lo: f64, hi: f64, bandwidth: f64) -> HistogramSpec {
 }
 
 type KdeOutput<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, usize, usize);
+type KdeFunction = fn(&[f64], &HistogramSpec) -> curvhist_core::Result<Histogram>;
 
-fn kde_output(py: Python<'_>, h: Histogram) -> KdeOutput<'_> {
-    (
+/// Run one of the core's KDE functions with the GIL released and return its arrays.
+fn run_kde<'py>(
+    py: Python<'py>,
+    kde_function: KdeFunction,
+    values: &PyReadonlyArray1<'py, f64>,
+    spec: HistogramSpec,
+) -> PyResult<KdeOutput<'py>> {
+    let values =
+        values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
+    let h = py.detach(|| kde_function(values, &spec)).map_err(to_py_error)?;
+    Ok((
         PyArray1::from_vec(py, h.centers),
         PyArray1::from_vec(py, h.density),
         h.sample_count,
         h.nonfinite_count,
-    )
+    ))
 }
 
 /// Kernel-density histogram (eq. 4-5): (centers, density, sample_count, nonfinite_count).
@@ -258,11 +268,7 @@ fn kde<'py>(
     hi: f64,
     bandwidth: f64,
 ) -> PyResult<KdeOutput<'py>> {
-    let values =
-        values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
-    let spec = spec(bins, lo, hi, bandwidth);
-    let h = py.detach(|| histogram::kde(values, &spec)).map_err(to_py_error)?;
-    Ok(kde_output(py, h))
+    run_kde(py, histogram::kde, &values, spec(bins, lo, hi, bandwidth))
 }
 
 /// The O(n x bins) sum of eq. 4, for tests.
@@ -275,11 +281,7 @@ fn kde_brute_force<'py>(
     hi: f64,
     bandwidth: f64,
 ) -> PyResult<KdeOutput<'py>> {
-    let values =
-        values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
-    let spec = spec(bins, lo, hi, bandwidth);
-    let h = py.detach(|| histogram::kde_brute_force(values, &spec)).map_err(to_py_error)?;
-    Ok(kde_output(py, h))
+    run_kde(py, histogram::kde_brute_force, &values, spec(bins, lo, hi, bandwidth))
 }
 
 #[pyfunction]
