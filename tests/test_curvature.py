@@ -197,3 +197,18 @@ def test_results_are_bit_identical_whatever_the_thread_count(sample_mesh_path):
         )
         digests.add(result.stdout.strip())
     assert len(digests) == 1
+
+
+def _curvature_in_child(path: str) -> float:
+    mesh = curvhist.load(path)
+    return float(np.nanmedian(curvhist.curvature(mesh, rings=2).kmax))
+
+
+def test_forked_workers_do_not_hang_after_the_parent_used_the_core(sample_mesh_path):
+    import multiprocessing
+
+    expected = _curvature_in_child(str(sample_mesh_path))  # starts rayon's pool in the parent
+    context = multiprocessing.get_context("fork")
+    with context.Pool(2) as pool:
+        result = pool.apply_async(_curvature_in_child, (str(sample_mesh_path),))
+        assert result.get(timeout=60) == expected

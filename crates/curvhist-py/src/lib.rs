@@ -19,7 +19,39 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
+
+// ---- rayon after fork ------------------------------------------------------------------------
+//
+// A process forked after a rayon pool started (Python multiprocessing's default on Linux)
+// inherits the pool's state but not its threads: using it would hang. So the heavy calls run in
+// a pool of this module's own, tagged with the id of the process that built it; a forked child
+// sees another id and builds a pool of its own.
+
+static POOL: Mutex<Option<(u32, Arc<rayon::ThreadPool>)>> = Mutex::new(None);
+
+fn process_pool() -> Option<Arc<rayon::ThreadPool>> {
+    let pid = std::process::id();
+    let mut slot = POOL.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some((owner, pool)) = slot.as_ref() {
+        if *owner == pid {
+            return Some(Arc::clone(pool));
+        }
+    }
+    let pool = Arc::new(rayon::ThreadPoolBuilder::new().build().ok()?);
+    if let Some(inherited) = slot.replace((pid, Arc::clone(&pool))) {
+        std::mem::forget(inherited); // its threads live in the parent: never signal or join them
+    }
+    Some(pool)
+}
+
+/// Release the GIL and run `work` on this process's rayon pool.
+fn without_gil<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> T {
+    py.detach(|| match process_pool() {
+        Some(pool) => pool.install(work),
+        None => work(), // no thread could be started: run on this one
+    })
+}
 
 create_exception!(_core, MeshError, PyValueError, "The mesh cannot be processed.");
 
@@ -92,7 +124,7 @@ impl CoreMesh {
         if let Some(topology) = self.topology.get() {
             return topology;
         }
-        let built = py.detach(|| Topology::build(&self.mesh));
+        let built = without_gil(py, || Topology::build(&self.mesh));
         self.topology.get_or_init(|| built)
     }
 }
@@ -134,7 +166,7 @@ impl CoreMesh {
     }
 
     fn face_normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let normals = py.detach(|| normals::face_normals(&self.mesh));
+        let normals = without_gil(py, || normals::face_normals(&self.mesh));
         array_n3(py, normals)
     }
 
@@ -145,7 +177,7 @@ impl CoreMesh {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let weighting = parse_weighting(weighting)?;
         let topology = self.topology(py);
-        let normals = py.detach(|| normals::vertex_normals(&self.mesh, topology, weighting));
+        let normals = without_gil(py, || normals::vertex_normals(&self.mesh, topology, weighting));
         array_n3(py, normals)
     }
 
@@ -158,8 +190,7 @@ impl CoreMesh {
     ) -> PyResult<Bound<'py, PyDict>> {
         let options = CurvatureOptions { rings, normal_weighting: parse_weighting(weighting)? };
         let topology = self.topology(py);
-        let result = py
-            .detach(|| curvature::compute(&self.mesh, topology, &options))
+        let result = without_gil(py, || curvature::compute(&self.mesh, topology, &options))
             .map_err(to_py_error)?;
         curvature_dict(py, result)
     }
@@ -215,8 +246,8 @@ fn repair_mesh<'py>(
     orient: bool,
 ) -> PyResult<RepairOutput<'py>> {
     let mesh = mesh_from_arrays(&vertices, &faces)?;
-    let repaired =
-        py.detach(|| repair::repair(mesh, RepairOptions { weld, orient })).map_err(to_py_error)?;
+    let repaired = without_gil(py, || repair::repair(mesh, RepairOptions { weld, orient }))
+        .map_err(to_py_error)?;
     let report = report_dict(py, &repaired.report)?;
     let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
     let faces_out = faces_array(py, repaired.mesh.faces())?;
@@ -249,7 +280,7 @@ fn run_kde<'py>(
 ) -> PyResult<KdeOutput<'py>> {
     let values =
         values.as_slice().map_err(|_| PyValueError::new_err("values must be contiguous"))?;
-    let h = py.detach(|| kde_function(values, &spec)).map_err(to_py_error)?;
+    let h = without_gil(py, || kde_function(values, &spec)).map_err(to_py_error)?;
     Ok((
         PyArray1::from_vec(py, h.centers),
         PyArray1::from_vec(py, h.density),
@@ -341,7 +372,7 @@ fn analyze_histogram<'py>(
         return Err(PyValueError::new_err("centers and density must have the same length"));
     }
     let options = AnalysisOptions { window, fit_mixture, max_em_iterations, min_mode_mass };
-    let result = py.detach(|| analysis::analyze(&histogram, &options));
+    let result = without_gil(py, || analysis::analyze(&histogram, &options));
     analysis_dict(py, &result)
 }
 
@@ -361,7 +392,8 @@ fn fit_mixture<'py>(
     if centers.len() != density.len() {
         return Err(PyValueError::new_err("centers and density must have the same length"));
     }
-    let m = py.detach(|| mixture::fit_em(centers, density, &initial, max_iterations, tolerance));
+    let m =
+        without_gil(py, || mixture::fit_em(centers, density, &initial, max_iterations, tolerance));
     mixture_dict(py, &m)
 }
 
