@@ -182,8 +182,12 @@ def _read_binary_ply(data: bytes, path: Path) -> RawMesh:
             vertices = np.stack([records[c] for c in ("x", "y", "z")], axis=1).astype(np.float64)
         elif element.name == "face":
             faces, face_attributes = _ply_faces(records, path)
-    if vertices is None or faces is None:
-        raise MeshError(f"PLY {path.name} has no vertex or no face element")
+    if vertices is None:
+        raise MeshError(f"PLY {path.name} has no vertex element")
+    if faces is None or len(faces) == 0:
+        raise MeshError(
+            f"PLY {path.name} has no faces: a point cloud, but curvhist needs a triangle mesh"
+        )
     return RawMesh(vertices, faces, face_attributes=face_attributes)
 
 
