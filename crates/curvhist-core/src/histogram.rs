@@ -261,4 +261,3 @@ fn add_gaussian_run(bins: &mut [f64], factors: &[f64], start: f64, ratio: f64) {
         *bin += power * factor;
     }
 }
-

@@ -11,6 +11,7 @@
 //! | normalized KDE histograms | [`histogram`] | Sec. 3.1, eq. 4-5 |
 //! | peaks, valleys, statistics | [`analysis`] | Sec. 3.2.1, eq. 6 |
 //! | Gaussian mixture started from valleys, refined by EM | [`mixture`] | Sec. 3.2.2 |
+//! | segmentation: valley thresholds, region growing, recursion, edge faces handed back | [`segmentation`] | Sec. 4.1 |
 //!
 //! Conventions: outward normals, convex curvature positive (a sphere of radius r gives +1/r),
 //! `kmin <= kmax`; a vertex whose curvature cannot be estimated gets NaN.
@@ -23,6 +24,7 @@ pub mod mesh;
 pub mod mixture;
 pub mod normals;
 pub mod repair;
+pub mod segmentation;
 pub mod topology;
 
 pub use error::{Error, Result};

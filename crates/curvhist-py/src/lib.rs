@@ -21,9 +21,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::OnceLock;
 
+mod segmentation;
+
 create_exception!(_core, MeshError, PyValueError, "The mesh cannot be processed.");
 
-fn to_py_error(error: Error) -> PyErr {
+pub(crate) fn to_py_error(error: Error) -> PyErr {
     match error {
         Error::InvalidParameter(_) => PyValueError::new_err(error.to_string()),
         _ => MeshError::new_err(error.to_string()),
@@ -65,7 +67,7 @@ fn faces_array<'py>(py: Python<'py>, faces: &[[u32; 3]]) -> PyResult<Bound<'py, 
     PyArray1::from_vec(py, flat).reshape([faces.len(), 3])
 }
 
-fn parse_weighting(name: &str) -> PyResult<NormalWeighting> {
+pub(crate) fn parse_weighting(name: &str) -> PyResult<NormalWeighting> {
     match name {
         "area" => Ok(NormalWeighting::Area),
         "angle" => Ok(NormalWeighting::Angle),
@@ -80,14 +82,14 @@ fn parse_weighting(name: &str) -> PyResult<NormalWeighting> {
 
 /// A validated mesh held in Rust with its topology, so later stages reuse it.
 #[pyclass(frozen)]
-struct CoreMesh {
-    mesh: Mesh,
+pub(crate) struct CoreMesh {
+    pub(crate) mesh: Mesh,
     topology: OnceLock<Topology>,
 }
 
 impl CoreMesh {
     /// The topology, built on first use (with the GIL released).
-    fn topology(&self, py: Python<'_>) -> &Topology {
+    pub(crate) fn topology(&self, py: Python<'_>) -> &Topology {
         if let Some(topology) = self.topology.get() {
             return topology;
         }
@@ -366,5 +368,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(second_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(analyze_histogram, m)?)?;
     m.add_function(wrap_pyfunction!(fit_mixture, m)?)?;
+    m.add_function(wrap_pyfunction!(segmentation::segment, m)?)?;
     Ok(())
 }

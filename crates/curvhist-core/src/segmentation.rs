@@ -1,0 +1,846 @@
+//! Segmentation by curvature histogram analysis (Section 4.1): edge extraction from histogram
+//! valleys, region growing on triangles, recursion, then edge faces handed back to regions.
+//!
+//! # The algorithm, as implemented
+//!
+//! 1. **Driving value** (per vertex, normalized by the mean edge length): by default the largest
+//!    absolute principal curvature `max(|kmin|, |kmax|)` ([`Driver::AbsMax`]), measured best on
+//!    the synthetic set (see `docs/segmentation.md`).
+//! 2. **Scale** ([`choose_rings`]): the histogram chooses it. The dominant peak of the one-ring
+//!    histogram is measured (its half width at half maximum on the side away from zero, the
+//!    kernel's share removed); when that noise exceeds `noise_target` kernel widths, the ring
+//!    count of the curvature estimator is raised, each ring dividing the noise by about 2.2
+//!    (measured on the synthetic set), up to `max_rings`.
+//! 3. **Edge extraction with multiple thresholds** (4.1.1, Fig. 12-13) at every recursion node:
+//!    the KDE histogram of the node's vertex values, its robust peaks and valleys, the valleys
+//!    at most `valley_fraction` of the dominant peak (one per gap between peaks,
+//!    [`crate::analysis::significant_valleys`]). Each interval between consecutive thresholds
+//!    that holds a histogram peak is homogeneous ("uniform"); intervals without a peak are
+//!    tails and transitions ("edge"). With `multiple_thresholds = false` only the extreme pair
+//!    of thresholds is used: the paper's literal two-threshold edge extraction.
+//! 4. **Region growing** (4.1.2): a face takes the class its majority of vertices holds (two of
+//!    three; otherwise edge); connected faces of one class, across shared edges, form a
+//!    candidate region. Linear time (breadth-first search over the face adjacency CSR).
+//! 5. **Real regions.** A candidate is real when at least `min_region_faces` of its faces lie
+//!    more than `erosion` face steps inside it (default: the ring count, since a wider
+//!    estimator widens every edge response by about that many rings): thin strips of
+//!    intermediate curvature along edges are not regions.
+//! 6. **Recursion** (4.1.3): a node with at least two real regions is split and each real region
+//!    is segmented again with its own histogram; otherwise the node is a leaf, one final region.
+//!    Curvature is computed once on the whole mesh and reused (the submeshes' cores are away
+//!    from their borders, where a recomputation would differ). `max_depth` is a safeguard.
+//! 7. **Edge faces handed back** (unless `keep_edges`): seeded region growing (Adams and
+//!    Bischof) from the final regions over the unassigned faces, in order of the curvature
+//!    similarity `|value(face) - mean value(region)|` (a face's value is the mean of its
+//!    vertices'), so a tangent boundary ends where the curvature is half-way between the two
+//!    regions and a sharp edge at its curvature ridge. Unassigned faces that touch no region
+//!    form regions of their own, so the result is a partition.
+//!
+//! Everything is deterministic: the parallel parts (curvature, KDE) are thread-count
+//! independent, the rest runs in a fixed order.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use rayon::prelude::*;
+
+use crate::analysis::{peaks_and_valleys, significant_valleys};
+use crate::curvature::{self, Curvature, CurvatureOptions};
+use crate::error::{Error, Result};
+use crate::histogram::{kde, Histogram, HistogramSpec};
+use crate::mesh::vec3::{cross, norm, sub};
+use crate::mesh::Mesh;
+use crate::normals::NormalWeighting;
+use crate::topology::Topology;
+
+/// Which normalized curvature drives the thresholds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Driver {
+    /// `max(|kmin|, |kmax|)`: one-sided, strongest on cylinders and fillets.
+    AbsMax,
+    /// The principal curvature of largest magnitude, with its sign (convex positive).
+    SignedMax,
+    /// Mean curvature `(kmin + kmax) / 2`, the paper's histogram.
+    Mean,
+}
+
+impl Driver {
+    /// Per-vertex driving values, multiplied by `mean_edge` (NaN where curvature is NaN).
+    pub fn values(self, curvature: &Curvature, mean_edge: f64) -> Vec<f64> {
+        curvature
+            .kmin
+            .par_iter()
+            .zip(&curvature.kmax)
+            .map(|(&a, &b)| {
+                let v = match self {
+                    Driver::AbsMax => a.abs().max(b.abs()),
+                    Driver::SignedMax => {
+                        if a.abs() > b.abs() {
+                            a
+                        } else {
+                            b
+                        }
+                    }
+                    Driver::Mean => 0.5 * (a + b),
+                };
+                v * mean_edge
+            })
+            .collect()
+    }
+}
+
+/// Options of [`segment`] and [`segment_values`]. Lengths are in mesh graph steps (rings, face
+/// steps), curvatures normalized by the mean edge length: nothing depends on the mesh's scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentationOptions {
+    /// Curvature driving the thresholds. Default [`Driver::AbsMax`].
+    pub driver: Driver,
+    /// Histogram bins, range and kernel width (normalized units). Default the paper's
+    /// 1001 bins over [-2, 2], h = 0.01.
+    pub histogram: HistogramSpec,
+    /// Half-width in bins of the robust extremum window (Sec. 3.2.1). Default 3.
+    pub window: usize,
+    /// Valleys deeper than this fraction of the dominant peak may be thresholds. Default 0.3.
+    /// Raising it accepts shallower valleys (more splits, more noise splits).
+    pub valley_fraction: f64,
+    /// Every valley pair as thresholds (Fig. 13); `false`: only the extreme pair (Fig. 12).
+    pub multiple_thresholds: bool,
+    /// Curvature estimator rings; `None` = chosen from the histogram ([`choose_rings`]).
+    pub rings: Option<usize>,
+    /// Noise the scale choice aims at, in kernel widths h. Default 1.0: the paper warns the
+    /// analysis breaks down when the curvature noise nears h. Lowering it picks wider rings.
+    pub noise_target: f64,
+    /// Upper limit of the chosen ring count. Default 5.
+    pub max_rings: usize,
+    /// Vertex normal weighting of the curvature estimator. Default Max.
+    pub normal_weighting: NormalWeighting,
+    /// A candidate region is real when at least this many of its faces are more than
+    /// `erosion` face steps from its border. Default 10; raising it drops small features.
+    pub min_region_faces: usize,
+    /// Face steps of the interior test; `None` = the ring count in use.
+    pub erosion: Option<usize>,
+    /// Recursion depth limit (the root has depth 0). Default 12; a safeguard only.
+    pub max_depth: usize,
+    /// Leave edge faces unassigned (label -1) instead of handing them back to regions.
+    pub keep_edges: bool,
+}
+
+impl Default for SegmentationOptions {
+    fn default() -> Self {
+        SegmentationOptions {
+            driver: Driver::AbsMax,
+            histogram: HistogramSpec::default(),
+            window: 3,
+            valley_fraction: crate::analysis::DEFAULT_VALLEY_FRACTION,
+            multiple_thresholds: true,
+            rings: None,
+            noise_target: 1.0,
+            max_rings: 5,
+            normal_weighting: NormalWeighting::Max,
+            min_region_faces: 10,
+            erosion: None,
+            max_depth: 12,
+            keep_edges: false,
+        }
+    }
+}
+
+impl SegmentationOptions {
+    fn validate(&self) -> Result<()> {
+        let invalid = |m: String| Err(Error::InvalidParameter(m));
+        if !(self.valley_fraction > 0.0 && self.valley_fraction <= 1.0) {
+            return invalid(format!(
+                "valley_fraction must be in (0, 1], got {}",
+                self.valley_fraction
+            ));
+        }
+        if !(self.noise_target > 0.0 && self.noise_target.is_finite()) {
+            return invalid(format!("noise_target must be positive, got {}", self.noise_target));
+        }
+        if self.rings == Some(0) {
+            return invalid("rings must be at least 1".into());
+        }
+        if self.max_rings == 0 || self.max_rings > 16 {
+            return invalid(format!("max_rings must be in [1, 16], got {}", self.max_rings));
+        }
+        if self.min_region_faces == 0 {
+            return invalid("min_region_faces must be at least 1".into());
+        }
+        if self.histogram.bins > 100_000 {
+            return invalid(format!(
+                "histogram bins must be at most 100000, got {}",
+                self.histogram.bins
+            ));
+        }
+        // The histogram checks its own spec; run them now for a clear early error.
+        kde(&[], &self.histogram).map(|_| ())
+    }
+}
+
+/// Why a recursion node is a leaf or was split.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeOutcome {
+    /// Two or more real regions: the node was split into its children.
+    Split,
+    /// No usable threshold (no significant valley).
+    NoThreshold,
+    /// Thresholds gave fewer than two real regions.
+    SingleRegion,
+    /// The depth limit was reached.
+    DepthLimit,
+    /// Too few faces to analyse.
+    TooSmall,
+}
+
+/// One step of the recursion (Fig. 26): the submesh, its histogram summary and thresholds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TreeNode {
+    pub id: usize,
+    pub parent: Option<usize>,
+    pub depth: usize,
+    pub face_count: usize,
+    pub vertex_count: usize,
+    /// Robust peaks and all robust valleys of the node's histogram (normalized values).
+    pub peaks: Vec<f64>,
+    pub valleys: Vec<f64>,
+    /// Density-weighted mean and std of the node's histogram.
+    pub mean: f64,
+    pub std: f64,
+    /// The thresholds used (significant valleys, or their extreme pair).
+    pub thresholds: Vec<f64>,
+    /// Homogeneous intervals (lo, hi): consecutive thresholds holding a peak.
+    pub uniform_intervals: Vec<(f64, f64)>,
+    /// Connected candidate regions, and how many of them were real.
+    pub candidates: usize,
+    pub real_regions: usize,
+    /// Faces of the node left as edge faces by this step.
+    pub edge_faces: usize,
+    pub children: Vec<usize>,
+    /// Final region label for leaves.
+    pub region: Option<u32>,
+    pub outcome: NodeOutcome,
+}
+
+/// A final region with its neighbours in the region adjacency graph.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Region {
+    pub label: u32,
+    pub face_count: usize,
+    /// Faces before the edge faces were handed back.
+    pub core_face_count: usize,
+    pub area: f64,
+    pub vertex_count: usize,
+    /// Mean driving value of its core faces (normalized).
+    pub mean_value: f64,
+    /// Labels of regions sharing an edge with this one, ascending.
+    pub neighbors: Vec<u32>,
+    /// The recursion leaf it came from (`None` for edge islands touching no region).
+    pub node: Option<usize>,
+}
+
+/// Result of a segmentation.
+#[derive(Debug, Clone)]
+pub struct Segmentation {
+    /// Per face: region label `0..regions.len()`, or -1 (edge face, only with `keep_edges`).
+    pub labels: Vec<i32>,
+    pub regions: Vec<Region>,
+    pub tree: Vec<TreeNode>,
+    /// Curvature estimator rings used.
+    pub rings: usize,
+    /// Estimated noise of the one-ring driving value and of the one used, in units of h
+    /// (NaN when not measured).
+    pub noise_one_ring: f64,
+    pub noise_used: f64,
+    /// Per-vertex driving values used (normalized).
+    pub values: Vec<f64>,
+}
+
+/// Noise of the dominant peak of a histogram, in the histogram's units: the half width at half
+/// maximum on the side away from zero (the folded side of a one-sided value is cut), divided by
+/// `sqrt(2 ln 2)`, with the kernel's variance removed. NaN for an empty histogram.
+pub fn dominant_peak_noise(histogram: &Histogram, bandwidth: f64) -> f64 {
+    let d = &histogram.density;
+    let Some((top, &peak)) = d.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) else {
+        return f64::NAN;
+    };
+    if peak.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return f64::NAN;
+    }
+    let half = 0.5 * peak;
+    let outward_right = histogram.centers[top] >= 0.0;
+    let mut i = top;
+    let crossing = if outward_right {
+        while i + 1 < d.len() && d[i] > half {
+            i += 1;
+        }
+        interpolate_crossing(histogram, i - 1, i, half)
+    } else {
+        while i > 0 && d[i] > half {
+            i -= 1;
+        }
+        interpolate_crossing(histogram, i + 1, i, half)
+    };
+    let hwhm = (crossing - histogram.centers[top]).abs();
+    let sigma = hwhm / (2.0 * std::f64::consts::LN_2).sqrt();
+    (sigma * sigma - bandwidth * bandwidth).max(0.0).sqrt()
+}
+
+fn interpolate_crossing(h: &Histogram, inside: usize, outside: usize, level: f64) -> f64 {
+    let (a, b) = (h.density[inside], h.density[outside]);
+    let t = if a != b { ((a - level) / (a - b)).clamp(0.0, 1.0) } else { 0.0 };
+    h.centers[inside] + t * (h.centers[outside] - h.centers[inside])
+}
+
+/// Measured noise reduction of the driving value per extra ring (synthetic set, planar faces).
+const NOISE_REDUCTION_PER_RING: f64 = 2.2;
+
+/// The ring count the histogram asks for: from the one-ring noise of the dominant peak,
+/// `1 + ceil(log(noise / target) / log(2.2))`, clamped to `[1, max_rings]`. Returns
+/// (rings, one-ring noise in units of h).
+pub fn choose_rings(
+    one_ring_values: &[f64],
+    options: &SegmentationOptions,
+) -> Result<(usize, f64)> {
+    let h = options.histogram.bandwidth;
+    let histogram = kde(one_ring_values, &options.histogram)?;
+    let noise = dominant_peak_noise(&histogram, h) / h;
+    if !(noise > options.noise_target) {
+        return Ok((1, noise));
+    }
+    let extra = ((noise / options.noise_target).ln() / NOISE_REDUCTION_PER_RING.ln()).ceil();
+    let rings = (1.0 + extra).clamp(1.0, options.max_rings as f64) as usize;
+    Ok((rings, noise))
+}
+
+/// Whole segmentation: curvature (scale chosen from the histogram unless `options.rings` is
+/// set), driving values, then [`segment_values`].
+pub fn segment(
+    mesh: &Mesh,
+    topology: &Topology,
+    options: &SegmentationOptions,
+) -> Result<Segmentation> {
+    options.validate()?;
+    let mean_edge = topology.mean_edge_length;
+    if !(mean_edge > 0.0 && mean_edge.is_finite()) {
+        return Err(Error::InvalidParameter("mesh has no edge of positive length".into()));
+    }
+    let curvature_at = |rings: usize| {
+        curvature::compute(
+            mesh,
+            topology,
+            &CurvatureOptions { rings, normal_weighting: options.normal_weighting },
+        )
+    };
+    let (rings, noise_one_ring, values) = match options.rings {
+        Some(rings) => (rings, f64::NAN, options.driver.values(&curvature_at(rings)?, mean_edge)),
+        None => {
+            let one_ring = options.driver.values(&curvature_at(1)?, mean_edge);
+            let (rings, noise) = choose_rings(&one_ring, options)?;
+            let values = if rings == 1 {
+                one_ring
+            } else {
+                options.driver.values(&curvature_at(rings)?, mean_edge)
+            };
+            (rings, noise, values)
+        }
+    };
+    let noise_used = if rings == 1 && !noise_one_ring.is_nan() {
+        noise_one_ring
+    } else {
+        let histogram = kde(&values, &options.histogram)?;
+        dominant_peak_noise(&histogram, options.histogram.bandwidth) / options.histogram.bandwidth
+    };
+    let mut result = segment_values(mesh, topology, &values, rings, options)?;
+    result.noise_one_ring = noise_one_ring;
+    result.noise_used = noise_used;
+    result.values = values;
+    Ok(result)
+}
+
+/// Class of a vertex or face outside every homogeneous interval.
+const EDGE: u16 = u16::MAX;
+/// Component id of a face in no candidate region.
+const NO_COMPONENT: u32 = u32::MAX;
+
+/// Segmentation from given per-vertex driving values (normalized). `rings` is the scale the
+/// values were estimated at (it sets the default erosion).
+///
+/// Errors: [`Error::LengthMismatch`] if `values` does not have one entry a vertex,
+/// [`Error::InvalidParameter`] for invalid options.
+pub fn segment_values(
+    mesh: &Mesh,
+    topology: &Topology,
+    values: &[f64],
+    rings: usize,
+    options: &SegmentationOptions,
+) -> Result<Segmentation> {
+    options.validate()?;
+    if values.len() != mesh.vertex_count() {
+        return Err(Error::LengthMismatch {
+            what: "values",
+            expected: mesh.vertex_count(),
+            found: values.len(),
+        });
+    }
+    if topology.face_neighbors.len() != mesh.face_count() {
+        return Err(Error::InvalidParameter("topology does not belong to this mesh".into()));
+    }
+    let face_values: Vec<f64> = mesh
+        .faces()
+        .par_iter()
+        .map(|f| f.iter().map(|&v| values[v as usize]).sum::<f64>() / 3.0)
+        .collect();
+    let mut state = State::new(mesh, topology, values, rings, options);
+    state.recurse();
+    let State { tree, face_region, leaf_faces, .. } = state;
+    let mut labels: Vec<i32> =
+        face_region.iter().map(|&r| if r == NO_COMPONENT { -1 } else { r as i32 }).collect();
+    let core_counts: Vec<usize> = leaf_faces.iter().map(|faces| faces.len()).collect();
+    let mut region_values: Vec<f64> = leaf_faces
+        .iter()
+        .map(|faces| {
+            let finite = faces.iter().map(|&f| face_values[f as usize]).filter(|v| v.is_finite());
+            let (sum, count) = finite.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+            if count > 0 {
+                sum / count as f64
+            } else {
+                f64::NAN
+            }
+        })
+        .collect();
+    let leaf_nodes: Vec<Option<usize>> = (0..leaf_faces.len())
+        .map(|r| tree.iter().position(|n| n.region == Some(r as u32)))
+        .collect();
+    let mut nodes = leaf_nodes;
+    let mut cores = core_counts;
+    if !options.keep_edges {
+        grow_back(topology, &face_values, &region_values, &mut labels);
+        let islands = label_islands(topology, &mut labels, region_values.len() as u32);
+        for _ in 0..islands {
+            nodes.push(None);
+            cores.push(0);
+            region_values.push(f64::NAN);
+        }
+    }
+    let regions = region_table(mesh, topology, &labels, &region_values, &cores, &nodes);
+    Ok(Segmentation {
+        labels,
+        regions,
+        tree,
+        rings,
+        noise_one_ring: f64::NAN,
+        noise_used: f64::NAN,
+        values: Vec::new(),
+    })
+}
+
+/// Scratch of the recursion: per-face and per-vertex arrays reused by every node.
+struct State<'a> {
+    mesh: &'a Mesh,
+    topology: &'a Topology,
+    values: &'a [f64],
+    options: &'a SegmentationOptions,
+    erosion: usize,
+    /// Node id a face currently belongs to (for in-node adjacency tests).
+    face_node: Vec<u32>,
+    face_class: Vec<u16>,
+    face_component: Vec<u32>,
+    face_depth: Vec<u16>,
+    vertex_stamp: Vec<u32>,
+    vertex_class: Vec<u16>,
+    /// Final leaf region of each face (NO_COMPONENT = edge face).
+    face_region: Vec<u32>,
+    leaf_faces: Vec<Vec<u32>>,
+    tree: Vec<TreeNode>,
+}
+
+impl<'a> State<'a> {
+    fn new(
+        mesh: &'a Mesh,
+        topology: &'a Topology,
+        values: &'a [f64],
+        rings: usize,
+        options: &'a SegmentationOptions,
+    ) -> Self {
+        let (f, v) = (mesh.face_count(), mesh.vertex_count());
+        State {
+            mesh,
+            topology,
+            values,
+            options,
+            erosion: options.erosion.unwrap_or(rings),
+            face_node: vec![0; f],
+            face_class: vec![EDGE; f],
+            face_component: vec![NO_COMPONENT; f],
+            face_depth: vec![0; f],
+            vertex_stamp: vec![u32::MAX; v],
+            vertex_class: vec![EDGE; v],
+            face_region: vec![NO_COMPONENT; f],
+            leaf_faces: Vec::new(),
+            tree: Vec::new(),
+        }
+    }
+
+    /// Depth-first over the nodes, children in order: region labels follow the tree.
+    fn recurse(&mut self) {
+        let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
+        let mut stack: Vec<(Vec<u32>, Option<usize>, usize)> = vec![(all, None, 0)];
+        while let Some((faces, parent, depth)) = stack.pop() {
+            let id = self.tree.len();
+            if let Some(p) = parent {
+                self.tree[p].children.push(id);
+            }
+            let (node, children) = self.analyse_node(id, &faces, parent, depth);
+            self.tree.push(node);
+            if children.is_empty() {
+                let label = self.leaf_faces.len() as u32;
+                for &f in &faces {
+                    self.face_region[f as usize] = label;
+                }
+                self.tree[id].region = Some(label);
+                self.leaf_faces.push(faces);
+            } else {
+                // Reverse so that the first child is processed (and labelled) first.
+                for child in children.into_iter().rev() {
+                    stack.push((child, Some(id), depth + 1));
+                }
+            }
+        }
+    }
+
+    /// One recursion step: returns the node and its children's faces (empty for a leaf).
+    fn analyse_node(
+        &mut self,
+        id: usize,
+        faces: &[u32],
+        parent: Option<usize>,
+        depth: usize,
+    ) -> (TreeNode, Vec<Vec<u32>>) {
+        let stamp = id as u32;
+        let mesh_faces = self.mesh.faces();
+        let mut node_values = Vec::new();
+        let mut node_vertices = Vec::new();
+        for &f in faces {
+            self.face_node[f as usize] = stamp;
+            for &v in &mesh_faces[f as usize] {
+                if self.vertex_stamp[v as usize] != stamp {
+                    self.vertex_stamp[v as usize] = stamp;
+                    node_vertices.push(v);
+                    node_values.push(self.values[v as usize]);
+                }
+            }
+        }
+        let mut node = TreeNode {
+            id,
+            parent,
+            depth,
+            face_count: faces.len(),
+            vertex_count: node_vertices.len(),
+            peaks: Vec::new(),
+            valleys: Vec::new(),
+            mean: f64::NAN,
+            std: f64::NAN,
+            thresholds: Vec::new(),
+            uniform_intervals: Vec::new(),
+            candidates: 0,
+            real_regions: 0,
+            edge_faces: 0,
+            children: Vec::new(),
+            region: None,
+            outcome: NodeOutcome::SingleRegion,
+        };
+        if faces.len() < 2 * self.options.min_region_faces {
+            node.outcome = NodeOutcome::TooSmall;
+            return (node, Vec::new());
+        }
+        let Ok(histogram) = kde(&node_values, &self.options.histogram) else {
+            node.outcome = NodeOutcome::NoThreshold;
+            return (node, Vec::new());
+        };
+        let moments = crate::analysis::moments(&histogram);
+        node.mean = moments.mean;
+        node.std = moments.std;
+        let extrema = peaks_and_valleys(&histogram.density, self.options.window);
+        let centers = &histogram.centers;
+        node.peaks = extrema.peaks.iter().map(|&i| centers[i]).collect();
+        node.valleys = extrema.valleys.iter().map(|&i| centers[i]).collect();
+        if depth >= self.options.max_depth {
+            node.outcome = NodeOutcome::DepthLimit;
+            return (node, Vec::new());
+        }
+        let significant =
+            significant_valleys(&histogram.density, &extrema, self.options.valley_fraction)
+                .unwrap_or_default();
+        let mut thresholds: Vec<f64> = significant.iter().map(|&i| centers[i]).collect();
+        if !self.options.multiple_thresholds && thresholds.len() > 2 {
+            thresholds = vec![thresholds[0], thresholds[thresholds.len() - 1]];
+        }
+        if thresholds.is_empty() {
+            node.outcome = NodeOutcome::NoThreshold;
+            return (node, Vec::new());
+        }
+        // Interval i is (bounds[i], bounds[i + 1]); uniform when it holds a peak.
+        let mut bounds = Vec::with_capacity(thresholds.len() + 2);
+        bounds.push(f64::NEG_INFINITY);
+        bounds.extend_from_slice(&thresholds);
+        bounds.push(f64::INFINITY);
+        let uniform: Vec<bool> =
+            bounds.windows(2).map(|w| node.peaks.iter().any(|&p| p > w[0] && p < w[1])).collect();
+        node.uniform_intervals = bounds
+            .windows(2)
+            .zip(&uniform)
+            .filter(|(_, &u)| u)
+            .map(|(w, _)| (w[0], w[1]))
+            .collect();
+        node.thresholds = thresholds.clone();
+
+        for &v in &node_vertices {
+            let value = self.values[v as usize];
+            self.vertex_class[v as usize] = if value.is_finite() {
+                let interval = thresholds.partition_point(|&t| t < value);
+                if uniform[interval] {
+                    interval as u16
+                } else {
+                    EDGE
+                }
+            } else {
+                EDGE
+            };
+        }
+        for &f in faces {
+            let [a, b, c] = mesh_faces[f as usize].map(|v| self.vertex_class[v as usize]);
+            let class = if a == b || a == c {
+                a
+            } else if b == c {
+                b
+            } else {
+                EDGE
+            };
+            self.face_class[f as usize] = class;
+            self.face_component[f as usize] = NO_COMPONENT;
+        }
+        let components = self.components(faces, stamp);
+        node.candidates = components.len();
+        let real: Vec<bool> = components.iter().map(|c| self.is_real(c, stamp)).collect();
+        node.real_regions = real.iter().filter(|&&r| r).count();
+        if node.real_regions < 2 {
+            node.outcome = NodeOutcome::SingleRegion;
+            return (node, Vec::new());
+        }
+        node.outcome = NodeOutcome::Split;
+        let children: Vec<Vec<u32>> =
+            components.into_iter().zip(real).filter(|(_, r)| *r).map(|(c, _)| c).collect();
+        node.edge_faces = faces.len() - children.iter().map(Vec::len).sum::<usize>();
+        (node, children)
+    }
+
+    /// Connected faces of one non-edge class within the node (breadth-first, seeds in the
+    /// node's face order, so the result is deterministic).
+    fn components(&mut self, faces: &[u32], stamp: u32) -> Vec<Vec<u32>> {
+        let topology = self.topology;
+        let adjacency = &topology.face_neighbors;
+        let mut components = Vec::new();
+        for &seed in faces {
+            let s = seed as usize;
+            if self.face_class[s] == EDGE || self.face_component[s] != NO_COMPONENT {
+                continue;
+            }
+            let id = components.len() as u32;
+            let class = self.face_class[s];
+            let mut members = vec![seed];
+            self.face_component[s] = id;
+            let mut head = 0;
+            while head < members.len() {
+                let f = members[head] as usize;
+                head += 1;
+                for &g in adjacency.row(f) {
+                    let g_ = g as usize;
+                    if self.face_node[g_] == stamp
+                        && self.face_class[g_] == class
+                        && self.face_component[g_] == NO_COMPONENT
+                    {
+                        self.face_component[g_] = id;
+                        members.push(g);
+                    }
+                }
+            }
+            components.push(members);
+        }
+        components
+    }
+
+    /// At least `min_region_faces` faces more than `erosion` steps from the component border.
+    /// A face is on the border when a neighbour is outside the component (mesh boundary edges
+    /// do not count). Multi-source breadth-first distance, stopped at the erosion depth.
+    fn is_real(&mut self, component: &[u32], stamp: u32) -> bool {
+        let needed = self.options.min_region_faces;
+        if component.len() < needed {
+            return false;
+        }
+        let topology = self.topology;
+        let adjacency = &topology.face_neighbors;
+        let id = self.face_component[component[0] as usize];
+        let inside = |g: usize, s: &Self| s.face_node[g] == stamp && s.face_component[g] == id;
+        let mut frontier: Vec<u32> = Vec::new();
+        for &f in component {
+            let border = adjacency.row(f as usize).iter().any(|&g| !inside(g as usize, self));
+            self.face_depth[f as usize] = if border { 1 } else { 0 };
+            if border {
+                frontier.push(f);
+            }
+        }
+        let mut shallow = frontier.len();
+        let mut depth = 1u16;
+        while (depth as usize) < self.erosion && !frontier.is_empty() {
+            depth += 1;
+            let mut next = Vec::new();
+            for &f in &frontier {
+                for &g in adjacency.row(f as usize) {
+                    let g_ = g as usize;
+                    if inside(g_, self) && self.face_depth[g_] == 0 {
+                        self.face_depth[g_] = depth;
+                        next.push(g);
+                    }
+                }
+            }
+            shallow += next.len();
+            frontier = next;
+        }
+        component.len() - shallow >= needed
+    }
+}
+
+/// Seeded region growing of the unassigned faces (label -1) from the labelled ones, cheapest
+/// first; the cost of a face for a region is `|face value - region value|` (NaN costs last),
+/// and the key of a face is the largest cost on its growth path (minimax, as a watershed), so a
+/// region that has crossed a curvature ridge cannot undercut the region on the ridge's far side.
+/// Ties break on face index then label: deterministic.
+fn grow_back(topology: &Topology, face_values: &[f64], region_values: &[f64], labels: &mut [i32]) {
+    let adjacency = &topology.face_neighbors;
+    let cost = |f: usize, label: i32| -> u64 {
+        let c = (face_values[f] - region_values[label as usize]).abs();
+        // Non-negative finite floats order like their bits; NaN goes last.
+        if c.is_finite() {
+            c.to_bits()
+        } else {
+            u64::MAX
+        }
+    };
+    let mut heap: BinaryHeap<Reverse<(u64, u32, i32)>> = BinaryHeap::new();
+    for (f, &label) in labels.iter().enumerate() {
+        if label >= 0 {
+            continue;
+        }
+        for &g in adjacency.row(f) {
+            let neighbor_label = labels[g as usize];
+            if neighbor_label >= 0 {
+                heap.push(Reverse((cost(f, neighbor_label), f as u32, neighbor_label)));
+            }
+        }
+    }
+    while let Some(Reverse((key, f, label))) = heap.pop() {
+        let f = f as usize;
+        if labels[f] >= 0 {
+            continue;
+        }
+        labels[f] = label;
+        for &g in adjacency.row(f) {
+            let g = g as usize;
+            if labels[g] < 0 {
+                // Minimax path cost: crossing a curvature ridge costs the ridge for good.
+                heap.push(Reverse((key.max(cost(g, label)), g as u32, label)));
+            }
+        }
+    }
+}
+
+/// Connected unassigned faces that no region reached become regions `first, first + 1, ...`.
+/// Returns how many.
+fn label_islands(topology: &Topology, labels: &mut [i32], first: u32) -> u32 {
+    let adjacency = &topology.face_neighbors;
+    let mut next = first;
+    let mut queue = Vec::new();
+    for seed in 0..labels.len() {
+        if labels[seed] >= 0 {
+            continue;
+        }
+        labels[seed] = next as i32;
+        queue.clear();
+        queue.push(seed as u32);
+        while let Some(f) = queue.pop() {
+            for &g in adjacency.row(f as usize) {
+                if labels[g as usize] < 0 {
+                    labels[g as usize] = next as i32;
+                    queue.push(g);
+                }
+            }
+        }
+        next += 1;
+    }
+    next - first
+}
+
+/// Face count, area, vertex count and neighbours of every region.
+fn region_table(
+    mesh: &Mesh,
+    topology: &Topology,
+    labels: &[i32],
+    values: &[f64],
+    cores: &[usize],
+    nodes: &[Option<usize>],
+) -> Vec<Region> {
+    let count = values.len();
+    let vertices = mesh.vertices();
+    let areas: Vec<f64> = mesh
+        .faces()
+        .par_iter()
+        .map(|&[a, b, c]| {
+            let [pa, pb, pc] = [a, b, c].map(|v| vertices[v as usize]);
+            0.5 * norm(cross(sub(pb, pa), sub(pc, pa)))
+        })
+        .collect();
+    let mut regions: Vec<Region> = (0..count)
+        .map(|r| Region {
+            label: r as u32,
+            face_count: 0,
+            core_face_count: cores[r],
+            area: 0.0,
+            vertex_count: 0,
+            mean_value: values[r],
+            neighbors: Vec::new(),
+            node: nodes[r],
+        })
+        .collect();
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for (f, &label) in labels.iter().enumerate() {
+        if label < 0 {
+            continue;
+        }
+        let region = &mut regions[label as usize];
+        region.face_count += 1;
+        region.area += areas[f];
+        for &g in topology.face_neighbors.row(f) {
+            let other = labels[g as usize];
+            if other >= 0 && other != label {
+                pairs.push((label as u32, other as u32));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    for (a, b) in pairs {
+        regions[a as usize].neighbors.push(b);
+    }
+    let mut seen: Vec<i32> = Vec::with_capacity(16);
+    for v in 0..topology.vertex_faces.len() {
+        seen.clear();
+        for &f in topology.vertex_faces.row(v) {
+            let label = labels[f as usize];
+            if label >= 0 && !seen.contains(&label) {
+                seen.push(label);
+                regions[label as usize].vertex_count += 1;
+            }
+        }
+    }
+    regions
+}
