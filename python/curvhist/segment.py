@@ -128,9 +128,10 @@ class Segmentation:
 def segment(
     mesh: Mesh,
     *,
-    curvature: str = "absmax",
+    curvature: str = "signedmax",
     rings: int | None = None,
     keep_edges: bool = False,
+    bounded_growth: bool = True,
     multiple_thresholds: bool = True,
     valley_fraction: float = 0.3,
     noise_target: float = 1.0,
@@ -149,7 +150,7 @@ def segment(
     Parameters
     ----------
     mesh : Mesh
-    curvature : {'absmax', 'signedmax', 'mean'}, default 'absmax'
+    curvature : {"absmax", "signedmax", "mean"}, default "signedmax"
         Normalized curvature driving the thresholds: ``max(|kmin|, |kmax|)``, the principal
         curvature of largest magnitude with its sign, or the mean curvature (the paper's).
         absmax measured best (``docs/segmentation.md``).
@@ -160,6 +161,10 @@ def segment(
     keep_edges : bool, default False
         Leave edge faces labelled -1 (the paper's edge extraction, Fig. 23a) instead of handing
         them back to the most similar adjacent region.
+    bounded_growth : bool, default True
+        Hand edge faces back first only to regions whose homogeneous interval holds their
+        value; connected leftovers of at least ``min_region_faces`` faces become regions (narrow
+        fillets and strips without interior), the rest join the most similar neighbour.
     multiple_thresholds : bool, default True
         Every valley pair as thresholds (Fig. 13); False uses only the extreme pair (Fig. 12).
     valley_fraction : float in (0, 1], default 0.3
@@ -205,6 +210,7 @@ def segment(
         "curvature": curvature,
         "rings": rings,
         "keep_edges": bool(keep_edges),
+        "bounded_growth": bool(bounded_growth),
         "multiple_thresholds": bool(multiple_thresholds),
         "valley_fraction": float(valley_fraction),
         "noise_target": float(noise_target),
@@ -237,6 +243,7 @@ def segment(
         None if erosion is None else int(erosion),
         int(max_depth),
         bool(keep_edges),
+        bool(bounded_growth),
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]

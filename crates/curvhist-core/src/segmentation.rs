@@ -93,7 +93,8 @@ impl Driver {
 /// steps), curvatures normalized by the mean edge length: nothing depends on the mesh's scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentationOptions {
-    /// Curvature driving the thresholds. Default [`Driver::AbsMax`].
+    /// Curvature driving the thresholds. Default [`Driver::SignedMax`] (measured best up to
+    /// noise 0.15, see `docs/segmentation.md`).
     pub driver: Driver,
     /// Histogram bins, range and kernel width (normalized units). Default the paper's
     /// 1001 bins over [-2, 2], h = 0.01.
@@ -123,12 +124,17 @@ pub struct SegmentationOptions {
     pub max_depth: usize,
     /// Leave edge faces unassigned (label -1) instead of handing them back to regions.
     pub keep_edges: bool,
+    /// Hand edge faces back in two passes: first only faces whose value lies in the
+    /// homogeneous interval a region was found in; connected leftovers of at least
+    /// `min_region_faces` faces then become regions of their own (narrow fillets, chamfers and
+    /// strips whose every vertex is near an edge), the rest join the most similar neighbour.
+    pub bounded_growth: bool,
 }
 
 impl Default for SegmentationOptions {
     fn default() -> Self {
         SegmentationOptions {
-            driver: Driver::AbsMax,
+            driver: Driver::SignedMax,
             histogram: HistogramSpec::default(),
             window: 3,
             valley_fraction: crate::analysis::DEFAULT_VALLEY_FRACTION,
@@ -141,6 +147,7 @@ impl Default for SegmentationOptions {
             erosion: None,
             max_depth: 12,
             keep_edges: false,
+            bounded_growth: true,
         }
     }
 }
@@ -392,7 +399,7 @@ pub fn segment_values(
         .collect();
     let mut state = State::new(mesh, topology, values, rings, options);
     state.recurse();
-    let State { tree, face_region, leaf_faces, .. } = state;
+    let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
     let mut labels: Vec<i32> =
         face_region.iter().map(|&r| if r == NO_COMPONENT { -1 } else { r as i32 }).collect();
     let core_counts: Vec<usize> = leaf_faces.iter().map(|faces| faces.len()).collect();
@@ -414,8 +421,25 @@ pub fn segment_values(
     let mut nodes = leaf_nodes;
     let mut cores = core_counts;
     if !options.keep_edges {
-        grow_back(topology, &face_values, &region_values, &mut labels);
-        let islands = label_islands(topology, &mut labels, region_values.len() as u32);
+        if options.bounded_growth {
+            grow_back(topology, &face_values, &region_values, Some(&leaf_intervals), &mut labels);
+            let first = region_values.len() as u32;
+            let depth = options.erosion.unwrap_or(rings) + 1;
+            let islands =
+                flat_islands(mesh, topology, &mut labels, first, options.min_region_faces, depth);
+            for island in 0..islands {
+                let label = (first + island) as i32;
+                let members = labels.iter().zip(&face_values).filter(|(&l, _)| l == label);
+                let (sum, n) = members
+                    .filter(|(_, v)| v.is_finite())
+                    .fold((0.0, 0usize), |(s, n), (_, &v)| (s + v, n + 1));
+                nodes.push(None);
+                cores.push(0);
+                region_values.push(if n > 0 { sum / n as f64 } else { f64::NAN });
+            }
+        }
+        grow_back(topology, &face_values, &region_values, None, &mut labels);
+        let islands = label_islands(topology, &mut labels, region_values.len() as u32, 1);
         for _ in 0..islands {
             nodes.push(None);
             cores.push(0);
@@ -451,6 +475,8 @@ struct State<'a> {
     /// Final leaf region of each face (NO_COMPONENT = edge face).
     face_region: Vec<u32>,
     leaf_faces: Vec<Vec<u32>>,
+    /// The homogeneous interval each leaf's faces were classified in.
+    leaf_intervals: Vec<(f64, f64)>,
     tree: Vec<TreeNode>,
 }
 
@@ -477,6 +503,7 @@ impl<'a> State<'a> {
             vertex_class: vec![EDGE; v],
             face_region: vec![NO_COMPONENT; f],
             leaf_faces: Vec::new(),
+            leaf_intervals: Vec::new(),
             tree: Vec::new(),
         }
     }
@@ -484,8 +511,10 @@ impl<'a> State<'a> {
     /// Depth-first over the nodes, children in order: region labels follow the tree.
     fn recurse(&mut self) {
         let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
-        let mut stack: Vec<(Vec<u32>, Option<usize>, usize)> = vec![(all, None, 0)];
-        while let Some((faces, parent, depth)) = stack.pop() {
+        let everything = (f64::NEG_INFINITY, f64::INFINITY);
+        let mut stack: Vec<(Vec<u32>, Option<usize>, usize, (f64, f64))> =
+            vec![(all, None, 0, everything)];
+        while let Some((faces, parent, depth, interval)) = stack.pop() {
             let id = self.tree.len();
             if let Some(p) = parent {
                 self.tree[p].children.push(id);
@@ -499,10 +528,11 @@ impl<'a> State<'a> {
                 }
                 self.tree[id].region = Some(label);
                 self.leaf_faces.push(faces);
+                self.leaf_intervals.push(interval);
             } else {
                 // Reverse so that the first child is processed (and labelled) first.
-                for child in children.into_iter().rev() {
-                    stack.push((child, Some(id), depth + 1));
+                for (child, child_interval) in children.into_iter().rev() {
+                    stack.push((child, Some(id), depth + 1, child_interval));
                 }
             }
         }
@@ -515,7 +545,7 @@ impl<'a> State<'a> {
         faces: &[u32],
         parent: Option<usize>,
         depth: usize,
-    ) -> (TreeNode, Vec<Vec<u32>>) {
+    ) -> (TreeNode, Vec<(Vec<u32>, (f64, f64))>) {
         let stamp = id as u32;
         let mesh_faces = self.mesh.faces();
         let mut node_values = Vec::new();
@@ -628,9 +658,16 @@ impl<'a> State<'a> {
             return (node, Vec::new());
         }
         node.outcome = NodeOutcome::Split;
-        let children: Vec<Vec<u32>> =
-            components.into_iter().zip(real).filter(|(_, r)| *r).map(|(c, _)| c).collect();
-        node.edge_faces = faces.len() - children.iter().map(Vec::len).sum::<usize>();
+        let children: Vec<(Vec<u32>, (f64, f64))> = components
+            .into_iter()
+            .zip(real)
+            .filter(|(_, r)| *r)
+            .map(|(c, _)| {
+                let class = self.face_class[c[0] as usize] as usize;
+                (c, (bounds[class], bounds[class + 1]))
+            })
+            .collect();
+        node.edge_faces = faces.len() - children.iter().map(|(c, _)| c.len()).sum::<usize>();
         (node, children)
     }
 
@@ -715,8 +752,21 @@ impl<'a> State<'a> {
 /// and the key of a face is the largest cost on its growth path (minimax, as a watershed), so a
 /// region that has crossed a curvature ridge cannot undercut the region on the ridge's far side.
 /// Ties break on face index then label: deterministic.
-fn grow_back(topology: &Topology, face_values: &[f64], region_values: &[f64], labels: &mut [i32]) {
+fn grow_back(
+    topology: &Topology,
+    face_values: &[f64],
+    region_values: &[f64],
+    intervals: Option<&[(f64, f64)]>,
+    labels: &mut [i32],
+) {
     let adjacency = &topology.face_neighbors;
+    let allowed = |f: usize, label: i32| match intervals {
+        Some(bounds) => {
+            let (lo, hi) = bounds[label as usize];
+            face_values[f] > lo && face_values[f] <= hi
+        }
+        None => true,
+    };
     let cost = |f: usize, label: i32| -> u64 {
         let c = (face_values[f] - region_values[label as usize]).abs();
         // Non-negative finite floats order like their bits; NaN goes last.
@@ -733,7 +783,7 @@ fn grow_back(topology: &Topology, face_values: &[f64], region_values: &[f64], la
         }
         for &g in adjacency.row(f) {
             let neighbor_label = labels[g as usize];
-            if neighbor_label >= 0 {
+            if neighbor_label >= 0 && allowed(f, neighbor_label) {
                 heap.push(Reverse((cost(f, neighbor_label), f as u32, neighbor_label)));
             }
         }
@@ -746,7 +796,7 @@ fn grow_back(topology: &Topology, face_values: &[f64], region_values: &[f64], la
         labels[f] = label;
         for &g in adjacency.row(f) {
             let g = g as usize;
-            if labels[g] < 0 {
+            if labels[g] < 0 && allowed(g, label) {
                 // Minimax path cost: crossing a curvature ridge costs the ridge for good.
                 heap.push(Reverse((key.max(cost(g, label)), g as u32, label)));
             }
@@ -754,29 +804,211 @@ fn grow_back(topology: &Topology, face_values: &[f64], region_values: &[f64], la
     }
 }
 
-/// Connected unassigned faces that no region reached become regions `first, first + 1, ...`.
-/// Returns how many.
-fn label_islands(topology: &Topology, labels: &mut [i32], first: u32) -> u32 {
+/// Angle between adjacent face normals below which an edge is smooth: 20 degrees plus four
+/// times the median over the mesh (the noise floor of face normals), at most 80 degrees.
+fn smooth_angle_cosine(face_normals: &[crate::Vec3], topology: &Topology) -> f64 {
+    let mut angles: Vec<f64> = (0..face_normals.len())
+        .filter_map(|f| {
+            let g = *topology.face_neighbors.row(f).first()? as usize;
+            let c = crate::mesh::vec3::dot(face_normals[f], face_normals[g]);
+            c.is_finite().then(|| c.clamp(-1.0, 1.0).acos())
+        })
+        .collect();
+    if angles.is_empty() {
+        return (20f64).to_radians().cos();
+    }
+    let middle = angles.len() / 2;
+    let (_, median, _) = angles.select_nth_unstable_by(middle, f64::total_cmp);
+    (20f64.to_radians() + 4.0 * *median).min(80f64.to_radians()).cos()
+}
+
+/// Leftover faces (label -1) as new regions where they form a smooth patch of their own:
+/// connected through smooth edges (face normal angle below [`smooth_angle_cosine`]), with at
+/// least `min_faces` faces more than `depth` smooth steps away from every region. Such patches
+/// are narrow primitives whose every vertex lies near an edge (thin planar strips, narrow
+/// fillets); a band along a crease is reached from its region within a step or two and is
+/// left for the final growth. Returns how many regions were made (labels `first, ...`).
+fn flat_islands(
+    mesh: &Mesh,
+    topology: &Topology,
+    labels: &mut [i32],
+    first: u32,
+    min_faces: usize,
+    depth: usize,
+) -> u32 {
+    let normals = crate::normals::face_normals(mesh);
+    let smooth_cos = smooth_angle_cosine(&normals, topology);
     let adjacency = &topology.face_neighbors;
-    let mut next = first;
-    let mut queue = Vec::new();
-    for seed in 0..labels.len() {
-        if labels[seed] >= 0 {
-            continue;
-        }
-        labels[seed] = next as i32;
-        queue.clear();
-        queue.push(seed as u32);
-        while let Some(f) = queue.pop() {
+    let smooth = |f: usize, g: usize| crate::mesh::vec3::dot(normals[f], normals[g]) >= smooth_cos;
+    // Smooth-step distance of leftover faces from the regions (u32::MAX = not within depth).
+    let mut distance = vec![u32::MAX; labels.len()];
+    let mut frontier: Vec<u32> = (0..labels.len())
+        .filter(|&f| {
+            labels[f] < 0
+                && adjacency
+                    .row(f)
+                    .iter()
+                    .any(|&g| labels[g as usize] >= 0 && smooth(f, g as usize))
+        })
+        .map(|f| f as u32)
+        .collect();
+    frontier.iter().for_each(|&f| distance[f as usize] = 1);
+    for step in 2..=depth as u32 {
+        let mut next = Vec::new();
+        for &f in &frontier {
             for &g in adjacency.row(f as usize) {
-                if labels[g as usize] < 0 {
-                    labels[g as usize] = next as i32;
-                    queue.push(g);
+                let g_ = g as usize;
+                if labels[g_] < 0 && distance[g_] == u32::MAX && smooth(f as usize, g_) {
+                    distance[g_] = step;
+                    next.push(g);
                 }
             }
         }
-        next += 1;
+        frontier = next;
     }
+    const PENDING: i32 = -2;
+    let mut next_label = first;
+    let mut members = Vec::new();
+    for seed in 0..labels.len() {
+        if labels[seed] != -1 {
+            continue;
+        }
+        labels[seed] = PENDING;
+        members.clear();
+        members.push(seed as u32);
+        let mut head = 0;
+        while head < members.len() {
+            let f = members[head] as usize;
+            head += 1;
+            for &g in adjacency.row(f) {
+                if labels[g as usize] == -1 && smooth(f, g as usize) {
+                    labels[g as usize] = PENDING;
+                    members.push(g);
+                }
+            }
+        }
+        let interior = members.iter().filter(|&&f| distance[f as usize] == u32::MAX).count();
+        let label = if interior >= min_faces {
+            next_label += 1;
+            next_label as i32 - 1
+        } else {
+            PENDING
+        };
+        members.iter().for_each(|&f| labels[f as usize] = label);
+    }
+    labels.iter_mut().filter(|l| **l == PENDING).for_each(|l| *l = -1);
+    merge_coplanar_islands(&normals, topology, labels, first, next_label, smooth_cos)
+}
+
+/// An island that is planar and lies in the plane of a planar neighbouring region (mean
+/// normals within the smooth angle, each within it of its own faces) is a band of that plane
+/// cut off by an edge response, not a primitive: it joins the region. Islands are relabelled
+/// to stay consecutive. Returns the number of islands kept.
+fn merge_coplanar_islands(
+    normals: &[crate::Vec3],
+    topology: &Topology,
+    labels: &mut [i32],
+    first: u32,
+    end: u32,
+    smooth_cos: f64,
+) -> u32 {
+    use crate::mesh::vec3::{add, dot, normalized};
+    let count = end as usize;
+    if end == first {
+        return 0;
+    }
+    let mut sums = vec![[0.0; 3]; count];
+    let mut totals = vec![0.0; count];
+    for (f, &label) in labels.iter().enumerate() {
+        if label >= 0 && normals[f].iter().all(|c| c.is_finite()) {
+            sums[label as usize] = add(sums[label as usize], normals[f]);
+            totals[label as usize] += 1.0;
+        }
+    }
+    // Planar: the mean unit normal has length at least the smooth cosine.
+    let mean: Vec<Option<crate::Vec3>> = (0..count)
+        .map(|r| {
+            let planar = totals[r] > 0.0 && norm(sums[r]) / totals[r] >= smooth_cos;
+            if planar {
+                normalized(sums[r])
+            } else {
+                None
+            }
+        })
+        .collect();
+    let mut target: Vec<i32> = (0..count as i32).collect();
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for (f, &label) in labels.iter().enumerate() {
+        if label < first as i32 {
+            continue;
+        }
+        for &g in topology.face_neighbors.row(f) {
+            let other = labels[g as usize];
+            if other >= 0 && other < first as i32 {
+                pairs.push((label as u32, other as u32));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    for (island, region) in pairs {
+        let (i, r) = (island as usize, region as usize);
+        if target[i] != i as i32 {
+            continue;
+        }
+        if let (Some(a), Some(b)) = (mean[i], mean[r]) {
+            if dot(a, b) >= smooth_cos {
+                target[i] = region as i32;
+            }
+        }
+    }
+    let mut kept = 0u32;
+    for i in first as usize..count {
+        if target[i] == i as i32 {
+            target[i] = (first + kept) as i32;
+            kept += 1;
+        }
+    }
+    for label in labels.iter_mut().filter(|l| **l >= first as i32) {
+        *label = target[*label as usize];
+    }
+    kept
+}
+
+/// Connected unassigned faces (label -1) of at least `min_faces` faces become regions
+/// `first, first + 1, ...` (seeds in face order); smaller ones stay unassigned. Returns how many.
+fn label_islands(topology: &Topology, labels: &mut [i32], first: u32, min_faces: usize) -> u32 {
+    const PENDING: i32 = -2;
+    let adjacency = &topology.face_neighbors;
+    let mut next = first;
+    let mut members = Vec::new();
+    for seed in 0..labels.len() {
+        if labels[seed] != -1 {
+            continue;
+        }
+        labels[seed] = PENDING;
+        members.clear();
+        members.push(seed as u32);
+        let mut head = 0;
+        while head < members.len() {
+            let f = members[head] as usize;
+            head += 1;
+            for &g in adjacency.row(f) {
+                if labels[g as usize] == -1 {
+                    labels[g as usize] = PENDING;
+                    members.push(g);
+                }
+            }
+        }
+        let label = if members.len() >= min_faces {
+            next += 1;
+            next as i32 - 1
+        } else {
+            PENDING
+        };
+        members.iter().for_each(|&f| labels[f as usize] = label);
+    }
+    labels.iter_mut().filter(|l| **l == PENDING).for_each(|l| *l = -1);
     next - first
 }
 

@@ -58,7 +58,7 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (mesh, driver, bins, lo, hi, bandwidth, window, valley_fraction,
     multiple_thresholds, rings, noise_target, max_rings, normals, min_region_faces, erosion,
-    max_depth, keep_edges))]
+    max_depth, keep_edges, bounded_growth=true))]
 pub(crate) fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -78,6 +78,7 @@ pub(crate) fn segment<'py>(
     erosion: Option<usize>,
     max_depth: usize,
     keep_edges: bool,
+    bounded_growth: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = SegmentationOptions {
         driver: parse_driver(driver)?,
@@ -93,6 +94,7 @@ pub(crate) fn segment<'py>(
         erosion,
         max_depth,
         keep_edges,
+        bounded_growth,
     };
     let core = &*mesh;
     let topology = core.topology(py);
