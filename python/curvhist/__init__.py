@@ -19,6 +19,7 @@ from .errors import MeshError
 from .histogram import Histogram, Mixture, histogram
 from .mesh import Mesh, RepairReport, load
 from .pipeline import Analysis, analyze
+from .segment import Region, Segmentation, segment
 
 __all__ = [
     "Analysis",
@@ -27,10 +28,13 @@ __all__ = [
     "Mesh",
     "MeshError",
     "Mixture",
+    "Region",
     "RepairReport",
+    "Segmentation",
     "__version__",
     "analyze",
     "curvature",
     "histogram",
     "load",
+    "segment",
 ]

@@ -100,6 +100,42 @@ def build_parser() -> argparse.ArgumentParser:
     hist.add_argument("--json", action="store_true", help="print the summary as JSON")
     hist.set_defaults(run=_run_histogram)
 
+    seg = commands.add_parser(
+        "segment",
+        help="segment a mesh into one-primitive regions (curvature histogram valleys)",
+        description="Recursive segmentation by curvature histogram analysis (paper Sec. 4.1); "
+        "write labels.npy (int32 per face), segments.ply (per-face colour and label) and "
+        "segments.json (regions, adjacency, recursion tree) into DIR.",
+    )
+    seg.add_argument("mesh", help="input mesh: .stl, .ply, .obj or .off (ASCII or binary)")
+    seg.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    seg.add_argument(
+        "--keep-edges",
+        action="store_true",
+        help="leave edge faces unassigned (label -1) instead of handing them back",
+    )
+    seg.add_argument(
+        "--rings",
+        type=int,
+        default=None,
+        help="curvature neighbourhood in graph rings (default: chosen from the histogram)",
+    )
+    seg.add_argument(
+        "--curvature",
+        choices=("signedmax", "absmax", "mean"),
+        default="signedmax",
+        help="curvature driving the thresholds (default signedmax)",
+    )
+    seg.add_argument(
+        "--min-region-faces",
+        type=int,
+        default=10,
+        help="interior faces a region needs (default 10)",
+    )
+    seg.add_argument("--json", action="store_true", help="print segments.json to stdout")
+    seg.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    seg.set_defaults(run=_run_segment)
+
     from . import evaluate
 
     scorer = commands.add_parser(
@@ -159,6 +195,38 @@ def _run_histogram(args) -> int:
         print(dumps(chosen.summary()))
     else:
         print(format_histogram(args.curvature, chosen))
+    return EXIT_OK
+
+
+def _run_segment(args) -> int:
+    from .mesh import load
+    from .segment import segment, write_segmentation
+
+    if args.rings is not None and args.rings < 1:
+        raise MeshError(f"--rings must be at least 1, got {args.rings}")
+    if args.min_region_faces < 1:
+        raise MeshError(f"--min-region-faces must be at least 1, got {args.min_region_faces}")
+    output = Path(args.output)
+    if output.exists() and not output.is_dir():
+        raise MeshError(f"output is not a folder: {output}")
+    mesh = load(args.mesh)
+    result = segment(
+        mesh,
+        rings=args.rings,
+        keep_edges=args.keep_edges,
+        curvature=args.curvature,
+        min_region_faces=args.min_region_faces,
+    )
+    written = write_segmentation(result, mesh, output)
+    if args.json:
+        print(written["json"].read_text(), end="")
+    elif not args.quiet:
+        edges = int((result.labels < 0).sum())
+        print(
+            f"{Path(args.mesh).name}: {result.region_count} regions, {edges} edge faces, "
+            f"curvature rings {result.rings}, {result.seconds:.3f} s"
+        )
+        print(f"results: {', '.join(str(p) for p in written.values())}")
     return EXIT_OK
 
 

@@ -397,6 +397,7 @@ pub fn segment_values(
         .par_iter()
         .map(|f| f.iter().map(|&v| values[v as usize]).sum::<f64>() / 3.0)
         .collect();
+    let face_normals = crate::normals::face_normals(mesh);
     let mut state = State::new(mesh, topology, values, rings, options);
     state.recurse();
     let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
@@ -422,11 +423,24 @@ pub fn segment_values(
     let mut cores = core_counts;
     if !options.keep_edges {
         if options.bounded_growth {
-            grow_back(topology, &face_values, &region_values, Some(&leaf_intervals), &mut labels);
+            grow_back(
+                topology,
+                &face_values,
+                &face_normals,
+                &region_values,
+                Some(&leaf_intervals),
+                &mut labels,
+            );
             let first = region_values.len() as u32;
             let depth = options.erosion.unwrap_or(rings) + 1;
-            let islands =
-                flat_islands(mesh, topology, &mut labels, first, options.min_region_faces, depth);
+            let islands = flat_islands(
+                &face_normals,
+                topology,
+                &mut labels,
+                first,
+                options.min_region_faces,
+                depth,
+            );
             for island in 0..islands {
                 let label = (first + island) as i32;
                 let members = labels.iter().zip(&face_values).filter(|(&l, _)| l == label);
@@ -438,7 +452,7 @@ pub fn segment_values(
                 region_values.push(if n > 0 { sum / n as f64 } else { f64::NAN });
             }
         }
-        grow_back(topology, &face_values, &region_values, None, &mut labels);
+        grow_back(topology, &face_values, &face_normals, &region_values, None, &mut labels);
         let islands = label_islands(topology, &mut labels, region_values.len() as u32, 1);
         for _ in 0..islands {
             nodes.push(None);
@@ -748,18 +762,31 @@ impl<'a> State<'a> {
 }
 
 /// Seeded region growing of the unassigned faces (label -1) from the labelled ones, cheapest
-/// first; the cost of a face for a region is `|face value - region value|` (NaN costs last),
+/// first; the cost of a face for a region is `|face value - region value|` plus the angle
+/// between its normal and the normal of the region's face it is reached from (NaN costs last;
+/// the angle makes a sharp crease the meeting line of the two regions on either side),
 /// and the key of a face is the largest cost on its growth path (minimax, as a watershed), so a
 /// region that has crossed a curvature ridge cannot undercut the region on the ridge's far side.
 /// Ties break on face index then label: deterministic.
 fn grow_back(
     topology: &Topology,
     face_values: &[f64],
+    face_normals: &[crate::Vec3],
     region_values: &[f64],
     intervals: Option<&[(f64, f64)]>,
     labels: &mut [i32],
 ) {
     let adjacency = &topology.face_neighbors;
+    // Angle (radians) between the normals of adjacent faces: commensurate with normalized
+    // curvature, which is about the angle the surface turns over one mean edge length.
+    let dihedral = |f: usize, g: usize| {
+        let c = crate::mesh::vec3::dot(face_normals[f], face_normals[g]);
+        if c.is_finite() {
+            c.clamp(-1.0, 1.0).acos()
+        } else {
+            std::f64::consts::PI
+        }
+    };
     let allowed = |f: usize, label: i32| match intervals {
         Some(bounds) => {
             let (lo, hi) = bounds[label as usize];
@@ -767,8 +794,8 @@ fn grow_back(
         }
         None => true,
     };
-    let cost = |f: usize, label: i32| -> u64 {
-        let c = (face_values[f] - region_values[label as usize]).abs();
+    let cost = |f: usize, from: usize, label: i32| -> u64 {
+        let c = (face_values[f] - region_values[label as usize]).abs() + dihedral(f, from);
         // Non-negative finite floats order like their bits; NaN goes last.
         if c.is_finite() {
             c.to_bits()
@@ -784,7 +811,7 @@ fn grow_back(
         for &g in adjacency.row(f) {
             let neighbor_label = labels[g as usize];
             if neighbor_label >= 0 && allowed(f, neighbor_label) {
-                heap.push(Reverse((cost(f, neighbor_label), f as u32, neighbor_label)));
+                heap.push(Reverse((cost(f, g as usize, neighbor_label), f as u32, neighbor_label)));
             }
         }
     }
@@ -798,7 +825,7 @@ fn grow_back(
             let g = g as usize;
             if labels[g] < 0 && allowed(g, label) {
                 // Minimax path cost: crossing a curvature ridge costs the ridge for good.
-                heap.push(Reverse((key.max(cost(g, label)), g as u32, label)));
+                heap.push(Reverse((key.max(cost(g, f, label)), g as u32, label)));
             }
         }
     }
@@ -829,15 +856,14 @@ fn smooth_angle_cosine(face_normals: &[crate::Vec3], topology: &Topology) -> f64
 /// fillets); a band along a crease is reached from its region within a step or two and is
 /// left for the final growth. Returns how many regions were made (labels `first, ...`).
 fn flat_islands(
-    mesh: &Mesh,
+    normals: &[crate::Vec3],
     topology: &Topology,
     labels: &mut [i32],
     first: u32,
     min_faces: usize,
     depth: usize,
 ) -> u32 {
-    let normals = crate::normals::face_normals(mesh);
-    let smooth_cos = smooth_angle_cosine(&normals, topology);
+    let smooth_cos = smooth_angle_cosine(normals, topology);
     let adjacency = &topology.face_neighbors;
     let smooth = |f: usize, g: usize| crate::mesh::vec3::dot(normals[f], normals[g]) >= smooth_cos;
     // Smooth-step distance of leftover faces from the regions (u32::MAX = not within depth).
@@ -888,7 +914,18 @@ fn flat_islands(
             }
         }
         let interior = members.iter().filter(|&&f| distance[f as usize] == u32::MAX).count();
-        let label = if interior >= min_faces {
+        // Edges to region faces: a band cut off a region meets it mostly across smooth edges,
+        // a narrow primitive meets its neighbours mostly across creases.
+        let (mut border, mut smooth_border) = (0usize, 0usize);
+        for &f in &members {
+            for &g in adjacency.row(f as usize) {
+                if labels[g as usize] >= 0 && (labels[g as usize] as u32) < first {
+                    border += 1;
+                    smooth_border += smooth(f as usize, g as usize) as usize;
+                }
+            }
+        }
+        let label = if interior >= min_faces && 2 * smooth_border <= border {
             next_label += 1;
             next_label as i32 - 1
         } else {
@@ -897,7 +934,7 @@ fn flat_islands(
         members.iter().for_each(|&f| labels[f as usize] = label);
     }
     labels.iter_mut().filter(|l| **l == PENDING).for_each(|l| *l = -1);
-    merge_coplanar_islands(&normals, topology, labels, first, next_label, smooth_cos)
+    merge_coplanar_islands(normals, topology, labels, first, next_label, smooth_cos)
 }
 
 /// An island that is planar and lies in the plane of a planar neighbouring region (mean
