@@ -364,6 +364,11 @@ pub fn segment(
     Ok(result)
 }
 
+/// Largest share of a real region's inner edges that may be sharp (normal angle above the
+/// smooth angle): far above the noise's share (under 0.1% at 0.15 mean edge on the synthetic
+/// set) and far below a crease band's (one sharp edge per band width, 10-30%).
+const MAX_SHARP_EDGE_SHARE: f64 = 0.02;
+
 /// Class of a vertex or face outside every homogeneous interval.
 const EDGE: u16 = u16::MAX;
 /// Component id of a face in no candidate region.
@@ -398,7 +403,10 @@ pub fn segment_values(
         .map(|f| f.iter().map(|&v| values[v as usize]).sum::<f64>() / 3.0)
         .collect();
     let face_normals = crate::normals::face_normals(mesh);
+    let smooth_cos = smooth_angle_cosine(&face_normals, topology);
     let mut state = State::new(mesh, topology, values, rings, options);
+    state.face_normals = &face_normals;
+    state.smooth_cos = smooth_cos;
     state.recurse();
     let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
     let mut labels: Vec<i32> =
@@ -492,6 +500,9 @@ struct State<'a> {
     /// The homogeneous interval each leaf's faces were classified in.
     leaf_intervals: Vec<(f64, f64)>,
     tree: Vec<TreeNode>,
+    /// Face normals and the smooth-edge cosine of [`smooth_angle_cosine`] (the crease test).
+    face_normals: &'a [crate::Vec3],
+    smooth_cos: f64,
 }
 
 impl<'a> State<'a> {
@@ -518,6 +529,8 @@ impl<'a> State<'a> {
             face_region: vec![NO_COMPONENT; f],
             leaf_faces: Vec::new(),
             leaf_intervals: Vec::new(),
+            face_normals: &[],
+            smooth_cos: -1.0,
             tree: Vec::new(),
         }
     }
@@ -739,6 +752,23 @@ impl<'a> State<'a> {
             if border {
                 frontier.push(f);
             }
+        }
+        // A band along a crease is no region: its inside holds the crease's sharp edges.
+        let (mut inner_edges, mut sharp_edges) = (0usize, 0usize);
+        for &f in component {
+            for &g in adjacency.row(f as usize) {
+                if (g as usize) > (f as usize) && inside(g as usize, self) {
+                    inner_edges += 1;
+                    let c = crate::mesh::vec3::dot(
+                        self.face_normals[f as usize],
+                        self.face_normals[g as usize],
+                    );
+                    sharp_edges += (c < self.smooth_cos) as usize;
+                }
+            }
+        }
+        if (sharp_edges as f64) > MAX_SHARP_EDGE_SHARE * inner_edges as f64 {
+            return false;
         }
         let mut shallow = frontier.len();
         let mut depth = 1u16;
