@@ -154,9 +154,10 @@ def _purities(labels, truth_labels):
         (box, {}, 6, 1.0),
         (plate_with_hole, {}, 7, 1.0),
         # Tangent boundaries: located to within a row of triangles.
+        (capsule, {}, 3, 1.0),
         (capsule, {"curvature": "mean"}, 3, 0.95),
     ],
-    ids=["box", "plate_with_hole", "capsule"],
+    ids=["box", "plate_with_hole", "capsule", "capsule_mean"],
 )
 def test_finds_the_primitives(builder, options, primitives, purity):
     vertices, faces, truth = builder()
@@ -175,10 +176,16 @@ def test_box_is_exact_at_every_scale():
         assert np.all(_purities(labels, truth) == 1.0), rings
 
 
-def test_capsule_is_one_region_with_the_largest_principal_curvature():
-    """Documented limit: sphere and cylinder of one radius share max |k| = 1 / r."""
-    vertices, faces, _truth_labels = capsule()
-    assert segment(curvhist.Mesh(vertices, faces)).region_count < 3
+def test_capsule_needs_the_secondary_curvature():
+    """A sphere and a cylinder of one radius share their largest curvature 1 / r; the other
+    principal curvature (1 / r against 0) separates them."""
+    vertices, faces, truth = capsule()
+    mesh = curvhist.Mesh(vertices, faces)
+    assert segment(mesh, secondary_split=False).region_count == 1
+    result = segment(mesh)
+    assert result.region_count == 3
+    assert result.tree[0]["secondary"]
+    assert np.all(_purities(result.labels, truth) == 1.0)
 
 
 # ---- the result's structure ----------------------------------------------------------------

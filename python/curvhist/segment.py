@@ -132,6 +132,7 @@ def segment(
     rings: int | None = None,
     keep_edges: bool = False,
     bounded_growth: bool = True,
+    secondary_split: bool = True,
     multiple_thresholds: bool = True,
     valley_fraction: float = 0.3,
     noise_target: float = 1.0,
@@ -165,6 +166,10 @@ def segment(
         Hand edge faces back first only to regions whose homogeneous interval holds their
         value; connected leftovers of at least ``min_region_faces`` faces become regions (narrow
         fillets and strips without interior), the rest join the most similar neighbour.
+    secondary_split : bool, default True
+        Where the driving curvature does not split a submesh, try the other principal
+        curvature (the smaller in magnitude): it separates a sphere or torus from a tangent
+        cylinder of the same radius. Not used with ``curvature='mean'``.
     multiple_thresholds : bool, default True
         Every valley pair as thresholds (Fig. 13); False uses only the extreme pair (Fig. 12).
     valley_fraction : float in (0, 1], default 0.3
@@ -211,6 +216,7 @@ def segment(
         "rings": rings,
         "keep_edges": bool(keep_edges),
         "bounded_growth": bool(bounded_growth),
+        "secondary_split": bool(secondary_split),
         "multiple_thresholds": bool(multiple_thresholds),
         "valley_fraction": float(valley_fraction),
         "noise_target": float(noise_target),
@@ -244,6 +250,7 @@ def segment(
         int(max_depth),
         bool(keep_edges),
         bool(bounded_growth),
+        bool(secondary_split),
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]

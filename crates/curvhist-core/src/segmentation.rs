@@ -65,6 +65,31 @@ pub enum Driver {
 }
 
 impl Driver {
+    /// The other principal curvature, tried where the driving one does not split a node
+    /// (a sphere and a cylinder of one radius share their largest curvature, not the other):
+    /// the smaller-magnitude one (signed for [`Driver::SignedMax`], absolute for
+    /// [`Driver::AbsMax`]); none for [`Driver::Mean`].
+    pub fn secondary_values(self, curvature: &Curvature, mean_edge: f64) -> Option<Vec<f64>> {
+        let pick = |a: f64, b: f64| -> f64 {
+            let smaller = if a.abs() > b.abs() { b } else { a };
+            match self {
+                Driver::AbsMax => smaller.abs(),
+                _ => smaller,
+            }
+        };
+        match self {
+            Driver::Mean => None,
+            _ => Some(
+                curvature
+                    .kmin
+                    .par_iter()
+                    .zip(&curvature.kmax)
+                    .map(|(&a, &b)| pick(a, b) * mean_edge)
+                    .collect(),
+            ),
+        }
+    }
+
     /// Per-vertex driving values, multiplied by `mean_edge` (NaN where curvature is NaN).
     pub fn values(self, curvature: &Curvature, mean_edge: f64) -> Vec<f64> {
         curvature
@@ -129,6 +154,9 @@ pub struct SegmentationOptions {
     /// `min_region_faces` faces then become regions of their own (narrow fillets, chamfers and
     /// strips whose every vertex is near an edge), the rest join the most similar neighbour.
     pub bounded_growth: bool,
+    /// Where the driving curvature does not split a node, try the other principal curvature
+    /// ([`Driver::secondary_values`]). Default true.
+    pub secondary_split: bool,
 }
 
 impl Default for SegmentationOptions {
@@ -148,6 +176,7 @@ impl Default for SegmentationOptions {
             max_depth: 12,
             keep_edges: false,
             bounded_growth: true,
+            secondary_split: true,
         }
     }
 }
@@ -207,6 +236,8 @@ pub struct TreeNode {
     pub depth: usize,
     pub face_count: usize,
     pub vertex_count: usize,
+    /// The thresholds below are in the secondary driving value (the primary did not split).
+    pub secondary: bool,
     /// Robust peaks and all robust valleys of the node's histogram (normalized values).
     pub peaks: Vec<f64>,
     pub valleys: Vec<f64>,
@@ -338,18 +369,21 @@ pub fn segment(
             &CurvatureOptions { rings, normal_weighting: options.normal_weighting },
         )
     };
-    let (rings, noise_one_ring, values) = match options.rings {
-        Some(rings) => (rings, f64::NAN, options.driver.values(&curvature_at(rings)?, mean_edge)),
+    let (rings, noise_one_ring, curvature) = match options.rings {
+        Some(rings) => (rings, f64::NAN, curvature_at(rings)?),
         None => {
-            let one_ring = options.driver.values(&curvature_at(1)?, mean_edge);
-            let (rings, noise) = choose_rings(&one_ring, options)?;
-            let values = if rings == 1 {
-                one_ring
-            } else {
-                options.driver.values(&curvature_at(rings)?, mean_edge)
-            };
-            (rings, noise, values)
+            let one_ring = curvature_at(1)?;
+            let (rings, noise) =
+                choose_rings(&options.driver.values(&one_ring, mean_edge), options)?;
+            let chosen = if rings == 1 { one_ring } else { curvature_at(rings)? };
+            (rings, noise, chosen)
         }
+    };
+    let values = options.driver.values(&curvature, mean_edge);
+    let secondary = if options.secondary_split {
+        options.driver.secondary_values(&curvature, mean_edge)
+    } else {
+        None
     };
     let noise_used = if rings == 1 && !noise_one_ring.is_nan() {
         noise_one_ring
@@ -357,7 +391,7 @@ pub fn segment(
         let histogram = kde(&values, &options.histogram)?;
         dominant_peak_noise(&histogram, options.histogram.bandwidth) / options.histogram.bandwidth
     };
-    let mut result = segment_values(mesh, topology, &values, rings, options)?;
+    let mut result = segment_values(mesh, topology, &values, secondary.as_deref(), rings, options)?;
     result.noise_one_ring = noise_one_ring;
     result.noise_used = noise_used;
     result.values = values;
@@ -374,8 +408,9 @@ const EDGE: u16 = u16::MAX;
 /// Component id of a face in no candidate region.
 const NO_COMPONENT: u32 = u32::MAX;
 
-/// Segmentation from given per-vertex driving values (normalized). `rings` is the scale the
-/// values were estimated at (it sets the default erosion).
+/// Segmentation from given per-vertex driving values (normalized), and optionally secondary
+/// values tried where the primary ones do not split a node. `rings` is the scale the values
+/// were estimated at (it sets the default erosion).
 ///
 /// Errors: [`Error::LengthMismatch`] if `values` does not have one entry a vertex,
 /// [`Error::InvalidParameter`] for invalid options.
@@ -383,16 +418,17 @@ pub fn segment_values(
     mesh: &Mesh,
     topology: &Topology,
     values: &[f64],
+    secondary: Option<&[f64]>,
     rings: usize,
     options: &SegmentationOptions,
 ) -> Result<Segmentation> {
     options.validate()?;
-    if values.len() != mesh.vertex_count() {
-        return Err(Error::LengthMismatch {
-            what: "values",
-            expected: mesh.vertex_count(),
-            found: values.len(),
-        });
+    for (what, found) in
+        [("values", Some(values.len())), ("secondary values", secondary.map(<[f64]>::len))]
+    {
+        if let Some(found) = found.filter(|&n| n != mesh.vertex_count()) {
+            return Err(Error::LengthMismatch { what, expected: mesh.vertex_count(), found });
+        }
     }
     if topology.face_neighbors.len() != mesh.face_count() {
         return Err(Error::InvalidParameter("topology does not belong to this mesh".into()));
@@ -406,6 +442,7 @@ pub fn segment_values(
     let smooth_cos = smooth_angle_cosine(&face_normals, topology);
     let mut state = State::new(mesh, topology, values, rings, options);
     state.face_normals = &face_normals;
+    state.secondary = secondary;
     state.smooth_cos = smooth_cos;
     state.recurse();
     let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
@@ -485,6 +522,7 @@ struct State<'a> {
     mesh: &'a Mesh,
     topology: &'a Topology,
     values: &'a [f64],
+    secondary: Option<&'a [f64]>,
     options: &'a SegmentationOptions,
     erosion: usize,
     /// Node id a face currently belongs to (for in-node adjacency tests).
@@ -518,6 +556,7 @@ impl<'a> State<'a> {
             mesh,
             topology,
             values,
+            secondary: None,
             options,
             erosion: options.erosion.unwrap_or(rings),
             face_node: vec![0; f],
@@ -546,7 +585,7 @@ impl<'a> State<'a> {
             if let Some(p) = parent {
                 self.tree[p].children.push(id);
             }
-            let (node, children) = self.analyse_node(id, &faces, parent, depth);
+            let (node, children) = self.analyse_node(id, &faces, parent, depth, interval);
             self.tree.push(node);
             if children.is_empty() {
                 let label = self.leaf_faces.len() as u32;
@@ -566,16 +605,18 @@ impl<'a> State<'a> {
     }
 
     /// One recursion step: returns the node and its children's faces (empty for a leaf).
+    /// The primary driving value is tried first; when it does not split the node, the
+    /// secondary one (the other principal curvature), if given.
     fn analyse_node(
         &mut self,
         id: usize,
         faces: &[u32],
         parent: Option<usize>,
         depth: usize,
+        interval: (f64, f64),
     ) -> (TreeNode, Vec<(Vec<u32>, (f64, f64))>) {
         let stamp = id as u32;
         let mesh_faces = self.mesh.faces();
-        let mut node_values = Vec::new();
         let mut node_vertices = Vec::new();
         for &f in faces {
             self.face_node[f as usize] = stamp;
@@ -583,7 +624,6 @@ impl<'a> State<'a> {
                 if self.vertex_stamp[v as usize] != stamp {
                     self.vertex_stamp[v as usize] = stamp;
                     node_vertices.push(v);
-                    node_values.push(self.values[v as usize]);
                 }
             }
         }
@@ -593,6 +633,7 @@ impl<'a> State<'a> {
             depth,
             face_count: faces.len(),
             vertex_count: node_vertices.len(),
+            secondary: false,
             peaks: Vec::new(),
             valleys: Vec::new(),
             mean: f64::NAN,
@@ -610,9 +651,40 @@ impl<'a> State<'a> {
             node.outcome = NodeOutcome::TooSmall;
             return (node, Vec::new());
         }
+        let primary = self.values;
+        let mut children = self.split(primary, &node_vertices, faces, stamp, &mut node);
+        if children.is_none() && node.outcome != NodeOutcome::DepthLimit {
+            if let Some(secondary) = self.secondary {
+                let mut second = node.clone();
+                second.secondary = true;
+                if let Some(found) =
+                    self.split(secondary, &node_vertices, faces, stamp, &mut second)
+                {
+                    // Its intervals are in the secondary value: the children keep the node's
+                    // interval of the primary value, which the hand-back tests.
+                    children = Some(found.into_iter().map(|(c, _)| (c, interval)).collect());
+                    node = second;
+                }
+            }
+        }
+        (node, children.unwrap_or_default())
+    }
+
+    /// Thresholds from the histogram of `values` over the node's vertices, classes, candidate
+    /// regions; `Some(children)` when at least two are real. Fills the node's summary.
+    fn split(
+        &mut self,
+        values: &[f64],
+        node_vertices: &[u32],
+        faces: &[u32],
+        stamp: u32,
+        node: &mut TreeNode,
+    ) -> Option<Vec<(Vec<u32>, (f64, f64))>> {
+        let mesh_faces = self.mesh.faces();
+        let node_values: Vec<f64> = node_vertices.iter().map(|&v| values[v as usize]).collect();
         let Ok(histogram) = kde(&node_values, &self.options.histogram) else {
             node.outcome = NodeOutcome::NoThreshold;
-            return (node, Vec::new());
+            return None;
         };
         let moments = crate::analysis::moments(&histogram);
         node.mean = moments.mean;
@@ -621,9 +693,9 @@ impl<'a> State<'a> {
         let centers = &histogram.centers;
         node.peaks = extrema.peaks.iter().map(|&i| centers[i]).collect();
         node.valleys = extrema.valleys.iter().map(|&i| centers[i]).collect();
-        if depth >= self.options.max_depth {
+        if node.depth >= self.options.max_depth {
             node.outcome = NodeOutcome::DepthLimit;
-            return (node, Vec::new());
+            return None;
         }
         let significant =
             significant_valleys(&histogram.density, &extrema, self.options.valley_fraction)
@@ -632,9 +704,10 @@ impl<'a> State<'a> {
         if !self.options.multiple_thresholds && thresholds.len() > 2 {
             thresholds = vec![thresholds[0], thresholds[thresholds.len() - 1]];
         }
+        node.thresholds = thresholds.clone();
         if thresholds.is_empty() {
             node.outcome = NodeOutcome::NoThreshold;
-            return (node, Vec::new());
+            return None;
         }
         // Interval i is (bounds[i], bounds[i + 1]); uniform when it holds a peak.
         let mut bounds = Vec::with_capacity(thresholds.len() + 2);
@@ -649,10 +722,9 @@ impl<'a> State<'a> {
             .filter(|(_, &u)| u)
             .map(|(w, _)| (w[0], w[1]))
             .collect();
-        node.thresholds = thresholds.clone();
 
-        for &v in &node_vertices {
-            let value = self.values[v as usize];
+        for &v in node_vertices {
+            let value = values[v as usize];
             self.vertex_class[v as usize] = if value.is_finite() {
                 let interval = thresholds.partition_point(|&t| t < value);
                 if uniform[interval] {
@@ -682,7 +754,7 @@ impl<'a> State<'a> {
         node.real_regions = real.iter().filter(|&&r| r).count();
         if node.real_regions < 2 {
             node.outcome = NodeOutcome::SingleRegion;
-            return (node, Vec::new());
+            return None;
         }
         node.outcome = NodeOutcome::Split;
         let children: Vec<(Vec<u32>, (f64, f64))> = components
@@ -695,7 +767,7 @@ impl<'a> State<'a> {
             })
             .collect();
         node.edge_faces = faces.len() - children.iter().map(|(c, _)| c.len()).sum::<usize>();
-        (node, children)
+        Some(children)
     }
 
     /// Connected faces of one non-edge class within the node (breadth-first, seeds in the
