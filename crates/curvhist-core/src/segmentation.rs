@@ -504,6 +504,20 @@ pub fn segment_values(
             cores.push(0);
             region_values.push(f64::NAN);
         }
+        let siblings: Vec<Option<(usize, (f64, f64))>> = nodes
+            .iter()
+            .enumerate()
+            .map(|(r, node)| {
+                let parent = tree[(*node)?].parent?;
+                Some((parent, *leaf_intervals.get(r)?))
+            })
+            .collect();
+        let smooth_cos = smooth_angle_cosine(&face_normals, topology);
+        let merged =
+            merge_coplanar_siblings(&face_normals, topology, &mut labels, &siblings, smooth_cos);
+        region_values = regroup(&merged, &region_values, |a, b| if a.is_nan() { b } else { a });
+        cores = regroup(&merged, &cores, |a, b| a + b);
+        nodes = regroup(&merged, &nodes, |a, b| a.or(b));
     }
     let regions = region_table(mesh, topology, &labels, &region_values, &cores, &nodes);
     Ok(Segmentation {
@@ -1112,6 +1126,104 @@ fn merge_coplanar_islands(
         *label = target[*label as usize];
     }
     kept
+}
+
+/// Largest angle between the mean normals of two planar pieces merged as one plane.
+const COPLANAR_ANGLE_DEGREES: f64 = 5.0;
+
+/// Largest share of sharp edges on the border of two pieces merged as one primitive.
+const MAX_SHARP_BORDER_SHARE: f64 = 0.25;
+
+/// Regions found in the same homogeneous interval of the same recursion node (siblings) that
+/// became adjacent when the edge faces were handed back, whose border is smooth and whose mean
+/// normals agree within [`COPLANAR_ANGLE_DEGREES`] (and each is planar: mean unit normal at
+/// least the smooth cosine long) are pieces of one plane cut apart by the edge response of a
+/// feature between them (a row of holes): merged. Labels are renumbered in order of their
+/// smallest member. Returns, for each new label, its old labels.
+fn merge_coplanar_siblings(
+    normals: &[crate::Vec3],
+    topology: &Topology,
+    labels: &mut [i32],
+    siblings: &[Option<(usize, (f64, f64))>],
+    smooth_cos: f64,
+) -> Vec<Vec<usize>> {
+    use crate::mesh::vec3::{add, dot, normalized};
+    let count = siblings.len();
+    let mut sums = vec![[0.0; 3]; count];
+    let mut totals = vec![0.0; count];
+    for (f, &label) in labels.iter().enumerate() {
+        if label >= 0 && normals[f].iter().all(|c| c.is_finite()) {
+            sums[label as usize] = add(sums[label as usize], normals[f]);
+            totals[label as usize] += 1.0;
+        }
+    }
+    let plane_normal: Vec<Option<crate::Vec3>> = (0..count)
+        .map(|r| {
+            let planar = totals[r] > 0.0 && norm(sums[r]) / totals[r] >= smooth_cos;
+            planar.then(|| normalized(sums[r])).flatten()
+        })
+        .collect();
+    // (a, b, sharp) for every border edge with a < b.
+    let mut border: Vec<(u32, u32, bool)> = Vec::new();
+    for (f, &a) in labels.iter().enumerate() {
+        for &g in topology.face_neighbors.row(f) {
+            let b = labels[g as usize];
+            if a >= 0 && b > a {
+                let sharp = dot(normals[f], normals[g as usize]) < smooth_cos;
+                border.push((a as u32, b as u32, sharp));
+            }
+        }
+    }
+    border.sort_unstable();
+    let mut root: Vec<usize> = (0..count).collect();
+    fn find(root: &mut [usize], mut r: usize) -> usize {
+        while root[r] != r {
+            root[r] = root[root[r]];
+            r = root[r];
+        }
+        r
+    }
+    let coplanar_cos = COPLANAR_ANGLE_DEGREES.to_radians().cos();
+    for pair in border.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+        let (a, b) = (pair[0].0 as usize, pair[0].1 as usize);
+        let sharp = pair.iter().filter(|e| e.2).count();
+        let same_parent = match (siblings[a], siblings[b]) {
+            (Some((pa, ia)), Some((pb, ib))) => pa == pb && ia == ib,
+            _ => false,
+        };
+        let coplanar = match (plane_normal[a], plane_normal[b]) {
+            (Some(na), Some(nb)) => dot(na, nb) >= coplanar_cos,
+            _ => false,
+        };
+        if same_parent && coplanar && (sharp as f64) <= MAX_SHARP_BORDER_SHARE * pair.len() as f64 {
+            let (ra, rb) = (find(&mut root, a), find(&mut root, b));
+            let (low, high) = (ra.min(rb), ra.max(rb));
+            root[high] = low;
+        }
+    }
+    let mut new_label = vec![usize::MAX; count];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for r in 0..count {
+        let top = find(&mut root, r);
+        if new_label[top] == usize::MAX {
+            new_label[top] = groups.len();
+            groups.push(Vec::new());
+        }
+        new_label[r] = new_label[top];
+        groups[new_label[r]].push(r);
+    }
+    for label in labels.iter_mut().filter(|l| **l >= 0) {
+        *label = new_label[*label as usize] as i32;
+    }
+    groups
+}
+
+/// Per-group values from per-old-label values, folded in old-label order.
+fn regroup<T: Copy>(groups: &[Vec<usize>], values: &[T], fold: impl Fn(T, T) -> T) -> Vec<T> {
+    groups
+        .iter()
+        .map(|members| members[1..].iter().fold(values[members[0]], |acc, &m| fold(acc, values[m])))
+        .collect()
 }
 
 /// Connected unassigned faces (label -1) of at least `min_faces` faces become regions
