@@ -439,7 +439,8 @@ pub fn segment_values(
         .map(|f| f.iter().map(|&v| values[v as usize]).sum::<f64>() / 3.0)
         .collect();
     let face_normals = crate::normals::face_normals(mesh);
-    let smooth_cos = smooth_angle_cosine(&face_normals, topology);
+    let smooth_cos = smooth_angle_cosine(&face_normals, topology, LOOSE_SMOOTH_ANGLE);
+    let tight_cos = smooth_angle_cosine(&face_normals, topology, TIGHT_SMOOTH_ANGLE);
     let mut state = State::new(mesh, topology, values, rings, options);
     state.face_normals = &face_normals;
     state.secondary = secondary;
@@ -473,19 +474,12 @@ pub fn segment_values(
                 &face_values,
                 &face_normals,
                 &region_values,
-                Some(&leaf_intervals),
+                Some((&leaf_intervals, tight_cos)),
                 &mut labels,
             );
             let first = region_values.len() as u32;
-            let depth = options.erosion.unwrap_or(rings) + 1;
-            let islands = flat_islands(
-                &face_normals,
-                topology,
-                &mut labels,
-                first,
-                options.min_region_faces,
-                depth,
-            );
+            let islands =
+                flat_islands(&face_normals, topology, &mut labels, first, options.min_region_faces);
             for island in 0..islands {
                 let label = (first + island) as i32;
                 let members = labels.iter().zip(&face_values).filter(|(&l, _)| l == label);
@@ -512,7 +506,6 @@ pub fn segment_values(
                 Some((parent, *leaf_intervals.get(r)?))
             })
             .collect();
-        let smooth_cos = smooth_angle_cosine(&face_normals, topology);
         let merged =
             merge_coplanar_siblings(&face_normals, topology, &mut labels, &siblings, smooth_cos);
         region_values = regroup(&merged, &region_values, |a, b| if a.is_nan() { b } else { a });
@@ -889,7 +882,7 @@ fn grow_back(
     face_values: &[f64],
     face_normals: &[crate::Vec3],
     region_values: &[f64],
-    intervals: Option<&[(f64, f64)]>,
+    intervals: Option<(&[(f64, f64)], f64)>,
     labels: &mut [i32],
 ) {
     let adjacency = &topology.face_neighbors;
@@ -903,10 +896,13 @@ fn grow_back(
             std::f64::consts::PI
         }
     };
-    let allowed = |f: usize, label: i32| match intervals {
-        Some(bounds) => {
+    // Bounded pass: the value within the region's interval, reached across a smooth edge.
+    let allowed = |f: usize, from: usize, label: i32| match intervals {
+        Some((bounds, smooth_cos)) => {
             let (lo, hi) = bounds[label as usize];
-            face_values[f] > lo && face_values[f] <= hi
+            face_values[f] > lo
+                && face_values[f] <= hi
+                && crate::mesh::vec3::dot(face_normals[f], face_normals[from]) >= smooth_cos
         }
         None => true,
     };
@@ -926,7 +922,7 @@ fn grow_back(
         }
         for &g in adjacency.row(f) {
             let neighbor_label = labels[g as usize];
-            if neighbor_label >= 0 && allowed(f, neighbor_label) {
+            if neighbor_label >= 0 && allowed(f, g as usize, neighbor_label) {
                 heap.push(Reverse((cost(f, g as usize, neighbor_label), f as u32, neighbor_label)));
             }
         }
@@ -939,7 +935,7 @@ fn grow_back(
         labels[f] = label;
         for &g in adjacency.row(f) {
             let g = g as usize;
-            if labels[g] < 0 && allowed(g, label) {
+            if labels[g] < 0 && allowed(g, f, label) {
                 // Minimax path cost: crossing a curvature ridge costs the ridge for good.
                 heap.push(Reverse((key.max(cost(g, f, label)), g as u32, label)));
             }
@@ -947,9 +943,23 @@ fn grow_back(
     }
 }
 
-/// Angle between adjacent face normals below which an edge is smooth: 20 degrees plus four
-/// times the median over the mesh (the noise floor of face normals), at most 80 degrees.
-fn smooth_angle_cosine(face_normals: &[crate::Vec3], topology: &Topology) -> f64 {
+/// Smooth-edge angles: a floor plus a multiple of the median angle between adjacent face
+/// normals (the noise floor), at most 80 degrees. The loose one (20 + 4 x median) decides
+/// whether a candidate region or a border holds a crease: it must not fire on noise. The tight
+/// one (10 + 3 x median) bounds the first hand-back pass and finds narrow primitives between
+/// creases: it must catch 45-degree chamfers at noise 0.05 (measured on the synthetic set:
+/// inside a primitive 99% of the angles are under 17 degrees there, across a chamfer's border
+/// 95% are over 34).
+const LOOSE_SMOOTH_ANGLE: (f64, f64) = (20.0, 4.0);
+const TIGHT_SMOOTH_ANGLE: (f64, f64) = (10.0, 3.0);
+
+/// Angle between adjacent face normals below which an edge is smooth, as a cosine:
+/// `floor_degrees + factor x median angle`.
+fn smooth_angle_cosine(
+    face_normals: &[crate::Vec3],
+    topology: &Topology,
+    (floor_degrees, factor): (f64, f64),
+) -> f64 {
     let mut angles: Vec<f64> = (0..face_normals.len())
         .filter_map(|f| {
             let g = *topology.face_neighbors.row(f).first()? as usize;
@@ -958,56 +968,31 @@ fn smooth_angle_cosine(face_normals: &[crate::Vec3], topology: &Topology) -> f64
         })
         .collect();
     if angles.is_empty() {
-        return (20f64).to_radians().cos();
+        return floor_degrees.to_radians().cos();
     }
     let middle = angles.len() / 2;
     let (_, median, _) = angles.select_nth_unstable_by(middle, f64::total_cmp);
-    (20f64.to_radians() + 4.0 * *median).min(80f64.to_radians()).cos()
+    (floor_degrees.to_radians() + factor * *median).min(80f64.to_radians()).cos()
 }
 
 /// Leftover faces (label -1) as new regions where they form a smooth patch of their own:
-/// connected through smooth edges (face normal angle below [`smooth_angle_cosine`]), with at
-/// least `min_faces` faces more than `depth` smooth steps away from every region. Such patches
-/// are narrow primitives whose every vertex lies near an edge (thin planar strips, narrow
-/// fillets); a band along a crease is reached from its region within a step or two and is
-/// left for the final growth. Returns how many regions were made (labels `first, ...`).
+/// at least `min_faces` faces connected through smooth edges (the tight angle of
+/// [`smooth_angle_cosine`]) that meet the regions mostly (at least half of the border edges)
+/// across sharp edges. Such patches are narrow primitives between creases whose every vertex
+/// lies near an edge (thin planar strips, chamfers); a band cut off a region along a crease
+/// meets its region across smooth edges and is left for the final growth. Coplanar islands are
+/// then merged into a planar neighbour ([`merge_coplanar_islands`]). Returns how many regions
+/// were made (labels `first, ...`).
 fn flat_islands(
     normals: &[crate::Vec3],
     topology: &Topology,
     labels: &mut [i32],
     first: u32,
     min_faces: usize,
-    depth: usize,
 ) -> u32 {
-    let smooth_cos = smooth_angle_cosine(normals, topology);
+    let smooth_cos = smooth_angle_cosine(normals, topology, TIGHT_SMOOTH_ANGLE);
     let adjacency = &topology.face_neighbors;
     let smooth = |f: usize, g: usize| crate::mesh::vec3::dot(normals[f], normals[g]) >= smooth_cos;
-    // Smooth-step distance of leftover faces from the regions (u32::MAX = not within depth).
-    let mut distance = vec![u32::MAX; labels.len()];
-    let mut frontier: Vec<u32> = (0..labels.len())
-        .filter(|&f| {
-            labels[f] < 0
-                && adjacency
-                    .row(f)
-                    .iter()
-                    .any(|&g| labels[g as usize] >= 0 && smooth(f, g as usize))
-        })
-        .map(|f| f as u32)
-        .collect();
-    frontier.iter().for_each(|&f| distance[f as usize] = 1);
-    for step in 2..=depth as u32 {
-        let mut next = Vec::new();
-        for &f in &frontier {
-            for &g in adjacency.row(f as usize) {
-                let g_ = g as usize;
-                if labels[g_] < 0 && distance[g_] == u32::MAX && smooth(f as usize, g_) {
-                    distance[g_] = step;
-                    next.push(g);
-                }
-            }
-        }
-        frontier = next;
-    }
     const PENDING: i32 = -2;
     let mut next_label = first;
     let mut members = Vec::new();
@@ -1029,7 +1014,6 @@ fn flat_islands(
                 }
             }
         }
-        let interior = members.iter().filter(|&&f| distance[f as usize] == u32::MAX).count();
         // Edges to region faces: a band cut off a region meets it mostly across smooth edges,
         // a narrow primitive meets its neighbours mostly across creases.
         let (mut border, mut smooth_border) = (0usize, 0usize);
@@ -1041,7 +1025,7 @@ fn flat_islands(
                 }
             }
         }
-        let label = if interior >= min_faces && 2 * smooth_border <= border {
+        let label = if members.len() >= min_faces && 2 * smooth_border <= border {
             next_label += 1;
             next_label as i32 - 1
         } else {
