@@ -135,7 +135,7 @@ def segment(
     secondary_split: bool = True,
     multiple_thresholds: bool = True,
     valley_fraction: float = 0.3,
-    noise_target: float = 1.0,
+    noise_target: float = 1.5,
     max_rings: int = 5,
     min_region_faces: int = 10,
     erosion: int | None = None,
@@ -175,14 +175,14 @@ def segment(
     valley_fraction : float in (0, 1], default 0.3
         Valleys deeper than this fraction of the dominant peak may be thresholds; raising it
         accepts shallower valleys (more splits).
-    noise_target : float > 0, default 1.0
+    noise_target : float > 0, default 1.5
         Curvature noise the scale choice aims at, in kernel widths h; lowering it picks wider
         rings (less noise, wider edge bands).
     max_rings : int in [1, 16], default 5
     min_region_faces : int >= 1, default 10
         A candidate region counts when at least this many faces lie more than ``erosion`` face
         steps inside it; raising it drops small features and thin strips.
-    erosion : int or None, default None (= the ring count)
+    erosion : int or None, default None (= 2)
         Face steps of that interior test.
     max_depth : int, default 12
         Recursion depth limit, a safeguard (the measured trees are 2-4 deep).

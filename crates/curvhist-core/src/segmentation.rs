@@ -22,9 +22,9 @@
 //!    three; otherwise edge); connected faces of one class, across shared edges, form a
 //!    candidate region. Linear time (breadth-first search over the face adjacency CSR).
 //! 5. **Real regions.** A candidate is real when at least `min_region_faces` of its faces lie
-//!    more than `erosion` face steps inside it (default: the ring count, since a wider
-//!    estimator widens every edge response by about that many rings): thin strips of
-//!    intermediate curvature along edges are not regions.
+//!    more than `erosion` face steps inside it (default 2), and when at most 2% of its inner
+//!    edges are sharp (a band of intermediate curvature along a crease holds the crease):
+//!    thin strips of intermediate curvature along edges are not regions.
 //! 6. **Recursion** (4.1.3): a node with at least two real regions is split and each real region
 //!    is segmented again with its own histogram; otherwise the node is a leaf, one final region.
 //!    Curvature is computed once on the whole mesh and reused (the submeshes' cores are away
@@ -133,8 +133,10 @@ pub struct SegmentationOptions {
     pub multiple_thresholds: bool,
     /// Curvature estimator rings; `None` = chosen from the histogram ([`choose_rings`]).
     pub rings: Option<usize>,
-    /// Noise the scale choice aims at, in kernel widths h. Default 1.0: the paper warns the
-    /// analysis breaks down when the curvature noise nears h. Lowering it picks wider rings.
+    /// Noise the scale choice aims at, in kernel widths h. Default 1.5 (the paper warns the
+    /// analysis breaks down when the curvature noise nears h; measured on the synthetic set,
+    /// 1.0 picks one ring more than needed at noise 0.05 and 0.15 and loses 0.03-0.04 F1, 1.5
+    /// and 2.0 choose the same rings, 3.0 too few). Lowering it picks wider rings.
     pub noise_target: f64,
     /// Upper limit of the chosen ring count. Default 5.
     pub max_rings: usize,
@@ -143,7 +145,7 @@ pub struct SegmentationOptions {
     /// A candidate region is real when at least this many of its faces are more than
     /// `erosion` face steps from its border. Default 10; raising it drops small features.
     pub min_region_faces: usize,
-    /// Face steps of the interior test; `None` = the ring count in use.
+    /// Face steps of the interior test; `None` = [`DEFAULT_EROSION`] (2).
     pub erosion: Option<usize>,
     /// Recursion depth limit (the root has depth 0). Default 12; a safeguard only.
     pub max_depth: usize,
@@ -168,7 +170,7 @@ impl Default for SegmentationOptions {
             valley_fraction: crate::analysis::DEFAULT_VALLEY_FRACTION,
             multiple_thresholds: true,
             rings: None,
-            noise_target: 1.0,
+            noise_target: 1.5,
             max_rings: 5,
             normal_weighting: NormalWeighting::Max,
             min_region_faces: 10,
@@ -398,6 +400,11 @@ pub fn segment(
     Ok(result)
 }
 
+/// Face steps of the interior test by default. Measured on the synthetic set (mean over the
+/// parts, F1 at noise 0 / 0.05 / 0.15): 1 step 0.915 / 0.844 / 0.558, 2 steps 0.937 / 0.871 /
+/// 0.739, 3 steps 0.885 / 0.869 / 0.696, the ring count 0.915 / 0.867 / 0.696.
+pub const DEFAULT_EROSION: usize = 2;
+
 /// Largest share of a real region's inner edges that may be sharp (normal angle above the
 /// smooth angle): far above the noise's share (under 0.1% at 0.15 mean edge on the synthetic
 /// set) and far below a crease band's (one sharp edge per band width, 10-30%).
@@ -410,7 +417,7 @@ const NO_COMPONENT: u32 = u32::MAX;
 
 /// Segmentation from given per-vertex driving values (normalized), and optionally secondary
 /// values tried where the primary ones do not split a node. `rings` is the scale the values
-/// were estimated at (it sets the default erosion).
+/// were estimated at (reported in the result).
 ///
 /// Errors: [`Error::LengthMismatch`] if `values` does not have one entry a vertex,
 /// [`Error::InvalidParameter`] for invalid options.
@@ -441,7 +448,7 @@ pub fn segment_values(
     let face_normals = crate::normals::face_normals(mesh);
     let smooth_cos = smooth_angle_cosine(&face_normals, topology, LOOSE_SMOOTH_ANGLE);
     let tight_cos = smooth_angle_cosine(&face_normals, topology, TIGHT_SMOOTH_ANGLE);
-    let mut state = State::new(mesh, topology, values, rings, options);
+    let mut state = State::new(mesh, topology, values, options);
     state.face_normals = &face_normals;
     state.secondary = secondary;
     state.smooth_cos = smooth_cos;
@@ -555,7 +562,6 @@ impl<'a> State<'a> {
         mesh: &'a Mesh,
         topology: &'a Topology,
         values: &'a [f64],
-        rings: usize,
         options: &'a SegmentationOptions,
     ) -> Self {
         let (f, v) = (mesh.face_count(), mesh.vertex_count());
@@ -565,7 +571,7 @@ impl<'a> State<'a> {
             values,
             secondary: None,
             options,
-            erosion: options.erosion.unwrap_or(rings),
+            erosion: options.erosion.unwrap_or(DEFAULT_EROSION),
             face_node: vec![0; f],
             face_class: vec![EDGE; f],
             face_component: vec![NO_COMPONENT; f],
