@@ -1,0 +1,44 @@
+//! Meshes with known per-face primitives for the segmentation tests and bench.
+
+use std::collections::HashMap;
+
+use curvhist_core::Mesh;
+
+/// An axis-aligned box of `n = [nx, ny, nz]` grid steps of `step` along each axis, outward
+/// oriented, with the side (0..6: -x, +x, -y, +y, -z, +z) of every face.
+pub fn grid_box(n: [usize; 3], step: f64) -> (Mesh, Vec<u32>) {
+    let mut index: HashMap<[usize; 3], u32> = HashMap::new();
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    let mut sides = Vec::new();
+    let mut vertex = |p: [usize; 3], vertices: &mut Vec<[f64; 3]>| -> u32 {
+        *index.entry(p).or_insert_with(|| {
+            vertices.push([p[0] as f64 * step, p[1] as f64 * step, p[2] as f64 * step]);
+            (vertices.len() - 1) as u32
+        })
+    };
+    for axis in 0..3 {
+        let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+        for high in [false, true] {
+            let side = (2 * axis + high as usize) as u32;
+            for i in 0..n[u] {
+                for j in 0..n[v] {
+                    let corner = |di: usize, dj: usize| {
+                        let mut p = [0; 3];
+                        p[axis] = if high { n[axis] } else { 0 };
+                        p[u] = i + di;
+                        p[v] = j + dj;
+                        p
+                    };
+                    let [a, b, c, d] = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)]
+                        .map(|p| vertex(p, &mut vertices));
+                    // (u, v) order makes the normal +axis: outward on the high side.
+                    let quad = if high { [[a, b, c], [a, c, d]] } else { [[a, c, b], [a, d, c]] };
+                    faces.extend(quad);
+                    sides.extend([side, side]);
+                }
+            }
+        }
+    }
+    (Mesh::new(vertices, faces).expect("valid box"), sides)
+}
