@@ -153,11 +153,11 @@ def _purities(labels, truth_labels):
     [
         (box, {}, 6, 1.0),
         (plate_with_hole, {}, 7, 1.0),
-        # Tangent boundaries: located to within a row of triangles.
-        (capsule, {}, 3, 1.0),
-        (capsule, {"curvature": "mean"}, 3, 0.95),
+        (capsule, {"curvature": "signedmax"}, 3, 1.0),
+        # Tangent boundaries located by the mean curvature: to within a row of triangles.
+        (capsule, {}, 3, 0.95),
     ],
-    ids=["box", "plate_with_hole", "capsule", "capsule_mean"],
+    ids=["box", "plate_with_hole", "capsule_signedmax", "capsule_mean"],
 )
 def test_finds_the_primitives(builder, options, primitives, purity):
     vertices, faces, truth = builder()
@@ -181,8 +181,8 @@ def test_capsule_needs_the_secondary_curvature():
     principal curvature (1 / r against 0) separates them."""
     vertices, faces, truth = capsule()
     mesh = curvhist.Mesh(vertices, faces)
-    assert segment(mesh, secondary_split=False).region_count == 1
-    result = segment(mesh)
+    assert segment(mesh, curvature="signedmax", secondary_split=False).region_count == 1
+    result = segment(mesh, curvature="signedmax")
     assert result.region_count == 3
     assert result.tree[0]["secondary"]
     assert np.all(_purities(result.labels, truth) == 1.0)

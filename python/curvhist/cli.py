@@ -122,9 +122,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     seg.add_argument(
         "--curvature",
-        choices=("signedmax", "absmax", "mean"),
-        default="signedmax",
-        help="curvature driving the thresholds (default signedmax)",
+        choices=("mean", "signedmax", "absmax"),
+        default="mean",
+        help="curvature driving the thresholds (default mean)",
     )
     seg.add_argument(
         "--min-region-faces",

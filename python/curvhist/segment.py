@@ -128,7 +128,7 @@ class Segmentation:
 def segment(
     mesh: Mesh,
     *,
-    curvature: str = "signedmax",
+    curvature: str = "mean",
     rings: int | None = None,
     keep_edges: bool = False,
     bounded_growth: bool = True,
@@ -151,10 +151,10 @@ def segment(
     Parameters
     ----------
     mesh : Mesh
-    curvature : {"absmax", "signedmax", "mean"}, default "signedmax"
-        Normalized curvature driving the thresholds: ``max(|kmin|, |kmax|)``, the principal
-        curvature of largest magnitude with its sign, or the mean curvature (the paper's).
-        absmax measured best (``docs/segmentation.md``).
+    curvature : {"mean", "signedmax", "absmax"}, default "mean"
+        Normalized curvature driving the thresholds: the mean curvature (the paper's), the
+        principal curvature of largest magnitude with its sign, or ``max(|kmin|, |kmax|)``.
+        Mean measured best in F1 on the synthetic set (``docs/segmentation.md``).
     rings : int or None, default None
         Curvature estimator rings. None lets the histogram choose: the one-ring noise of the
         dominant peak, in kernel widths, is brought under ``noise_target`` at about 2.2 per
@@ -167,9 +167,10 @@ def segment(
         value; connected leftovers of at least ``min_region_faces`` faces become regions (narrow
         fillets and strips without interior), the rest join the most similar neighbour.
     secondary_split : bool, default True
-        Where the driving curvature does not split a submesh, try the other principal
-        curvature (the smaller in magnitude): it separates a sphere or torus from a tangent
-        cylinder of the same radius. Not used with ``curvature='mean'``.
+        Where the driving curvature does not split a submesh, try a second one: the signed
+        largest principal curvature for 'mean', the other (smaller) principal curvature for
+        'signedmax' and 'absmax' (which separates a sphere or torus from a tangent cylinder of
+        the same radius).
     multiple_thresholds : bool, default True
         Every valley pair as thresholds (Fig. 13); False uses only the extreme pair (Fig. 12).
     valley_fraction : float in (0, 1], default 0.3

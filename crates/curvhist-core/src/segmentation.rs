@@ -65,29 +65,27 @@ pub enum Driver {
 }
 
 impl Driver {
-    /// The other principal curvature, tried where the driving one does not split a node
-    /// (a sphere and a cylinder of one radius share their largest curvature, not the other):
-    /// the smaller-magnitude one (signed for [`Driver::SignedMax`], absolute for
-    /// [`Driver::AbsMax`]); none for [`Driver::Mean`].
+    /// The value tried where the driving one does not split a node (a sphere and a cylinder of
+    /// one radius share their largest curvature, not the other): for [`Driver::SignedMax`] and
+    /// [`Driver::AbsMax`] the other principal curvature (the smaller in magnitude; absolute for
+    /// AbsMax), for [`Driver::Mean`] the signed largest one.
     pub fn secondary_values(self, curvature: &Curvature, mean_edge: f64) -> Option<Vec<f64>> {
         let pick = |a: f64, b: f64| -> f64 {
-            let smaller = if a.abs() > b.abs() { b } else { a };
+            let (smaller, larger) = if a.abs() > b.abs() { (b, a) } else { (a, b) };
             match self {
                 Driver::AbsMax => smaller.abs(),
-                _ => smaller,
+                Driver::SignedMax => smaller,
+                Driver::Mean => larger,
             }
         };
-        match self {
-            Driver::Mean => None,
-            _ => Some(
-                curvature
-                    .kmin
-                    .par_iter()
-                    .zip(&curvature.kmax)
-                    .map(|(&a, &b)| pick(a, b) * mean_edge)
-                    .collect(),
-            ),
-        }
+        Some(
+            curvature
+                .kmin
+                .par_iter()
+                .zip(&curvature.kmax)
+                .map(|(&a, &b)| pick(a, b) * mean_edge)
+                .collect(),
+        )
     }
 
     /// Per-vertex driving values, multiplied by `mean_edge` (NaN where curvature is NaN).
@@ -118,8 +116,8 @@ impl Driver {
 /// steps), curvatures normalized by the mean edge length: nothing depends on the mesh's scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentationOptions {
-    /// Curvature driving the thresholds. Default [`Driver::SignedMax`] (measured best up to
-    /// noise 0.15, see `docs/segmentation.md`).
+    /// Curvature driving the thresholds. Default [`Driver::Mean`], the paper's (measured best
+    /// in F1 up to noise 0.15, see `docs/segmentation.md`).
     pub driver: Driver,
     /// Histogram bins, range and kernel width (normalized units). Default the paper's
     /// 1001 bins over [-2, 2], h = 0.01.
@@ -164,7 +162,7 @@ pub struct SegmentationOptions {
 impl Default for SegmentationOptions {
     fn default() -> Self {
         SegmentationOptions {
-            driver: Driver::SignedMax,
+            driver: Driver::Mean,
             histogram: HistogramSpec::default(),
             window: 3,
             valley_fraction: crate::analysis::DEFAULT_VALLEY_FRACTION,
