@@ -14,8 +14,6 @@ import time
 import warnings
 from pathlib import Path
 
-import numpy as np
-
 import curvhist
 from curvhist.evaluate import load_ground_truth, score_segmentation
 from curvhist.segment import label_colors, segment
