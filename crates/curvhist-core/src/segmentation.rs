@@ -342,7 +342,8 @@ pub fn choose_rings(
     let h = options.histogram.bandwidth;
     let histogram = kde(one_ring_values, &options.histogram)?;
     let noise = dominant_peak_noise(&histogram, h) / h;
-    if !(noise > options.noise_target) {
+    // NaN noise (an empty histogram) keeps one ring too.
+    if noise.is_nan() || noise <= options.noise_target {
         return Ok((1, noise));
     }
     let extra = ((noise / options.noise_target).ln() / NOISE_REDUCTION_PER_RING.ln()).ceil();
@@ -407,6 +408,12 @@ pub const DEFAULT_EROSION: usize = 2;
 /// smooth angle): far above the noise's share (under 0.1% at 0.15 mean edge on the synthetic
 /// set) and far below a crease band's (one sharp edge per band width, 10-30%).
 const MAX_SHARP_EDGE_SHARE: f64 = 0.02;
+
+/// A homogeneous interval (lo, hi] of the driving value.
+type Interval = (f64, f64);
+
+/// A child of a split: its faces and the interval they were classified in.
+type Child = (Vec<u32>, Interval);
 
 /// Class of a vertex or face outside every homogeneous interval.
 const EDGE: u16 = u16::MAX;
@@ -589,7 +596,7 @@ impl<'a> State<'a> {
     fn recurse(&mut self) {
         let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
         let everything = (f64::NEG_INFINITY, f64::INFINITY);
-        let mut stack: Vec<(Vec<u32>, Option<usize>, usize, (f64, f64))> =
+        let mut stack: Vec<(Vec<u32>, Option<usize>, usize, Interval)> =
             vec![(all, None, 0, everything)];
         while let Some((faces, parent, depth, interval)) = stack.pop() {
             let id = self.tree.len();
@@ -625,7 +632,7 @@ impl<'a> State<'a> {
         parent: Option<usize>,
         depth: usize,
         interval: (f64, f64),
-    ) -> (TreeNode, Vec<(Vec<u32>, (f64, f64))>) {
+    ) -> (TreeNode, Vec<Child>) {
         let stamp = id as u32;
         let mesh_faces = self.mesh.faces();
         let mut node_vertices = Vec::new();
@@ -690,7 +697,7 @@ impl<'a> State<'a> {
         faces: &[u32],
         stamp: u32,
         node: &mut TreeNode,
-    ) -> Option<Vec<(Vec<u32>, (f64, f64))>> {
+    ) -> Option<Vec<Child>> {
         let mesh_faces = self.mesh.faces();
         let node_values: Vec<f64> = node_vertices.iter().map(|&v| values[v as usize]).collect();
         let Ok(histogram) = kde(&node_values, &self.options.histogram) else {
@@ -768,7 +775,7 @@ impl<'a> State<'a> {
             return None;
         }
         node.outcome = NodeOutcome::Split;
-        let children: Vec<(Vec<u32>, (f64, f64))> = components
+        let children: Vec<Child> = components
             .into_iter()
             .zip(real)
             .filter(|(_, r)| *r)
@@ -1104,9 +1111,9 @@ fn merge_coplanar_islands(
         }
     }
     let mut kept = 0u32;
-    for i in first as usize..count {
-        if target[i] == i as i32 {
-            target[i] = (first + kept) as i32;
+    for (i, t) in target.iter_mut().enumerate().skip(first as usize) {
+        if *t == i as i32 {
+            *t = (first + kept) as i32;
             kept += 1;
         }
     }
