@@ -52,12 +52,20 @@ def repeated(mesh: curvhist.Mesh, triangles: int) -> curvhist.Mesh:
 
 
 def median_seconds(work, runs: int) -> tuple[float, object]:
+    """Median wall time of ``runs`` calls and the last result."""
     times, result = [], None
     for _ in range(runs):
         start = time.perf_counter()
         result = work()
         times.append(time.perf_counter() - start)
     return statistics.median(times), result
+
+
+def cpu_seconds(work) -> float:
+    """CPU time of one call, all threads (wall time is at least this over the thread count)."""
+    start = time.process_time()
+    work()
+    return time.process_time() - start
 
 
 def main() -> None:
@@ -77,6 +85,7 @@ def main() -> None:
         mesh.topology  # noqa: B018 - build the topology once, outside the timings
         topology_s = time.perf_counter() - start
         auto_s, auto = median_seconds(lambda m=mesh: segment(m), args.runs)
+        auto_cpu = cpu_seconds(lambda m=mesh: segment(m))
         rings = auto.rings
         fixed_s, _ = median_seconds(lambda m=mesh, r=rings: segment(m, rings=r), args.runs)
         one_s, one = median_seconds(lambda m=mesh: segment(m, rings=1), args.runs)
@@ -88,6 +97,7 @@ def main() -> None:
                 "copies": mesh.face_count // base.face_count,
                 "topology_s": round(topology_s, 4),
                 "segment_auto_s": round(auto_s, 4),
+                "segment_auto_cpu_s": round(auto_cpu, 4),
                 "rings_chosen": rings,
                 "segment_fixed_rings_s": round(fixed_s, 4),
                 "segment_rings1_s": round(one_s, 4),
@@ -108,6 +118,7 @@ def main() -> None:
                     "cores": os.cpu_count(),
                     "rayon_threads": os.environ.get("RAYON_NUM_THREADS", "default (all cores)"),
                     "python": platform.python_version(),
+                    "load_average_at_start": os.getloadavg(),
                 },
                 "runs_per_figure": args.runs,
                 "note": "segment_* include the curvature (twice when the scale is chosen: one "

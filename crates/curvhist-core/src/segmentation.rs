@@ -492,12 +492,15 @@ pub fn segment_values(
             let first = region_values.len() as u32;
             let islands =
                 flat_islands(&face_normals, topology, &mut labels, first, options.min_region_faces);
-            for island in 0..islands {
-                let label = (first + island) as i32;
-                let members = labels.iter().zip(&face_values).filter(|(&l, _)| l == label);
-                let (sum, n) = members
-                    .filter(|(_, v)| v.is_finite())
-                    .fold((0.0, 0usize), |(s, n), (_, &v)| (s + v, n + 1));
+            // Mean value of each island, in one pass over the faces.
+            let mut sums = vec![(0.0, 0usize); islands as usize];
+            for (&label, &value) in labels.iter().zip(&face_values) {
+                if label >= first as i32 && value.is_finite() {
+                    let entry = &mut sums[(label - first as i32) as usize];
+                    *entry = (entry.0 + value, entry.1 + 1);
+                }
+            }
+            for (sum, n) in sums {
                 nodes.push(None);
                 cores.push(0);
                 region_values.push(if n > 0 { sum / n as f64 } else { f64::NAN });
@@ -779,8 +782,10 @@ impl<'a> State<'a> {
             .into_iter()
             .zip(real)
             .filter(|(_, r)| *r)
-            .map(|(c, _)| {
+            .map(|(mut c, _)| {
                 let class = self.face_class[c[0] as usize] as usize;
+                // Ascending face order: the child's passes then walk the arrays in order.
+                c.sort_unstable();
                 (c, (bounds[class], bounds[class + 1]))
             })
             .collect();
