@@ -563,9 +563,27 @@ struct State<'a> {
     /// Face normals and the smooth-edge cosine of [`smooth_angle_cosine`] (the crease test).
     face_normals: &'a [crate::Vec3],
     smooth_cos: f64,
+    /// Stamp of the next node analysed with this scratch (unique per scratch).
+    next_stamp: u32,
+}
+
+/// The nodes (pre-order, local ids: the subtree's root is 0 and has no parent) and the leaves
+/// (faces, interval, local node id, in pre-order) of one subtree of the recursion.
+struct Subtree {
+    nodes: Vec<TreeNode>,
+    leaves: Vec<(Vec<u32>, Interval, usize)>,
 }
 
 impl<'a> State<'a> {
+    /// A fresh scratch with the same inputs (for a worker thread).
+    fn fork(&self) -> State<'a> {
+        let mut state = State::new(self.mesh, self.topology, self.values, self.options);
+        state.secondary = self.secondary;
+        state.face_normals = self.face_normals;
+        state.smooth_cos = self.smooth_cos;
+        state
+    }
+
     fn new(
         mesh: &'a Mesh,
         topology: &'a Topology,
@@ -592,30 +610,83 @@ impl<'a> State<'a> {
             face_normals: &[],
             smooth_cos: -1.0,
             tree: Vec::new(),
+            next_stamp: 1,
         }
     }
 
-    /// Depth-first over the nodes, children in order: region labels follow the tree.
+    /// Depth-first over the nodes, children in order: node ids and region labels follow the
+    /// tree's pre-order. The root is analysed here; the subtrees of its children run in
+    /// parallel (their faces are disjoint; each worker has its own scratch, and the results are
+    /// joined in child order, so they do not depend on the thread count).
     fn recurse(&mut self) {
         let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
         let everything = (f64::NEG_INFINITY, f64::INFINITY);
+        let (root, children) = self.analyse_node(0, &all, None, 0, everything);
+        self.tree.push(root);
+        if children.is_empty() {
+            self.add_leaf(all, everything, 0);
+            return;
+        }
+        let subtrees = self.children_subtrees(children);
+        for subtree in subtrees {
+            let base = self.tree.len();
+            self.tree[0].children.push(base);
+            for mut node in subtree.nodes {
+                node.id += base;
+                node.parent = Some(node.parent.map_or(0, |p| p + base));
+                node.children.iter_mut().for_each(|c| *c += base);
+                self.tree.push(node);
+            }
+            for (faces, interval, node) in subtree.leaves {
+                self.add_leaf(faces, interval, node + base);
+            }
+        }
+    }
+
+    /// The children's subtrees, in child order, computed in contiguous chunks of children of
+    /// about equal face counts, one chunk a worker.
+    fn children_subtrees(&self, children: Vec<Child>) -> Vec<Subtree> {
+        let workers = rayon::current_num_threads().max(1);
+        let total: usize = children.iter().map(|(c, _)| c.len()).sum();
+        let target = total.div_ceil(workers);
+        let mut chunks: Vec<Vec<Child>> = vec![Vec::new()];
+        let mut current = 0usize;
+        for child in children {
+            if current >= target && chunks.len() < workers {
+                chunks.push(Vec::new());
+                current = 0;
+            }
+            current += child.0.len();
+            chunks.last_mut().expect("one chunk at least").push(child);
+        }
+        let per_chunk: Vec<Vec<Subtree>> = chunks
+            .into_par_iter()
+            .map(|chunk| {
+                let mut state = self.fork();
+                chunk
+                    .into_iter()
+                    .map(|(faces, interval)| state.subtree(faces, 1, interval))
+                    .collect()
+            })
+            .collect();
+        per_chunk.into_iter().flatten().collect()
+    }
+
+    /// Pre-order recursion from one node (local ids; see [`Subtree`]).
+    fn subtree(&mut self, faces: Vec<u32>, depth: usize, interval: Interval) -> Subtree {
+        let mut nodes: Vec<TreeNode> = Vec::new();
+        let mut leaves = Vec::new();
         let mut stack: Vec<(Vec<u32>, Option<usize>, usize, Interval)> =
-            vec![(all, None, 0, everything)];
+            vec![(faces, None, depth, interval)];
         while let Some((faces, parent, depth, interval)) = stack.pop() {
-            let id = self.tree.len();
+            let id = nodes.len();
             if let Some(p) = parent {
-                self.tree[p].children.push(id);
+                nodes[p].children.push(id);
             }
             let (node, children) = self.analyse_node(id, &faces, parent, depth, interval);
-            self.tree.push(node);
+            nodes.push(node);
             if children.is_empty() {
-                let label = self.leaf_faces.len() as u32;
-                for &f in &faces {
-                    self.face_region[f as usize] = label;
-                }
-                self.tree[id].region = Some(label);
-                self.leaf_faces.push(faces);
-                self.leaf_intervals.push(interval);
+                leaves.push((faces, interval, id));
             } else {
                 // Reverse so that the first child is processed (and labelled) first.
                 for (child, child_interval) in children.into_iter().rev() {
@@ -623,6 +694,17 @@ impl<'a> State<'a> {
                 }
             }
         }
+        Subtree { nodes, leaves }
+    }
+
+    fn add_leaf(&mut self, faces: Vec<u32>, interval: Interval, node: usize) {
+        let label = self.leaf_faces.len() as u32;
+        for &f in &faces {
+            self.face_region[f as usize] = label;
+        }
+        self.tree[node].region = Some(label);
+        self.leaf_faces.push(faces);
+        self.leaf_intervals.push(interval);
     }
 
     /// One recursion step: returns the node and its children's faces (empty for a leaf).
@@ -636,7 +718,8 @@ impl<'a> State<'a> {
         depth: usize,
         interval: (f64, f64),
     ) -> (TreeNode, Vec<Child>) {
-        let stamp = id as u32;
+        let stamp = self.next_stamp;
+        self.next_stamp += 1;
         let mesh_faces = self.mesh.faces();
         let mut node_vertices = Vec::new();
         for &f in faces {
