@@ -186,7 +186,7 @@ def segment(
     erosion : int or None, default None (= 2)
         Face steps of that interior test.
     max_depth : int, default 12
-        Recursion depth limit, a safeguard (the measured trees are 2-4 deep).
+        Recursion depth limit, a safeguard (on the synthetic set the trees go 1-3 levels deep).
     normals, bins, range, bandwidth, window
         Curvature normal weighting and the histogram (as :func:`curvhist.histogram`) and
         extremum window of each recursion step.
