@@ -284,6 +284,11 @@ def test_invalid_options_raise_value_error(plate, options):
         segment(mesh, **options)
 
 
+def test_not_a_mesh_is_a_type_error():
+    with pytest.raises(TypeError, match="curvhist.Mesh"):
+        segment(np.zeros((3, 3)))
+
+
 def test_degenerate_mesh_gives_a_clear_error():
     vertices = np.zeros((3, 3))
     with pytest.raises(ValueError, match="edge of positive length"):

@@ -195,8 +195,12 @@ def segment(
     -------
     Segmentation
 
-    Raises ``ValueError`` for invalid options.
+    Raises ``ValueError`` for invalid options, ``TypeError`` when ``mesh`` is not a Mesh.
     """
+    if not isinstance(mesh, Mesh):
+        raise TypeError(
+            f"mesh must be a curvhist.Mesh (see curvhist.load), got {type(mesh).__name__}"
+        )
     if curvature not in DRIVERS:
         raise ValueError(f"unknown curvature {curvature!r}: expected one of {DRIVERS}")
     for name, value, low in (
