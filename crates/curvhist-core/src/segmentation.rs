@@ -3,14 +3,14 @@
 //!
 //! # The algorithm, as implemented
 //!
-//! 1. **Driving value** (per vertex, normalized by the mean edge length): by default the largest
-//!    absolute principal curvature `max(|kmin|, |kmax|)` ([`Driver::AbsMax`]), measured best on
-//!    the synthetic set (see `docs/segmentation.md`).
+//! 1. **Driving value** (per vertex, normalized by the mean edge length): by default the mean
+//!    curvature ([`Driver::Mean`], the paper's), best in F1 on the synthetic set against the
+//!    signed and absolute largest principal curvature (see `docs/segmentation.md`).
 //! 2. **Scale** ([`choose_rings`]): the histogram chooses it. The dominant peak of the one-ring
 //!    histogram is measured (its half width at half maximum on the side away from zero, the
 //!    kernel's share removed); when that noise exceeds `noise_target` kernel widths, the ring
 //!    count of the curvature estimator is raised, each ring dividing the noise by about 2.2
-//!    (measured on the synthetic set), up to `max_rings`.
+//!    (the segmentation pilot's measurement on the synthetic set), up to `max_rings`.
 //! 3. **Edge extraction with multiple thresholds** (4.1.1, Fig. 12-13) at every recursion node:
 //!    the KDE histogram of the node's vertex values, its robust peaks and valleys, the valleys
 //!    at most `valley_fraction` of the dominant peak (one per gap between peaks,
@@ -26,18 +26,24 @@
 //!    edges are sharp (a band of intermediate curvature along a crease holds the crease):
 //!    thin strips of intermediate curvature along edges are not regions.
 //! 6. **Recursion** (4.1.3): a node with at least two real regions is split and each real region
-//!    is segmented again with its own histogram; otherwise the node is a leaf, one final region.
-//!    Curvature is computed once on the whole mesh and reused (the submeshes' cores are away
-//!    from their borders, where a recomputation would differ). `max_depth` is a safeguard.
-//! 7. **Edge faces handed back** (unless `keep_edges`): seeded region growing (Adams and
-//!    Bischof) from the final regions over the unassigned faces, in order of the curvature
-//!    similarity `|value(face) - mean value(region)|` (a face's value is the mean of its
-//!    vertices'), so a tangent boundary ends where the curvature is half-way between the two
-//!    regions and a sharp edge at its curvature ridge. Unassigned faces that touch no region
-//!    form regions of their own, so the result is a partition.
+//!    is segmented again with its own histogram; where the driving value does not split a node,
+//!    a second one is tried ([`Driver::secondary_values`]); otherwise the node is a leaf, one
+//!    final region. Curvature is computed once on the whole mesh and reused (the submeshes'
+//!    cores are away from their borders, where a recomputation would differ). `max_depth` is a
+//!    safeguard. The subtrees of the root's children run in parallel.
+//! 7. **Edge faces handed back** (unless `keep_edges`), seeded region growing (Adams and
+//!    Bischof) in four steps: (a) bounded: only across smooth edges and only faces whose value
+//!    lies in the region's homogeneous interval; (b) leftover smooth patches that meet the
+//!    regions mostly across sharp edges become regions (narrow primitives between creases,
+//!    [`flat_islands`]); (c) unbounded, cost `|value(face) - mean value(region)|` plus the angle
+//!    between the face's normal and that of the face it is reached from, minimax path key: a
+//!    tangent boundary ends half-way in curvature, a sharp edge at the crease; (d) coplanar
+//!    sibling pieces merged ([`merge_coplanar_siblings`]). Faces no region reaches form regions
+//!    of their own, so the result is a partition.
 //!
-//! Everything is deterministic: the parallel parts (curvature, KDE) are thread-count
-//! independent, the rest runs in a fixed order.
+//! Everything is deterministic: the parallel parts (curvature, KDE, subtrees) are thread-count
+//! independent (fixed chunking, results joined in a fixed order), the rest runs in a fixed
+//! order with total-order tie breaks.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
