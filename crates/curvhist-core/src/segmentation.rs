@@ -35,10 +35,10 @@
 //!    Bischof) in four steps: (a) bounded: only across smooth edges and only faces whose value
 //!    lies in the region's homogeneous interval; (b) leftover smooth patches that meet the
 //!    regions mostly across sharp edges become regions (narrow primitives between creases,
-//!    [`flat_islands`]); (c) unbounded, cost `|value(face) - mean value(region)|` plus the angle
+//!    `flat_islands`); (c) unbounded, cost `|value(face) - mean value(region)|` plus the angle
 //!    between the face's normal and that of the face it is reached from, minimax path key: a
 //!    tangent boundary ends half-way in curvature, a sharp edge at the crease; (d) coplanar
-//!    sibling pieces merged ([`merge_coplanar_siblings`]). Faces no region reaches form regions
+//!    sibling pieces merged (`merge_coplanar_siblings`). Faces no region reaches form regions
 //!    of their own, so the result is a partition.
 //!
 //! Everything is deterministic: the parallel parts (curvature, KDE, subtrees) are thread-count
