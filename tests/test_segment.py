@@ -41,7 +41,7 @@ def _assemble(patches):
         faces.append(patch_faces + offset)
         labels.append(np.full(len(patch_faces), label))
         offset += len(points)
-    v, f, _report, _vertex_map, origin = _core.repair_mesh(
+    _mesh, v, f, _report, _vertex_map, origin = _core.repair_mesh(
         np.ascontiguousarray(np.concatenate(vertices)),
         np.ascontiguousarray(np.concatenate(faces), np.int64),
         True,
