@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 SAMPLE := data/samples/flat_target.ply
 RUST_SOURCES := $(shell find crates -name '*.rs' -o -name Cargo.toml) Cargo.toml pyproject.toml
 
-.PHONY: demo test build venv rust-test py-test lint clean
+.PHONY: demo test build venv rust-test py-test lint clean browser
 
 venv: $(VENV)/.installed
 
@@ -25,13 +25,28 @@ $(VENV)/.built: $(VENV)/.installed $(RUST_SOURCES)
 
 demo: build
 	$(VENV)/bin/curvhist analyze $(SAMPLE) -o out
+	@echo "open out/report.html"
+
+# Headless Chromium for tests/test_html_report.py (Debian's package). Never fails the build:
+# without it (no root, no apt, no network) the browser test skips and says why.
+browser:
+	@if command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1; then \
+		true; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+		echo "installing chromium (apt-get) for the HTML report test"; \
+		(apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
+			>/tmp/curvhist-chromium-install.log 2>&1 \
+			|| echo "warning: could not install chromium (see /tmp/curvhist-chromium-install.log); the browser test will skip"; \
+	else \
+		echo "warning: chromium not found and cannot be installed here (needs root and apt-get); the browser test will skip"; \
+	fi
 
 rust-test:
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
 	cargo test -p curvhist-core --quiet
 
-py-test: build
+py-test: build browser
 	$(VENV)/bin/ruff check python tests bench
 	$(VENV)/bin/ruff format --check python tests bench
 	$(PY) -m pytest -q tests

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -59,13 +60,40 @@ def build_parser() -> argparse.ArgumentParser:
         "analyze",
         help="the whole job on one mesh, results into a folder",
         description="Load, repair, compute curvature, histograms and their analysis; write "
-        "report.json, curvature.npz and histograms.png into DIR.",
+        "report.json, report.html, curvature.npz and histograms.png into DIR (and labels.npy, "
+        "segments.ply when there are regions). Progress goes to standard error on a "
+        "terminal. Exit codes: 0 success, 2 bad input, 1 internal error.",
     )
     _add_mesh_argument(analyze)
     _add_histogram_options(analyze)
     analyze.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
-    analyze.add_argument("--json", action="store_true", help="print the report as JSON")
-    analyze.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    analyze.add_argument(
+        "--json", action="store_true", help="print report.json to standard output (no summary)"
+    )
+    analyze.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress and no summary on success"
+    )
+    analyze.add_argument(
+        "--labels",
+        metavar="NPY",
+        help="per-face region labels (.npy, one integer per face of the mesh as loaded; "
+        "negative = no region), e.g. ground truth or another tool's segmentation",
+    )
+    analyze.add_argument(
+        "--primitives",
+        metavar="JSON",
+        help="primitives of those regions, in the primitives.json format "
+        '({"regions": [{"label", "type", "params", ...}]})',
+    )
+    analyze.add_argument(
+        "--max-display-faces",
+        type=int,
+        default=None,
+        metavar="N",
+        help="faces drawn at most in the HTML 3D view; bigger meshes are decimated for "
+        "display only (default 200000)",
+    )
+    analyze.add_argument("--no-html", action="store_true", help="do not write report.html")
     analyze.set_defaults(run=_run_analyze)
 
     curv = commands.add_parser(
@@ -113,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _analysis(args, names=CURVATURE_NAMES):
+def _analysis(args, names=CURVATURE_NAMES, progress=None):
     from .pipeline import analyze
 
     if args.rings < 1:
@@ -121,19 +149,80 @@ def _analysis(args, names=CURVATURE_NAMES):
     options = {}
     if hasattr(args, "bins"):
         options = {"bins": args.bins, "range": tuple(args.range), "bandwidth": args.bandwidth}
+    if progress is not None:
+        options["progress"] = progress
     return analyze(args.mesh, rings=args.rings, **options)
 
 
-def _run_analyze(args) -> int:
-    from .report import build_report, dumps, write_analysis
+def _read_labels(path: str):
+    import numpy as np
 
-    analysis = _analysis(args)
-    written = write_analysis(analysis, args.output)
+    try:
+        return np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise MeshError(f"labels file not found: {path}") from None
+    except (OSError, ValueError) as error:
+        raise MeshError(f"cannot read labels {path}: {error}") from None
+
+
+def _read_primitives(path: str) -> list:
+    import json
+
+    try:
+        document = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise MeshError(f"primitives file not found: {path}") from None
+    except (OSError, ValueError) as error:
+        raise MeshError(f"cannot read primitives {path}: {error}") from None
+    regions = document.get("regions") if isinstance(document, dict) else None
+    if not isinstance(regions, list) or not all(
+        isinstance(r, dict) and isinstance(r.get("label"), int) for r in regions
+    ):
+        raise MeshError(f'{path}: expected {{"regions": [{{"label": int, ...}}, ...]}}')
+    return regions
+
+
+def _run_analyze(args) -> int:
+    from .pipeline import label_regions
+    from .progress import Progress
+    from .report import write_analysis
+
+    if args.max_display_faces is not None and args.max_display_faces < 1:
+        raise MeshError(f"--max-display-faces must be positive, got {args.max_display_faces}")
+    if args.primitives and not args.labels:
+        raise MeshError("--primitives needs --labels (the regions they belong to)")
+    labels = _read_labels(args.labels) if args.labels else None
+    primitives = _read_primitives(args.primitives) if args.primitives else None
+    stages = ["load", "topology", "curvature", "histograms"]
+    stages += ["regions"] * bool(args.labels) + ["write labels"] * bool(args.labels)
+    stages += ["write curvature", "write png"] + ["write decimate", "write html"] * (
+        not args.no_html
+    )
+    with Progress(stages, enabled=False if args.quiet else None) as progress:
+        analysis = _analysis(args, progress=progress)
+        if labels is not None:
+            progress.start("regions")
+            start = time.perf_counter()
+            try:
+                analysis.segmentation = label_regions(
+                    analysis.mesh, labels, source=f"labels file {Path(args.labels).name}"
+                )
+            except ValueError as error:
+                raise MeshError(f"{args.labels}: {error}") from None
+            analysis.timings["regions"] = time.perf_counter() - start
+            progress.finish("regions", analysis.timings["regions"])
+            analysis.primitives = primitives
+        written = write_analysis(
+            analysis,
+            args.output,
+            html=not args.no_html,
+            max_display_faces=args.max_display_faces,
+            progress=progress,
+        )
     if args.json:
-        print(dumps(build_report(analysis)))
+        print(Path(written["report"]).read_text(), end="")
     elif not args.quiet:
-        print(format_summary(analysis))
-        print(f"results: {', '.join(str(p) for p in written.values())}")
+        print(format_summary(analysis, written))
     return EXIT_OK
 
 
@@ -182,22 +271,56 @@ def format_histogram(name: str, histogram) -> str:
     return "\n".join(lines)
 
 
-def format_summary(analysis) -> str:
+def _short_histogram(name: str, histogram) -> str:
+    peaks = " ".join(f"{p:+.3f}" for p in histogram.peaks[:6]) or "none"
+    more = f" (+{len(histogram.peaks) - 6})" if len(histogram.peaks) > 6 else ""
+    mixture = f", mixture {len(histogram.mixture)}" if histogram.mixture is not None else ""
+    return (
+        f"  {name:<6} mean {histogram.mean:+.4f} std {histogram.std:.4f}; "
+        f"{len(histogram.peaks)} peaks {peaks}{more}; {len(histogram.valleys)} valleys{mixture}"
+    )
+
+
+def format_summary(analysis, written: dict | None = None) -> str:
+    """The one-screen summary printed after ``analyze`` (about 15 lines)."""
     mesh, curv = analysis.mesh, analysis.curvature
     topo = mesh.topology
     lines = [
-        f"mesh      {Path(mesh.source or 'mesh').name}: {mesh.vertex_count} vertices, "
+        f"mesh       {Path(mesh.source or 'mesh').name}: {mesh.vertex_count} vertices, "
         f"{mesh.face_count} faces, mean edge {mesh.mean_edge_length:.4g}",
-        f"topology  {topo['boundary_edge_count']} boundary edges, "
+        f"topology   {topo['boundary_edge_count']} boundary edges, "
         f"{topo['non_manifold_edge_count']} non-manifold edges, "
         f"{mesh.repairs.components} components",
-        f"repairs   {mesh.repairs.describe()}",
-        f"curvature {curv.rings}-ring Beniere estimator, {curv.undefined_count} undefined vertices",
-        "histograms (normalized curvature, x mean edge length):",
+        f"repairs    {mesh.repairs.describe()}",
+        f"curvature  {curv.rings}-ring Beniere estimator, {curv.undefined_count} undefined "
+        "vertices",
+        "histograms normalized curvature (x mean edge length):",
     ]
-    lines += [format_histogram(name, h) for name, h in analysis.histograms.items()]
-    timing = ", ".join(f"{stage} {seconds:.3f} s" for stage, seconds in analysis.timings.items())
-    lines.append(f"time      {timing}")
+    lines += [_short_histogram(name, h) for name, h in analysis.histograms.items()]
+    if analysis.segmentation is not None:
+        regions = list(getattr(analysis.segmentation, "regions", []))
+        kinds: dict[str, int] = {}
+        for primitive in analysis.primitives or []:
+            kind = primitive.get("type") if isinstance(primitive, dict) else primitive.type
+            kinds[str(kind)] = kinds.get(str(kind), 0) + 1
+        by_type = ", ".join(f"{n} {k}" for k, n in sorted(kinds.items()))
+        lines.append(f"regions    {len(regions)}" + (f" ({by_type})" if by_type else ""))
+    if analysis.quality is not None:
+        verdict = (
+            analysis.quality.get("verdict")
+            if isinstance(analysis.quality, dict)
+            else getattr(analysis.quality, "verdict", None)
+        )
+        lines.append(f"quality    {verdict}")
+    stages = {k: v for k, v in analysis.timings.items() if not k.startswith("write_")}
+    writing = sum(v for k, v in analysis.timings.items() if k.startswith("write_"))
+    timing = ", ".join(f"{stage} {seconds:.3f}" for stage, seconds in stages.items())
+    lines.append(f"time (s)   {timing}, writing {writing:.3f}")
+    if written:
+        lines.append("written    " + " ".join(sorted(Path(p).name for p in written.values())))
+        lines.append(f"in         {Path(written['report']).parent}")
+        if "html" in written:
+            lines.append(f"open       {written['html']}")
     return "\n".join(lines)
 
 
@@ -216,6 +339,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"curvhist: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
+        print("curvhist: interrupted", file=sys.stderr)
         return 130
     except BaseException as error:  # noqa: BLE001 - a Rust panic arrives as BaseException
         print(f"curvhist: internal error: {type(error).__name__}: {error}", file=sys.stderr)

@@ -2,6 +2,10 @@
 
 Each stage is one call into its module; :func:`analyze` times them and keeps every result in
 one :class:`Analysis`. Writing results is :mod:`curvhist.report`'s job.
+
+Segmentation, primitives and quality are optional fields of :class:`Analysis`: the report
+renders whatever is there. Until the segmentation stage is wired in, :func:`label_regions`
+turns any per-face labels (ground truth, a file from another tool) into the same shape.
 """
 
 from __future__ import annotations
@@ -9,6 +13,9 @@ from __future__ import annotations
 import os
 import time
 from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
 
 from .curvature import CURVATURE_NAMES, Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE, Histogram, histogram
@@ -18,22 +25,54 @@ from .mesh import Mesh, load
 @dataclass
 class Analysis:
     """Results of :func:`analyze`: the mesh, its curvature, one histogram per curvature
-    (normalized, Section 3.1) and the wall time of each stage in seconds."""
+    (normalized, Section 3.1) and the wall time of each stage in seconds.
+
+    Optional results (``None`` when the stage did not run), rendered by the report:
+
+    segmentation
+        An object with ``labels`` ((F,) int, one region per face, -1 = edge face) and
+        ``regions`` (objects or dicts with ``label``, ``face_count``, ``area`` and optionally
+        ``vertex_count``, ``neighbours``): :func:`curvhist.segment`'s result or
+        :func:`label_regions`. Its ``options["curvature"]`` and the ``thresholds`` of its root
+        ``tree`` node, when present, are drawn on the histogram of that curvature.
+    primitives
+        A list of primitives (objects or dicts with the keys of ``primitives.json``: ``label``,
+        ``type``, ``params``, ``rms``, ``inlier_share``, ``tolerances``, ``noise_sigma``, and
+        optionally ``quality_coefficient``, ``sigma_min``, ``sigma_max``, ``sigma_mean``,
+        ``reason``), matched to regions by ``label``.
+    quality
+        An object or dict with at least ``verdict`` (``good``, ``middle``, ``bad``); every other
+        field is copied into the report.
+    """
 
     mesh: Mesh
     curvature: Curvature
     histograms: dict[str, Histogram]
     timings: dict[str, float] = field(default_factory=dict)
+    segmentation: Any = None
+    primitives: list | None = None
+    quality: Any = None
+    #: Derived arrays computed once for the writers (e.g. face areas); not part of the result.
+    cache: dict = field(default_factory=dict, repr=False, compare=False)
 
 
 class _Stopwatch:
-    def __init__(self):
+    """Times stages; tells ``progress`` (an object with ``start(stage)`` and
+    ``finish(stage, seconds)``, see :mod:`curvhist.progress`) when each starts and ends."""
+
+    def __init__(self, progress=None):
         self.timings: dict[str, float] = {}
+        self.progress = progress
 
     def run(self, stage: str, function, *args, **kwargs):
+        if self.progress is not None:
+            self.progress.start(stage)
         start = time.perf_counter()
         result = function(*args, **kwargs)
-        self.timings[stage] = self.timings.get(stage, 0.0) + time.perf_counter() - start
+        seconds = time.perf_counter() - start
+        self.timings[stage] = self.timings.get(stage, 0.0) + seconds
+        if self.progress is not None:
+            self.progress.finish(stage, seconds)
         return result
 
 
@@ -44,14 +83,73 @@ def analyze(
     bins: int = DEFAULT_BINS,
     range: tuple[float, float] = DEFAULT_RANGE,  # noqa: A002
     bandwidth: float = DEFAULT_BANDWIDTH,
+    progress=None,
 ) -> Analysis:
-    """Run the pipeline on a mesh or a mesh file; see :class:`Analysis`."""
-    watch = _Stopwatch()
+    """Run the pipeline on a mesh or a mesh file; see :class:`Analysis`.
+
+    ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
+    """
+    watch = _Stopwatch(progress)
     mesh = source if isinstance(source, Mesh) else watch.run("load", load, source)
     watch.run("topology", lambda: mesh.topology)
     curv = watch.run("curvature", curvature, mesh, rings=rings)
-    histograms = {
-        name: watch.run("histograms", histogram, curv.normalized(name), bins, range, bandwidth)
-        for name in CURVATURE_NAMES
-    }
+    histograms = watch.run(
+        "histograms",
+        lambda: {
+            name: histogram(curv.normalized(name), bins, range, bandwidth)
+            for name in CURVATURE_NAMES
+        },
+    )
     return Analysis(mesh, curv, histograms, watch.timings)
+
+
+@dataclass(frozen=True)
+class LabelRegion:
+    """One region of :class:`LabelSegmentation` (the fields of ``curvhist.segment``'s)."""
+
+    label: int
+    face_count: int
+    area: float
+    vertex_count: int
+
+
+@dataclass
+class LabelSegmentation:
+    """Regions given by per-face labels rather than computed: see :func:`label_regions`."""
+
+    labels: np.ndarray
+    regions: list[LabelRegion]
+    source: str = "labels"
+    options: dict = field(default_factory=dict)
+    tree: list = field(default_factory=list)
+
+
+def label_regions(mesh: Mesh, labels, source: str = "labels") -> LabelSegmentation:
+    """Regions from per-face labels: one region per distinct label >= 0 (negative = no region).
+
+    Face counts and areas by ``bincount``, vertex counts from the distinct (label, vertex)
+    pairs; linear in the faces apart from one sort. Raises ``ValueError`` when ``labels`` is
+    not one integer per face.
+    """
+    labels = np.asarray(labels)
+    if labels.shape != (mesh.face_count,):
+        raise ValueError(
+            f"labels must hold one value per face ({mesh.face_count}), got shape {labels.shape}"
+        )
+    if labels.dtype.kind not in "iu":
+        if labels.dtype.kind != "f" or not np.all(np.isfinite(labels) & (labels == labels // 1)):
+            raise ValueError(f"labels must be integers, got {labels.dtype}")
+    labels = labels.astype(np.int32)
+    inside = labels >= 0
+    size = int(labels.max(initial=-1)) + 1
+    faces = np.bincount(labels[inside], minlength=size)
+    area = np.bincount(labels[inside], weights=mesh.face_areas()[inside], minlength=size)
+    corners = mesh.faces[inside]
+    pair = labels[inside].astype(np.int64)[:, None] * mesh.vertex_count + corners
+    owners = np.unique(pair.ravel()) // mesh.vertex_count
+    vertices = np.bincount(owners, minlength=size)
+    regions = [
+        LabelRegion(int(k), int(faces[k]), float(area[k]), int(vertices[k]))
+        for k in np.flatnonzero(faces)
+    ]
+    return LabelSegmentation(labels, regions, source)

@@ -1,4 +1,5 @@
-"""Static figures (matplotlib, Agg backend): histograms with peaks, valleys and mixture."""
+"""Static figures (matplotlib, Agg backend): histograms with peaks, valleys, segmentation
+thresholds and the fitted mixture."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from .histogram import Histogram
 from .io import atomic_path
 
 
-def _pyplot():
+def _pyplot():  # imported late: matplotlib costs 0.3 s to import
     import matplotlib
 
     matplotlib.use("Agg")
@@ -19,8 +20,11 @@ def _pyplot():
     return plt
 
 
-def draw_histogram(axes, histogram: Histogram, title: str) -> None:
-    """Density curve, robust peaks (triangles), valleys (dashed lines) and the mixture."""
+def draw_histogram(axes, histogram: Histogram, title: str, thresholds=()) -> None:
+    """Density curve, robust peaks (triangles), valleys (dashed grey lines), segmentation
+    thresholds (solid green lines) and the mixture (dotted)."""
+    from matplotlib import ticker
+
     centers, density = histogram.centers, histogram.density
     axes.plot(centers, density, color="#1f4e79", linewidth=1.2, label="KDE density")
     if len(histogram.peak_bins):
@@ -36,6 +40,8 @@ def draw_histogram(axes, histogram: Histogram, title: str) -> None:
         axes.axvline(
             x, color="#7f7f7f", linestyle="--", linewidth=0.7, label="valleys" if i == 0 else None
         )
+    for i, x in enumerate(thresholds):
+        axes.axvline(x, color="#2ca02c", linewidth=1.0, label="thresholds" if i == 0 else None)
     if histogram.mixture is not None and len(histogram.mixture):
         axes.plot(
             centers,
@@ -50,6 +56,10 @@ def draw_histogram(axes, histogram: Histogram, title: str) -> None:
     top = max(float(density.max(initial=0.0)), 1e-12)
     axes.set_yscale("log")
     axes.set_ylim(top * 1e-4, top * 2.0)
+    # Decades only: matplotlib's minor log ticks cost most of the drawing time.
+    axes.yaxis.set_major_locator(ticker.LogLocator(base=10.0, numticks=6))
+    axes.yaxis.set_minor_locator(ticker.NullLocator())
+    axes.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:g}"))
     axes.set_title(title, fontsize=10)
     axes.set_xlabel("normalized curvature (x mean edge length)")
     axes.set_ylabel("density (log)")
@@ -69,21 +79,34 @@ def _visible_range(histogram: Histogram) -> tuple[float, float]:
 
 
 def save_histogram_figure(
-    histograms: dict[str, Histogram], path: str | os.PathLike, title: str = ""
+    histograms: dict[str, Histogram],
+    path: str | os.PathLike,
+    title: str = "",
+    thresholds: dict[str, list[float]] | None = None,
 ) -> None:
-    """One panel per histogram, written atomically to a PNG."""
+    """One panel per histogram, written atomically to a PNG; ``thresholds`` maps a
+    histogram's name to the segmentation thresholds drawn on it."""
     plt = _pyplot()
     count = len(histograms)
+
     columns = 2 if count > 1 else 1
     rows = (count + columns - 1) // columns
     figure, axes = plt.subplots(rows, columns, figsize=(6 * columns, 3.6 * rows), squeeze=False)
     for ax, (name, histogram) in zip(axes.flat, histograms.items()):
-        draw_histogram(ax, histogram, f"{name} curvature")
+        draw_histogram(ax, histogram, f"{name} curvature", (thresholds or {}).get(name, ()))
     for ax in list(axes.flat)[count:]:
         ax.set_visible(False)
     if title:
         figure.suptitle(title, fontsize=11)
-    figure.tight_layout()
+    # Fixed margins rather than tight_layout, which measured every label (0.4 s a figure).
+    figure.subplots_adjust(
+        left=0.08 / columns * 2,
+        right=0.98,
+        bottom=0.5 / (3.6 * rows),
+        top=1 - 0.45 / (3.6 * rows),
+        wspace=0.18,
+        hspace=0.45,
+    )
     with atomic_path(path) as temporary:
         figure.savefig(temporary, dpi=110, format="png")
     plt.close(figure)
