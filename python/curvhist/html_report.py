@@ -505,11 +505,14 @@ function colours(mode) {{
 function trace(mode) {{
   var t = {{ type: 'mesh3d', x: geom.x, y: geom.y, z: geom.z, i: geom.i, j: geom.j, k: geom.k,
     flatshading: true, hoverinfo: 'skip',
-    lighting: {{ ambient: 0.45, diffuse: 0.8, specular: 0.05, roughness: 0.9 }} }};
+    lighting: {{ ambient: 0.6, diffuse: 0.6, specular: 0.05, roughness: 0.9 }},
+    lightposition: {{ x: 100000, y: -100000, z: 200000 }} }};
   if (mode === 'curvature') {{
     var c = M.curvature_limit;
     t.intensity = curv; t.intensitymode = 'cell'; t.cmin = -c; t.cmax = c;
-    t.colorscale = 'RdBu'; t.reversescale = true;
+    // Diverging, grey at zero so that flat areas stay visible: blue concave, red convex.
+    t.colorscale = [[0, '#2166ac'], [0.25, '#67a9cf'], [0.5, '#d0d0d0'], [0.75, '#ef8a62'],
+      [1, '#b2182b']];
     t.colorbar = {{ title: {{ text: 'mean H<br>(norm.)' }}, len: 0.6 }};
   }} else {{
     t.facecolor = colours(mode);
@@ -517,7 +520,8 @@ function trace(mode) {{
   return t;
 }}
 var layout = {{ margin: {{ l: 0, r: 0, t: 0, b: 0 }}, uirevision: 'keep',
-  scene: {{ aspectmode: 'data', camera: {{ eye: {{ x: 1.3, y: -1.7, z: 1.5 }} }},
+  scene: {{ aspectmode: 'data', camera: {{ eye: {{ x: 1.1, y: -1.5, z: 1.2 }},
+    projection: {{ type: 'orthographic' }} }},
     xaxis: {{ title: {{ text: 'x' }} }},
     yaxis: {{ title: {{ text: 'y' }} }}, zaxis: {{ title: {{ text: 'z' }} }} }} }};
 var config = {{ displaylogo: false, responsive: true }};
