@@ -182,10 +182,27 @@ def _read_primitives(path: str) -> list:
     return regions
 
 
+class _StageHooks:
+    """A stage listener that forwards to ``progress`` and calls ``hooks[stage]()`` once when
+    that stage starts."""
+
+    def __init__(self, progress, hooks: dict):
+        self.progress, self.hooks = progress, dict(hooks)
+
+    def start(self, stage: str) -> None:
+        self.progress.start(stage)
+        hook = self.hooks.pop(stage, None)
+        if hook is not None:
+            hook()
+
+    def finish(self, stage: str, seconds: float) -> None:
+        self.progress.finish(stage, seconds)
+
+
 def _run_analyze(args) -> int:
     from .pipeline import label_regions
     from .progress import Progress
-    from .report import write_analysis
+    from .report import preload, write_analysis
 
     if args.max_display_faces is not None and args.max_display_faces < 1:
         raise MeshError(f"--max-display-faces must be positive, got {args.max_display_faces}")
@@ -199,7 +216,8 @@ def _run_analyze(args) -> int:
         not args.no_html
     )
     with Progress(stages, enabled=False if args.quiet else None) as progress:
-        analysis = _analysis(args, progress=progress)
+        # matplotlib and plotly import during the Rust stages (which release the GIL)
+        analysis = _analysis(args, progress=_StageHooks(progress, {"topology": preload}))
         if labels is not None:
             progress.start("regions")
             start = time.perf_counter()

@@ -16,6 +16,7 @@ import dataclasses
 import json
 import math
 import os
+import threading
 import time
 from pathlib import Path
 
@@ -54,6 +55,32 @@ PRIMITIVE_KEYS = (
     "sigma_max",
     "sigma_mean",
 )
+
+
+def preload() -> threading.Thread:
+    """Import the writers' libraries (matplotlib, plotly: about 0.6 s) in a background thread,
+    so that the import overlaps the analysis (whose Rust stages release the GIL) instead of
+    adding to the report's time. Returns the started thread; joining it is optional."""
+
+    def work():
+        try:
+            import io
+
+            from plotly.offline import get_plotlyjs  # noqa: F401
+
+            from .plots import _pyplot
+
+            plt = _pyplot()
+            figure, axes = plt.subplots(figsize=(1, 1))  # loads the fonts, first text layout
+            axes.set_title("x")
+            figure.savefig(io.BytesIO(), format="png", dpi=20)
+            plt.close(figure)
+        except Exception:  # noqa: BLE001 - the writers import again and report any error
+            pass
+
+    thread = threading.Thread(target=work, name="curvhist-preload", daemon=True)
+    thread.start()
+    return thread
 
 
 def load_schema() -> dict:
