@@ -123,6 +123,19 @@ def test_region_table_lists_the_reports_regions(rendered):
     assert rendered["page"].buttons == {"region": True, "type": True, "curvature": True}
 
 
+def test_region_table_sorts_in_the_page(rendered):
+    """#sort=2 runs the page's sort on column 2 (faces), as a click on its header does."""
+    result, _ = run_chromium(
+        rendered["html"], rendered["out"] / "profile-sort", "--dump-dom", fragment="#sort=2"
+    )
+    page = PageParser()
+    page.feed(result.stdout)
+    faces = {r["label"]: r["faces"] for r in rendered["report"]["regions"]}
+    assert sorted(page.rows) == sorted(faces)
+    ordered = [faces[label] for label in page.rows]
+    assert ordered == sorted(ordered) and page.rows != sorted(page.rows)
+
+
 def test_page_is_self_contained(rendered):
     text = rendered["html"].read_text()
     assert "<script src=" not in text and "<link" not in text

@@ -505,7 +505,7 @@ function colours(mode) {{
 function trace(mode) {{
   var t = {{ type: 'mesh3d', x: geom.x, y: geom.y, z: geom.z, i: geom.i, j: geom.j, k: geom.k,
     flatshading: true, hoverinfo: 'skip',
-    lighting: {{ ambient: 0.6, diffuse: 0.6, specular: 0.05, roughness: 0.9 }},
+    lighting: {{ ambient: 0.72, diffuse: 0.45, specular: 0.04, roughness: 0.9 }},
     lightposition: {{ x: 100000, y: -100000, z: 200000 }} }};
   if (mode === 'curvature') {{
     var c = M.curvature_limit;
@@ -568,22 +568,28 @@ DATA.histograms.forEach(function (h) {{
       title: {{ text: 'density' }} }} }}, config));
 }});
 
+// Region table: a click on a header sorts by that column (again: the other way round);
+// empty cells go last. #sort=N in the address sorts by column N on opening.
 var table = document.getElementById('regions');
-if (table) table.querySelectorAll('th').forEach(function (th) {{
-  th.addEventListener('click', function () {{
-    var col = +th.dataset.col, body = table.tBodies[0];
-    var up = th.dataset.dir !== 'up'; th.dataset.dir = up ? 'up' : 'down';
-    var rows = Array.prototype.slice.call(body.rows);
-    rows.sort(function (a, b) {{
-      var x = a.cells[col].dataset.v, y = b.cells[col].dataset.v;
-      var nx = parseFloat(x), ny = parseFloat(y), d;
-      if (x === '' || y === '') d = (x === '') - (y === '');
-      else if (!isNaN(nx) && !isNaN(ny)) d = nx - ny; else d = x < y ? -1 : x > y ? 1 : 0;
-      return up ? d : -d;
-    }});
-    rows.forEach(function (r) {{ body.appendChild(r); }});
+function sortBy(th) {{
+  var col = +th.dataset.col, body = table.tBodies[0];
+  var up = th.dataset.dir !== 'up'; th.dataset.dir = up ? 'up' : 'down';
+  var rows = Array.prototype.slice.call(body.rows);
+  rows.sort(function (a, b) {{
+    var x = a.cells[col].dataset.v, y = b.cells[col].dataset.v;
+    var nx = parseFloat(x), ny = parseFloat(y), d;
+    if (x === '' || y === '') return (x === '') - (y === '');
+    if (!isNaN(nx) && !isNaN(ny)) d = nx - ny; else d = x < y ? -1 : x > y ? 1 : 0;
+    return up ? d : -d;
   }});
-}});
+  rows.forEach(function (r) {{ body.appendChild(r); }});
+}}
+if (table) {{
+  var headers = table.querySelectorAll('th');
+  headers.forEach(function (th) {{ th.addEventListener('click', function () {{ sortBy(th); }}); }});
+  var sortAsked = (location.hash.match(/sort=(\\d+)/) || [])[1];
+  if (sortAsked !== undefined && headers[+sortAsked]) sortBy(headers[+sortAsked]);
+}}
 function rect(element) {{
   var r = element.getBoundingClientRect();
   return [Math.round(r.left + window.scrollX), Math.round(r.top + window.scrollY),
