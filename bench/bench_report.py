@@ -123,6 +123,8 @@ def main(argv: list[str] | None = None) -> int:
         "threads": os.environ.get("RAYON_NUM_THREADS"),
         "max_display_faces": max_faces,
         "repeat": args.repeat,
+        # 2 cores shared with other work: a load above 2 slows every figure here
+        "load_average_1_5_15": list(os.getloadavg()),
         "results": results,
     }
     text = json.dumps(document, indent=2)

@@ -520,6 +520,7 @@ function trace(mode) {{
   return t;
 }}
 var layout = {{ margin: {{ l: 0, r: 0, t: 0, b: 0 }}, uirevision: 'keep',
+  modebar: {{ bgcolor: 'rgba(255,255,255,0)' }},
   scene: {{ aspectmode: 'data', camera: {{ eye: {{ x: 1.1, y: -1.5, z: 1.2 }},
     projection: {{ type: 'orthographic' }} }},
     xaxis: {{ title: {{ text: 'x' }} }},
@@ -562,6 +563,7 @@ DATA.histograms.forEach(function (h) {{
   pending.push(Plotly.newPlot(div, traces, {{
     title: {{ text: h.name + ' curvature', font: {{ size: 13 }} }},
     margin: {{ l: 55, r: 10, t: 35, b: 40 }}, shapes: shapes, showlegend: true,
+    modebar: {{ bgcolor: 'rgba(255,255,255,0)' }},
     legend: {{ x: 1, xanchor: 'right', y: 1, font: {{ size: 10 }} }},
     xaxis: {{ range: h.range, title: {{ text: 'normalized curvature' }} }},
     yaxis: {{ type: 'log', range: h.yrange, dtick: 1, exponentformat: 'power',

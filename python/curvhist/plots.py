@@ -11,13 +11,15 @@ from .histogram import Histogram
 from .io import atomic_path
 
 
-def _pyplot():  # imported late: matplotlib costs 0.3 s to import
-    import matplotlib
+def new_figure(width: float, height: float):
+    """A matplotlib Figure drawn by the Agg backend, without pyplot (no global state, no GUI
+    backend search; imported late, matplotlib costs 0.3-0.8 s to import)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    figure = Figure(figsize=(width, height))
+    FigureCanvasAgg(figure)
+    return figure
 
 
 def draw_histogram(axes, histogram: Histogram, title: str, thresholds=()) -> None:
@@ -86,12 +88,11 @@ def save_histogram_figure(
 ) -> None:
     """One panel per histogram, written atomically to a PNG; ``thresholds`` maps a
     histogram's name to the segmentation thresholds drawn on it."""
-    plt = _pyplot()
     count = len(histograms)
-
     columns = 2 if count > 1 else 1
     rows = (count + columns - 1) // columns
-    figure, axes = plt.subplots(rows, columns, figsize=(6 * columns, 3.6 * rows), squeeze=False)
+    figure = new_figure(6 * columns, 3.6 * rows)
+    axes = figure.subplots(rows, columns, squeeze=False)
     for ax, (name, histogram) in zip(axes.flat, histograms.items()):
         draw_histogram(ax, histogram, f"{name} curvature", (thresholds or {}).get(name, ()))
     for ax in list(axes.flat)[count:]:
@@ -108,5 +109,5 @@ def save_histogram_figure(
         hspace=0.45,
     )
     with atomic_path(path) as temporary:
-        figure.savefig(temporary, dpi=110, format="png")
-    plt.close(figure)
+        # zlib level 1: a quarter of the encoding time for a slightly bigger file
+        figure.savefig(temporary, dpi=110, format="png", pil_kwargs={"compress_level": 1})

@@ -68,13 +68,11 @@ def preload() -> threading.Thread:
 
             from plotly.offline import get_plotlyjs  # noqa: F401
 
-            from .plots import _pyplot
+            from .plots import new_figure
 
-            plt = _pyplot()
-            figure, axes = plt.subplots(figsize=(1, 1))  # loads the fonts, first text layout
-            axes.set_title("x")
+            figure = new_figure(1, 1)  # loads the fonts and lays out text once
+            figure.subplots().set_title("x")
             figure.savefig(io.BytesIO(), format="png", dpi=20)
-            plt.close(figure)
         except Exception:  # noqa: BLE001 - the writers import again and report any error
             pass
 
