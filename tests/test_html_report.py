@@ -147,7 +147,8 @@ def pixels(path: Path, box) -> np.ndarray:
     from PIL import Image
 
     left, top, width, height = box
-    image = np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+    with Image.open(path) as screenshot:
+        image = np.asarray(screenshot.convert("RGB"), dtype=np.int16)
     return image[top : top + height, left : left + width]
 
 

@@ -153,6 +153,44 @@ def test_segmentation_thresholds_land_on_the_driving_histogram(sample_analysis):
     assert report["regions"][0]["type"] is None  # no primitives: keys present, null
 
 
+def test_thresholds_on_another_curvature_get_its_histogram(tmp_path):
+    """A segmentation driven by e.g. absmax: its histogram is added (same bins) with the
+    thresholds, in the report, the PNG (five panels) and the HTML."""
+    analysis = curvhist.analyze(SAMPLE)
+    curv = analysis.curvature
+    values = np.maximum(np.abs(curv.normalized("kmin")), np.abs(curv.normalized("kmax")))
+
+    class AbsmaxSegmentation:
+        labels = analysis.mesh.face_attributes["segment"]
+        regions = label_regions(analysis.mesh, labels).regions
+        options = {"curvature": "absmax"}
+        tree = [{"id": 0, "depth": 0, "thresholds": [0.1]}]
+
+    AbsmaxSegmentation.values = values
+    analysis.segmentation = AbsmaxSegmentation()
+    written = write_analysis(analysis, tmp_path)
+    report = strict_json(written["report"])
+    validate(report)
+    assert report["histograms"]["absmax"]["thresholds"] == [0.1]
+    assert report["histograms"]["absmax"]["bins"] == report["histograms"]["mean"]["bins"]
+    assert '"name":"absmax"' in written["html"].read_text()
+    from PIL import Image
+
+    with Image.open(written["histograms"]) as figure:
+        assert figure.size[1] > 1.4 * 792  # three rows of panels
+
+
+def test_internal_error_exits_1(tmp_path, monkeypatch, capsys):
+    import curvhist.report
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(curvhist.report, "write_analysis", broken)
+    assert main(["analyze", str(SAMPLE), "-o", str(tmp_path), "-q"]) == 1
+    assert "internal error: RuntimeError: boom" in capsys.readouterr().err
+
+
 def test_label_regions_counts_and_rejects_bad_labels(sample_analysis):
     mesh = sample_analysis.mesh
     labels = np.zeros(mesh.face_count, np.int64)

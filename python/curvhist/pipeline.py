@@ -103,6 +103,32 @@ def analyze(
     return Analysis(mesh, curv, histograms, watch.timings)
 
 
+def add_driver_histogram(analysis: Analysis) -> str | None:
+    """Make sure the curvature the segmentation thresholded has a histogram to draw its
+    thresholds on: when ``analysis.segmentation`` names a curvature (``options["curvature"]``)
+    that is not one of ``analysis.histograms`` (e.g. ``absmax``) and carries its per-vertex
+    normalized ``values``, its histogram is computed with the same bins, range and bandwidth
+    and added under that name (timed into ``histograms``). Returns the name, or None."""
+    seg = analysis.segmentation
+    options = getattr(seg, "options", None) or {}
+    driver = options.get("curvature") if isinstance(options, dict) else None
+    values = getattr(seg, "values", None)
+    if not driver or driver in analysis.histograms or values is None or not analysis.histograms:
+        return driver if driver in analysis.histograms else None
+    like = next(iter(analysis.histograms.values()))
+    start = time.perf_counter()
+    analysis.histograms[driver] = histogram(
+        values,
+        len(like.centers),
+        (float(like.centers[0]), float(like.centers[-1])),
+        like.bandwidth,
+    )
+    analysis.timings["histograms"] = (
+        analysis.timings.get("histograms", 0.0) + time.perf_counter() - start
+    )
+    return driver
+
+
 @dataclass(frozen=True)
 class LabelRegion:
     """One region of :class:`LabelSegmentation` (the fields of ``curvhist.segment``'s)."""

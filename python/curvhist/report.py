@@ -24,7 +24,7 @@ import numpy as np
 
 from . import __version__
 from .io import atomic_path, write_ply
-from .pipeline import Analysis
+from .pipeline import Analysis, add_driver_histogram
 from .plots import save_histogram_figure
 
 #: Major version changes break readers; minor versions only add fields.
@@ -460,6 +460,7 @@ def write_analysis(
             progress.finish(f"write {kind}", timings[f"write_{kind}"])
         return result
 
+    add_driver_histogram(analysis)
     regions = region_table(analysis)
     if regions is not None:
         written.update(timed("labels", lambda: write_labels(analysis, regions, out_dir)))
