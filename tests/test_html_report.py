@@ -185,3 +185,26 @@ def test_3d_view_and_histograms_are_drawn(rendered, mode):
         line = np.all(np.abs(area - np.array([0x1F, 0x4E, 0x79])) < 40, axis=2)
         peaks = np.all(np.abs(area - np.array([0xC0, 0x00, 0x00])) < 50, axis=2)
         assert line.sum() > 150 and peaks.sum() > 20, f"histogram {box} looks empty in {shot}"
+
+
+def test_decimated_view_renders(tmp_path):
+    """A mesh above the display limit: the page draws the decimated copy and says so."""
+    from conftest import parametric_grid, torus_surface
+    from curvhist.pipeline import label_regions
+    from report_standins import sector_labels
+
+    vertices, faces = parametric_grid(
+        torus_surface(10.0, 3.0), 300, 100, periodic_u=True, periodic_v=True, jitter=0.1
+    )
+    analysis = curvhist.analyze(curvhist.Mesh(vertices, faces))
+    analysis.segmentation = label_regions(analysis.mesh, sector_labels(vertices, faces, 12))
+    written = write_analysis(analysis, tmp_path, max_display_faces=20_000, png=False)
+    result, console = run_chromium(written["html"], tmp_path / "profile", "--dump-dom")
+    page = PageParser()
+    page.feed(result.stdout)
+    assert page.body.get("data-rendered") == "yes" and page.errors.strip() == "", console
+    assert "Display decimated" in result.stdout and page.rows == list(range(12))
+    shot = tmp_path / "screenshot.png"
+    run_chromium(written["html"], tmp_path / "profile-shot", f"--screenshot={shot}")
+    view = pixels(shot, json.loads(page.body["data-layout"])["view"])
+    assert drawn_share(view) > 0.1 and distinct_colours(view) > 30, shot

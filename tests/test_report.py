@@ -8,6 +8,7 @@ import json
 import math
 import os
 import pty
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -263,7 +264,8 @@ def test_progress_draws_on_a_terminal_only():
         progress.finish("a", 0.5)
         progress.start("b")
     text = screen.getvalue()
-    assert "[##########----------] 2/2 b" in text and "a               0.500 s" in text
+    assert "[##########----------] 2/2 b" in text
+    assert re.search(r"\n?\r\x1b\[2K  a +0\.500 s\n", text)
     assert "stopped" in text  # b never finished
     pipe = io.StringIO()
     with Progress(["a"], stream=pipe) as progress:

@@ -69,7 +69,7 @@ class Progress:
         with self._lock:
             self._stage = None
             self.done += 1
-        self._write(f"\r\x1b[2K  {stage:<12} {seconds:8.3f} s\n")
+        self._write(f"\r\x1b[2K  {stage:<16} {seconds:8.3f} s\n")
 
     def finish_current(self) -> None:
         """End a stage that was started but not finished (e.g. on an error)."""
@@ -77,7 +77,7 @@ class Progress:
             self._halt()
             with self._lock:
                 stage, self._stage = self._stage, None
-            self._write(f"\r\x1b[2K  {stage:<12}  stopped\n")
+            self._write(f"\r\x1b[2K  {stage:<16}  stopped\n")
 
     def close(self) -> None:
         self.finish_current()
