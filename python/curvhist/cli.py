@@ -141,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _analysis(args, names=CURVATURE_NAMES, progress=None):
+def _analysis(args, names=CURVATURE_NAMES):
     from .pipeline import analyze
 
     if args.rings < 1:
@@ -149,8 +149,6 @@ def _analysis(args, names=CURVATURE_NAMES, progress=None):
     options = {}
     if hasattr(args, "bins"):
         options = {"bins": args.bins, "range": tuple(args.range), "bandwidth": args.bandwidth}
-    if progress is not None:
-        options["progress"] = progress
     return analyze(args.mesh, rings=args.rings, **options)
 
 
@@ -180,6 +178,21 @@ def _read_primitives(path: str) -> list:
     ):
         raise MeshError(f'{path}: expected {{"regions": [{{"label": int, ...}}, ...]}}')
     return regions
+
+
+def _analysis_with_progress(args):
+    from .pipeline import analyze
+
+    if args.rings < 1:
+        raise MeshError(f"--rings must be at least 1, got {args.rings}")
+    return analyze(
+        args.mesh,
+        rings=args.rings,
+        bins=args.bins,
+        range=tuple(args.range),
+        bandwidth=args.bandwidth,
+        progress=args.progress,
+    )
 
 
 class _StageHooks:
@@ -217,7 +230,8 @@ def _run_analyze(args) -> int:
     )
     with Progress(stages, enabled=False if args.quiet else None) as progress:
         # matplotlib and plotly import during the Rust stages (which release the GIL)
-        analysis = _analysis(args, progress=_StageHooks(progress, {"topology": preload}))
+        args.progress = _StageHooks(progress, {"topology": preload})
+        analysis = _analysis_with_progress(args)
         if labels is not None:
             progress.start("regions")
             start = time.perf_counter()
