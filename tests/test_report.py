@@ -192,6 +192,61 @@ def test_internal_error_exits_1(tmp_path, monkeypatch, capsys):
     assert "internal error: RuntimeError: boom" in capsys.readouterr().err
 
 
+def test_objects_shaped_like_the_primitives_stage_render(tmp_path):
+    """Dataclasses with the fields of the primitives branch (``quality`` as the eq. 11
+    coefficient, sigma_* as properties, an iterable set, a Quality with ``to_dict``)."""
+    from dataclasses import dataclass, field
+
+    @dataclass
+    class Primitive:
+        label: int
+        type: str
+        params: dict
+        rms: float
+        inlier_share: float
+        tolerances: dict
+        noise_sigma: float
+        quality: float
+        type_reason: str = ""
+        stats: dict = field(default_factory=lambda: {"kmin_std": 0.01, "mean_std": 0.012})
+
+        @property
+        def sigma_min(self):
+            return self.stats["kmin_std"]
+
+        @property
+        def sigma_mean(self):
+            return self.stats["mean_std"]
+
+    class PrimitiveSet(list):
+        noise_sigma = 0.002
+
+    @dataclass
+    class Quality:
+        bandwidth: float
+        verdict: str
+        noise_sigma: float
+
+        def to_dict(self):
+            return {**self.__dict__, "region_table": [{"label": 0}], "mixture": {"stds": [0.01]}}
+
+    analysis = curvhist.analyze(SAMPLE)
+    analysis.segmentation = label_regions(analysis.mesh, analysis.mesh.face_attributes["segment"])
+    analysis.primitives = PrimitiveSet(
+        Primitive(r.label, "plane", {"normal": np.array([0, 0, 1.0])}, 0.01, 0.97, {}, 0.002, 0.02)
+        for r in analysis.segmentation.regions
+    )
+    analysis.quality = Quality(0.01, "unknown", float("nan"))
+    report = strict_json(write_analysis(analysis, tmp_path, png=False)["report"])
+    validate(report)
+    region = report["regions"][0]
+    assert region["quality_coefficient"] == 0.02 and region["sigma_mean"] == 0.012
+    assert region["params"] == {"normal": [0.0, 0.0, 1.0]} and region["sigma_max"] is None
+    assert report["quality"]["verdict"] == "unknown" and report["quality"]["noise_sigma"] is None
+    assert "region_table" not in report["quality"]
+    assert 'data-verdict="unknown"' in (tmp_path / "report.html").read_text()
+
+
 def test_label_regions_counts_and_rejects_bad_labels(sample_analysis):
     mesh = sample_analysis.mesh
     labels = np.zeros(mesh.face_count, np.int64)

@@ -288,6 +288,8 @@ def quality_summary(analysis: Analysis) -> dict | None:
     if not isinstance(quality, dict):
         quality = {"verdict": str(quality)}
     quality.setdefault("verdict", None)
+    if analysis.segmentation is not None:
+        quality.pop("region_table", None)  # the same per-region numbers are in "regions"
     return quality
 
 
