@@ -250,12 +250,29 @@ def region_table(analysis: Analysis) -> list[dict] | None:
         if primitive is not None:
             if row["quality_coefficient"] is None:
                 row["quality_coefficient"] = _field(primitive, "quality")
-            extra = plain(primitive)
-            if isinstance(extra, dict):
-                for key, value in extra.items():
-                    row.setdefault(key, value)
+            for key, value in _extra_fields(primitive).items():
+                row.setdefault(key, value)
         rows.append(row)
     return plain(rows)
+
+
+def _extra_fields(primitive) -> dict:
+    """The primitive's other fields for its region row (e.g. ``reason``), leaving out big
+    per-face or per-vertex arrays (more than 64 items), which belong in files, not here."""
+    if isinstance(primitive, dict):
+        fields = primitive
+    elif hasattr(primitive, "to_dict"):
+        fields = primitive.to_dict()
+    elif dataclasses.is_dataclass(primitive):
+        fields = {f.name: getattr(primitive, f.name) for f in dataclasses.fields(primitive)}
+    else:
+        fields = {k: v for k, v in vars(primitive).items() if not k.startswith("_")}
+    return {
+        str(key): plain(value)
+        for key, value in fields.items()
+        if not (isinstance(value, np.ndarray) and value.size > 64)
+        and not (isinstance(value, (list, tuple)) and len(value) > 64)
+    }
 
 
 def segmentation_summary(analysis: Analysis) -> dict | None:
