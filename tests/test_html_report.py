@@ -136,6 +136,29 @@ def test_region_table_sorts_in_the_page(rendered):
     assert ordered == sorted(ordered) and page.rows != sorted(page.rows)
 
 
+def test_a_selected_region_is_shown_alone(rendered):
+    """#select=4 runs the row-click handler on the fifth row (label 4, the plate's top face):
+    the row is marked and the 3D view shows that region in its colour, the others grey."""
+    shot = rendered["out"] / "screenshot-select.png"
+    fragment = "#select=4"
+    result, console = run_chromium(
+        rendered["html"], rendered["out"] / "profile-select", "--dump-dom", fragment=fragment
+    )
+    assert 'class="selected"' in result.stdout and 'data-selected="4"' in result.stdout
+    run_chromium(
+        rendered["html"],
+        rendered["out"] / "profile-select-shot",
+        f"--screenshot={shot}",
+        fragment=fragment,
+    )
+    view = pixels(shot, json.loads(rendered["page"].body["data-layout"])["view"])
+    grey = np.all(np.abs(view - view.mean(axis=2, keepdims=True)) < 6, axis=2) & (
+        view.min(axis=2) < 235
+    )
+    coloured = view.max(axis=2) - view.min(axis=2) > 40
+    assert grey.mean() > 0.02 and coloured.mean() > 0.15, shot
+
+
 def test_page_is_self_contained(rendered):
     text = rendered["html"].read_text()
     assert "<script src=" not in text and "<link" not in text

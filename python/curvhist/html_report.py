@@ -266,7 +266,9 @@ def _region_rows(regions: list[dict]) -> str:
             if key == "label":
                 text = f'<span class="chip" style="background:{colour}"></span>{text}'
             cells.append(f'<td data-v="{html.escape(_sort_key(value))}">{text}</td>')
-        rows.append(f'<tr data-label="{row["label"]}">{"".join(cells)}</tr>')
+        rows.append(
+            f'<tr data-label="{row["label"]}" data-position="{len(rows)}">{"".join(cells)}</tr>'
+        )
     return "\n".join(rows)
 
 
@@ -382,7 +384,8 @@ def render_html(report: dict, analysis, view: DisplayMesh) -> str:
         on = f", thresholds on {html.escape(str(driver))}" if driver else ""
         region_section = (
             f"<p class=note>{len(regions)} regions ({html.escape(str(seg.get('source')))}{on}"
-            f"); click a column to sort.</p>"
+            f"); click a column to sort, a row to show that region alone in the 3D view "
+            f"(click it again to go back).</p>"
             f'<table id="regions" class="sortable"><thead><tr>{head}</tr></thead>'
             f"<tbody>{_region_rows(regions)}</tbody></table>"
         )
@@ -433,6 +436,7 @@ h1 {{ font-size: 1.4em; margin-bottom: 0.2em; }} h2 {{ font-size: 1.15em; margin
 table {{ border-collapse: collapse; font-size: 0.85em; }}
 th, td {{ border: 1px solid #ddd; padding: 2px 6px; text-align: left; vertical-align: top; }}
 table.sortable th {{ cursor: pointer; background: #f4f4f4; }}
+table.sortable tbody tr {{ cursor: pointer; }} tr.selected {{ background: #fff3c4; }}
 .chip {{ display: inline-block; width: 0.9em; height: 0.9em; margin-right: 0.3em;
   vertical-align: -0.1em; border: 1px solid #999; }}
 .cols {{ display: flex; gap: 2em; flex-wrap: wrap; }}
@@ -586,11 +590,30 @@ function sortBy(th) {{
   }});
   rows.forEach(function (r) {{ body.appendChild(r); }});
 }}
+// A click on a row shows that region alone (others light grey); again: back to the mode.
+var selected = null;
+function highlight(position) {{
+  selected = selected === position ? null : position;
+  Array.prototype.forEach.call(table.tBodies[0].rows, function (r) {{
+    r.classList.toggle('selected', +r.dataset.position === selected); }});
+  if (selected === null || !keys.region) return show(view.dataset.mode);
+  var key = keys.region, out = new Array(key.length), colour = M.region_colours[selected];
+  for (var n = 0; n < key.length; n++) out[n] = key[n] === selected ? colour : '#e6e6e6';
+  var t = trace('region'); t.facecolor = out;
+  view.dataset.selected = String(selected);
+  return Plotly.react(view, [t], layout, config);
+}}
 if (table) {{
+  table.tBodies[0].addEventListener('click', function (e) {{
+    var row = e.target.closest('tr'); if (row) highlight(+row.dataset.position); }});
   var headers = table.querySelectorAll('th');
   headers.forEach(function (th) {{ th.addEventListener('click', function () {{ sortBy(th); }}); }});
   var sortAsked = (location.hash.match(/sort=(\\d+)/) || [])[1];
   if (sortAsked !== undefined && headers[+sortAsked]) sortBy(headers[+sortAsked]);
+  var selectAsked = (location.hash.match(/select=(\\d+)/) || [])[1];
+  if (selectAsked !== undefined) {{
+    pending[0] = pending[0].then(function () {{ return highlight(+selectAsked); }});
+  }}
 }}
 function rect(element) {{
   var r = element.getBoundingClientRect();
