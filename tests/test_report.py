@@ -387,14 +387,29 @@ def test_analyze_summary_fits_one_screen(tmp_path, capsys):
     [
         (["--labels", "missing.npy"], "labels file not found"),
         (["--labels", "WRONG"], "one value per face"),
+        (["--labels", "EMPTY"], "cannot read labels"),
+        (["--labels", "TEXT"], "cannot read labels"),
+        (["--labels", "FLOATS"], "must be integers"),
+        (["--labels", "SAMPLE_LABELS", "--primitives", "BADJSON"], "cannot read primitives"),
+        (["--labels", "SAMPLE_LABELS", "--primitives", "NOREGIONS"], "expected"),
         (["--primitives", "x.json"], "needs --labels"),
         (["--max-display-faces", "0"], "must be positive"),
     ],
 )
 def test_analyze_bad_inputs_exit_2(tmp_path, extra, message):
-    wrong = tmp_path / "wrong.npy"
-    np.save(wrong, np.zeros(7, np.int32))
-    extra = [str(wrong) if e == "WRONG" else e for e in extra]
+    files = {name: tmp_path / f"{name.lower()}.npy" for name in ("WRONG", "FLOATS", "EMPTY")}
+    np.save(files["WRONG"], np.zeros(7, np.int32))
+    np.save(files["FLOATS"], np.full(32112, 0.5))
+    files["EMPTY"].write_bytes(b"")
+    files["TEXT"] = tmp_path / "text.npy"
+    files["TEXT"].write_text("not numpy")
+    files["SAMPLE_LABELS"] = tmp_path / "labels.npy"
+    np.save(files["SAMPLE_LABELS"], np.zeros(32112, np.int32))
+    files["BADJSON"] = tmp_path / "bad.json"
+    files["BADJSON"].write_text("{")
+    files["NOREGIONS"] = tmp_path / "noregions.json"
+    files["NOREGIONS"].write_text('{"regions": [{"type": "plane"}]}')
+    extra = [str(files[e]) if e in files else e for e in extra]
     result = run_cli("analyze", str(SAMPLE), "-o", str(tmp_path / "out"), *extra, cwd=tmp_path)
     assert result.returncode == 2
     assert message in result.stderr and result.stderr.count("\n") == 1

@@ -159,8 +159,8 @@ def _read_labels(path: str):
         return np.load(path, allow_pickle=False)
     except FileNotFoundError:
         raise MeshError(f"labels file not found: {path}") from None
-    except (OSError, ValueError) as error:
-        raise MeshError(f"cannot read labels {path}: {error}") from None
+    except (OSError, ValueError, EOFError) as error:  # EOFError: an empty file
+        raise MeshError(f"cannot read labels {path}: {error or type(error).__name__}") from None
 
 
 def _read_primitives(path: str) -> list:
