@@ -255,6 +255,12 @@ def test_label_regions_counts_and_rejects_bad_labels(sample_analysis):
     seg = label_regions(mesh, labels)
     assert [r.label for r in seg.regions] == [0, 3]
     assert [r.face_count for r in seg.regions] == [mesh.face_count - 20, 10]
+    truth = mesh.face_attributes["segment"].astype(np.int64)
+    truth[::7] = -1
+    inside = truth >= 0
+    pairs = np.unique(truth[inside][:, None] * mesh.vertex_count + mesh.faces[inside])
+    brute = np.bincount(pairs // mesh.vertex_count)
+    assert [r.vertex_count for r in label_regions(mesh, truth).regions] == list(brute[brute > 0])
     with pytest.raises(ValueError, match="one value per face"):
         label_regions(mesh, labels[:-1])
     with pytest.raises(ValueError, match="integers"):

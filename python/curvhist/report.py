@@ -25,6 +25,7 @@ import numpy as np
 from . import __version__
 from .io import atomic_path, write_ply
 from .pipeline import Analysis, add_driver_histogram
+from .pipeline import face_areas as pipeline_face_areas
 from .plots import save_histogram_figure
 
 #: Major version changes break readers; minor versions only add fields.
@@ -134,14 +135,7 @@ def face_areas(analysis: Analysis) -> np.ndarray:
     """``analysis.mesh.face_areas()``, computed once per analysis (0.2 s at 1M faces)."""
     cached = analysis.cache.get("face_areas")
     if cached is None or len(cached) != analysis.mesh.face_count:
-        # Same as Mesh.face_areas, with the cross product written out (np.cross is 3x slower).
-        v, f = analysis.mesh.vertices, analysis.mesh.faces
-        p0 = v[f[:, 0]]
-        e1, e2 = v[f[:, 1]] - p0, v[f[:, 2]] - p0
-        cx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-        cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-        cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-        cached = analysis.cache["face_areas"] = 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
+        cached = analysis.cache["face_areas"] = pipeline_face_areas(analysis.mesh)
     return cached
 
 
