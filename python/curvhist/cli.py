@@ -344,8 +344,9 @@ def format_summary(analysis, written: dict | None = None) -> str:
             else getattr(analysis.quality, "verdict", None)
         )
         lines.append(f"quality    {verdict}")
-    stages = {k: v for k, v in analysis.timings.items() if not k.startswith("write_")}
-    writing = sum(v for k, v in analysis.timings.items() if k.startswith("write_"))
+    timings = analysis.timings
+    stages = {k: v for k, v in timings.items() if not k.startswith("write_") and k != "report"}
+    writing = timings.get("report", sum(v for k, v in timings.items() if k.startswith("write_")))
     timing = ", ".join(f"{stage} {seconds:.3f}" for stage, seconds in stages.items())
     lines.append(f"time (s)   {timing}, writing {writing:.3f}")
     if written:

@@ -458,6 +458,7 @@ def write_analysis(
     the analysis has a segmentation. The time of each write goes into the report's timings
     as ``write_<kind>`` (``report.json``'s own excepted).
     """
+    began = time.perf_counter()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     timings: dict[str, float] = {}
@@ -507,6 +508,9 @@ def write_analysis(
     report = build_report(analysis, regions=regions, display=display, files=files)
     if html:
         timed("html", lambda: write_html(written["html"], report, analysis, view))
-        report["timings"].update(timings)
+    # the whole report but its own JSON encoding and write (a few ms)
+    timings["report"] = time.perf_counter() - began
+    report["timings"].update(timings)
+    analysis.timings.update(timings)
     write_json(written["report"], report)
     return written
