@@ -11,6 +11,9 @@
 //! | normalized KDE histograms | [`histogram`] | Sec. 3.1, eq. 4-5 |
 //! | peaks, valleys, statistics | [`analysis`] | Sec. 3.2.1, eq. 6 |
 //! | Gaussian mixture started from valleys, refined by EM | [`mixture`] | Sec. 3.2.2 |
+//! | robust primitive fitting (LM + Huber IRLS) | [`fitting`] | - |
+//! | primitive type detection, tolerances, noise per region | [`primitives`] | Sec. 4.2, eq. 7-9 |
+//! | quality: mixture and region deviations, verdict | [`quality`] | Sec. 4.3, 5.4, eq. 10-11 |
 //!
 //! Conventions: outward normals, convex curvature positive (a sphere of radius r gives +1/r),
 //! `kmin <= kmax`; a vertex whose curvature cannot be estimated gets NaN.
@@ -18,10 +21,13 @@
 pub mod analysis;
 pub mod curvature;
 pub mod error;
+pub mod fitting;
 pub mod histogram;
 pub mod mesh;
 pub mod mixture;
 pub mod normals;
+pub mod primitives;
+pub mod quality;
 pub mod repair;
 pub mod topology;
 

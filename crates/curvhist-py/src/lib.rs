@@ -21,9 +21,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::OnceLock;
 
+mod primitives;
+
 create_exception!(_core, MeshError, PyValueError, "The mesh cannot be processed.");
 
-fn to_py_error(error: Error) -> PyErr {
+pub(crate) fn to_py_error(error: Error) -> PyErr {
     match error {
         Error::InvalidParameter(_) => PyValueError::new_err(error.to_string()),
         _ => MeshError::new_err(error.to_string()),
@@ -81,14 +83,14 @@ fn parse_weighting(name: &str) -> PyResult<NormalWeighting> {
 
 /// A validated mesh held in Rust with its topology, so later stages reuse it.
 #[pyclass(frozen)]
-struct CoreMesh {
-    mesh: Mesh,
+pub(crate) struct CoreMesh {
+    pub(crate) mesh: Mesh,
     topology: OnceLock<Topology>,
 }
 
 impl CoreMesh {
     /// The topology, built on first use (with the GIL released).
-    fn topology(&self, py: Python<'_>) -> &Topology {
+    pub(crate) fn topology(&self, py: Python<'_>) -> &Topology {
         if let Some(topology) = self.topology.get() {
             return topology;
         }
@@ -375,5 +377,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(second_derivative, m)?)?;
     m.add_function(wrap_pyfunction!(analyze_histogram, m)?)?;
     m.add_function(wrap_pyfunction!(fit_mixture, m)?)?;
+    primitives::register(m)?;
     Ok(())
 }

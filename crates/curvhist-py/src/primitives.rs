@@ -1,0 +1,234 @@
+//! Bindings of primitive detection and quality: arrays in, dicts of numbers out, GIL released.
+
+use curvhist_core::fitting::{PrimitiveType, Shape};
+use curvhist_core::mixture::{Component, Mixture};
+use curvhist_core::primitives::{
+    self, CurvatureView, PrimitiveOptions, RegionPrimitive, ToleranceMode,
+};
+use curvhist_core::quality;
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::{rows3, to_py_error, CoreMesh};
+
+fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<&'a [f64]> {
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be contiguous")))
+}
+
+fn params_dict<'py>(py: Python<'py>, shape: &Shape) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match *shape {
+        Shape::Plane { normal, offset } => {
+            d.set_item("normal", normal.to_vec())?;
+            d.set_item("offset", offset)?;
+        }
+        Shape::Sphere { center, radius } => {
+            d.set_item("center", center.to_vec())?;
+            d.set_item("radius", radius)?;
+        }
+        Shape::Cylinder { axis, point, radius } => {
+            d.set_item("axis", axis.to_vec())?;
+            d.set_item("point", point.to_vec())?;
+            d.set_item("radius", radius)?;
+        }
+        Shape::Cone { apex, axis, half_angle } => {
+            d.set_item("apex", apex.to_vec())?;
+            d.set_item("axis", axis.to_vec())?;
+            d.set_item("half_angle", half_angle)?;
+        }
+        Shape::Torus { center, axis, major_radius, minor_radius } => {
+            d.set_item("center", center.to_vec())?;
+            d.set_item("axis", axis.to_vec())?;
+            d.set_item("major_radius", major_radius)?;
+            d.set_item("minor_radius", minor_radius)?;
+        }
+    }
+    Ok(d)
+}
+
+fn region_dict<'py>(py: Python<'py>, r: &RegionPrimitive) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("label", r.label)?;
+    d.set_item("type", r.kind.name())?;
+    d.set_item("fitted_type", r.fitted_kind.name())?;
+    d.set_item("curvature_type", r.curvature_kind.name())?;
+    d.set_item("type_reason", &r.type_reason)?;
+    match &r.shape {
+        Some(shape) => d.set_item("fitted_params", params_dict(py, shape)?)?,
+        None => d.set_item("fitted_params", PyDict::new(py))?,
+    }
+    d.set_item("rms", r.rms)?;
+    d.set_item("inlier_share", r.inlier_share)?;
+    d.set_item("accepted", r.accepted)?;
+    d.set_item("noise_sigma", r.noise_sigma)?;
+    d.set_item("noise_count", r.noise_count)?;
+    d.set_item("noise_source", r.noise_source)?;
+    d.set_item("quality", r.quality)?;
+    d.set_item("convex", r.convex)?;
+    d.set_item("face_count", r.face_count)?;
+    d.set_item("vertex_count", r.vertex_count)?;
+    d.set_item("erosion", r.erosion)?;
+    let t = PyDict::new(py);
+    t.set_item("plane_zero", r.tolerances.plane_zero)?;
+    t.set_item("sphere_interval", r.tolerances.sphere_interval.to_vec())?;
+    t.set_item("cylinder_zero", r.tolerances.cylinder_zero)?;
+    t.set_item("distance", r.tolerances.distance)?;
+    t.set_item("curvature_noise_sigma", r.tolerances.curvature_noise_sigma)?;
+    d.set_item("tolerances", t)?;
+    let s = &r.stats;
+    let st = PyDict::new(py);
+    st.set_item("count", s.count)?;
+    st.set_item("kmin_mean", s.kmin_mean)?;
+    st.set_item("kmin_std", s.kmin_std)?;
+    st.set_item("kmax_mean", s.kmax_mean)?;
+    st.set_item("kmax_std", s.kmax_std)?;
+    st.set_item("mean_mean", s.mean_mean)?;
+    st.set_item("mean_std", s.mean_std)?;
+    st.set_item("small_median", s.small_median)?;
+    st.set_item("small_spread", s.small_spread)?;
+    st.set_item("large_median", s.large_median)?;
+    st.set_item("large_spread", s.large_spread)?;
+    st.set_item("mean_spread", s.mean_spread)?;
+    st.set_item("small_direction_coherence", s.small_direction_coherence)?;
+    d.set_item("stats", st)?;
+    let candidates: Vec<(&str, f64)> = r.candidates.iter().map(|(k, v)| (k.name(), *v)).collect();
+    d.set_item("candidates", candidates)?;
+    Ok(d)
+}
+
+fn quality_dict<'py>(py: Python<'py>, q: &quality::RegionQuality) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("count", q.count)?;
+    d.set_item("min", q.min)?;
+    d.set_item("max", q.max)?;
+    d.set_item("mean_sigma_min", q.mean_sigma_min)?;
+    d.set_item("mean_sigma_max", q.mean_sigma_max)?;
+    d.set_item("mean_sigma_mean", q.mean_sigma_mean)?;
+    d.set_item("weighted_sigma_min", q.weighted_sigma_min)?;
+    d.set_item("weighted_sigma_max", q.weighted_sigma_max)?;
+    d.set_item("weighted_sigma_mean", q.weighted_sigma_mean)?;
+    d.set_item("weighted_quality", q.weighted_quality)?;
+    d.set_item("noise_sigma", q.noise_sigma)?;
+    d.set_item("noise_count", q.noise_count)?;
+    Ok(d)
+}
+
+/// Primitives of every labelled region: (list of region dicts, region-quality dict).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)] // the curvature columns and the options, one each
+fn detect_primitives<'py>(
+    py: Python<'py>,
+    mesh: PyRef<'py, CoreMesh>,
+    labels: PyReadonlyArray1<'py, i64>,
+    kmin: PyReadonlyArray1<'py, f64>,
+    kmax: PyReadonlyArray1<'py, f64>,
+    dmin: PyReadonlyArray2<'py, f64>,
+    dmax: PyReadonlyArray2<'py, f64>,
+    normals: PyReadonlyArray2<'py, f64>,
+    rings: usize,
+    mode: &str,
+    min_faces: usize,
+    max_fit_points: usize,
+    min_inlier_share: f64,
+    model_f_critical: f64,
+    inlier_sigmas: f64,
+    fixed_distance_tolerance: f64,
+    fixed_curvature_tolerance: f64,
+) -> PyResult<(Bound<'py, PyList>, Bound<'py, PyDict>)> {
+    let mode = match mode {
+        "adaptive" => ToleranceMode::Adaptive,
+        "fixed" => ToleranceMode::Fixed,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown tolerance mode {other:?}: expected 'adaptive' or 'fixed'"
+            )))
+        }
+    };
+    let options = PrimitiveOptions {
+        mode,
+        min_faces,
+        max_fit_points,
+        min_inlier_share,
+        model_f_critical,
+        inlier_sigmas,
+        fixed_distance_tolerance,
+        fixed_curvature_tolerance,
+        ..PrimitiveOptions::default()
+    };
+    let view = CurvatureView {
+        kmin: slice(&kmin, "kmin")?,
+        kmax: slice(&kmax, "kmax")?,
+        dmin: rows3(&dmin, "dmin")?,
+        dmax: rows3(&dmax, "dmax")?,
+        normals: rows3(&normals, "normals")?,
+        rings,
+    };
+    let labels = labels.as_slice().map_err(|_| PyValueError::new_err("labels must be contiguous"))?;
+    let topology = mesh.topology(py);
+    let core_mesh = &mesh.mesh;
+    let (regions, summary) = py
+        .detach(|| {
+            primitives::detect(core_mesh, topology, &view, labels, &options)
+                .map(|r| {
+                    let q = quality::region_quality(&r);
+                    (r, q)
+                })
+        })
+        .map_err(to_py_error)?;
+    let list = PyList::empty(py);
+    for r in &regions {
+        list.append(region_dict(py, r)?)?;
+    }
+    Ok((list, quality_dict(py, &summary)?))
+}
+
+/// Table 4a statistics of a mixture given as (weights, means, stds).
+#[pyfunction]
+fn mixture_quality<'py>(
+    py: Python<'py>,
+    components: Vec<(f64, f64, f64)>,
+    sharp_ratio: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mixture = Mixture {
+        components: components
+            .into_iter()
+            .map(|(weight, mean, std)| Component { weight, mean, std })
+            .collect(),
+        iterations: 0,
+        converged: true,
+        log_likelihood: f64::NAN,
+    };
+    let q = quality::mixture_quality(&mixture, sharp_ratio);
+    let d = PyDict::new(py);
+    d.set_item("stds", q.stds)?;
+    d.set_item("weights", q.weights)?;
+    d.set_item("means", q.means)?;
+    d.set_item("outlier", q.outlier)?;
+    d.set_item("mean", q.mean)?;
+    d.set_item("weighted_mean", q.weighted_mean)?;
+    d.set_item("mean_without_outliers", q.mean_without_outliers)?;
+    d.set_item("weighted_mean_without_outliers", q.weighted_mean_without_outliers)?;
+    Ok(d)
+}
+
+/// Eq. 10 verdict name for a deviation and a kernel width.
+#[pyfunction]
+fn quality_verdict(sigma: f64, bandwidth: f64) -> &'static str {
+    quality::verdict(sigma, bandwidth).name()
+}
+
+/// Names of the primitive types, simplest first, then "other".
+#[pyfunction]
+fn primitive_types() -> Vec<&'static str> {
+    PrimitiveType::FITTED.iter().map(|k| k.name()).chain(["other"]).collect()
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(detect_primitives, m)?)?;
+    m.add_function(wrap_pyfunction!(mixture_quality, m)?)?;
+    m.add_function(wrap_pyfunction!(quality_verdict, m)?)?;
+    m.add_function(wrap_pyfunction!(primitive_types, m)?)?;
+    Ok(())
+}
