@@ -464,7 +464,7 @@ impl Context<'_> {
             init_vertices.iter().step_by(init_stride).map(|&v| normals[v as usize]).collect();
         let fits = self.fit_all(&sample, &init_points, &init_normals, small_axis, &stats, size);
         out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
-        let Some((kind, fit, reason)) = self.select(&fits, &sample, curvature_kind, size) else {
+        let Some((kind, fit, reason)) = self.select(&fits, &sample, curvature_kind, stats.small_median, size) else {
             out.type_reason = format!("{curvature_reason}; no primitive could be fitted");
             out.noise_sigma = out.tolerances.curvature_noise_sigma;
             out.noise_source = "curvature";
@@ -743,6 +743,7 @@ impl Context<'_> {
         fits: &[(PrimitiveType, Fit)],
         sample: &[Vec3],
         curvature_kind: PrimitiveType,
+        small_curvature: f64,
         size: f64,
     ) -> Option<(PrimitiveType, Fit, String)> {
         let plausible: Vec<&(PrimitiveType, Fit)> =
@@ -770,12 +771,34 @@ impl Context<'_> {
             .map(|(k, f)| (*k, *f, f_statistic(*k, &f.shape)))
             .filter(|(_, _, f)| *f <= f_critical)
             .collect();
-        let (kind, fit, f) = *passing.first()?;
+        let (mut kind, mut fit, mut f) = *passing.first()?;
+        // A narrow zone of a sphere and a narrow band of a cone fit equally well under noise.
+        // The principal curvature along the band tells them apart when it can be measured (1/R
+        // on a sphere, 0 on a cone); on a band a few edges wide it cannot, and the CAD prior
+        // decides: a zone spanning under 40 degrees of latitude is a chamfer (cone).
+        let mut band = String::new();
+        if let (Shape::Sphere { center, radius }, Some(cone)) =
+            (fit.shape, passing.iter().find(|(k, _, _)| *k == PrimitiveType::Cone))
+        {
+            let sphere_curvature = self.mean_edge / radius;
+            let latitude = match cone.1.shape {
+                Shape::Cone { axis, .. } => latitude_span(sample, center, axis),
+                _ => f64::NAN,
+            };
+            if small_curvature.abs() < 0.5 * sphere_curvature || latitude < 40.0 {
+                band = format!(
+                    "sphere and cone fit alike; smaller curvature {small_curvature:.3} vs \
+                     sphere {sphere_curvature:.3}, zone spans {latitude:.0} deg of latitude: \
+                     cone; "
+                );
+                (kind, fit, f) = *cone;
+            }
+        }
         if kind == curvature_kind {
             return Some((
                 kind,
                 fit,
-                format!("fit confirms (robust residual {:.3e})", fit.robust_scale),
+                format!("{band}fit confirms (robust residual {:.3e})", fit.robust_scale),
             ));
         }
         let proposed = fits
@@ -801,7 +824,7 @@ impl Context<'_> {
             kind,
             fit,
             format!(
-                "{proposed}: next plausible type {} (robust residual {:.3e}, F {:.1} vs best {})",
+                "{band}{proposed}: next plausible type {} (robust residual {:.3e}, F {:.1} vs best {})",
                 kind.name(),
                 fit.robust_scale,
                 f,
@@ -809,6 +832,22 @@ impl Context<'_> {
             ),
         ))
     }
+}
+
+/// Span (degrees, 2%-98% quantiles) of the angle between `axis` and the directions from
+/// `center` to the points: the latitude band a sphere zone covers.
+fn latitude_span(points: &[Vec3], center: Vec3, axis: Vec3) -> f64 {
+    let mut angles: Vec<f64> = points
+        .iter()
+        .filter_map(|&p| normalized(crate::mesh::vec3::sub(p, center)))
+        .map(|d| dot(d, axis).clamp(-1.0, 1.0).acos().to_degrees())
+        .collect();
+    if angles.len() < 3 {
+        return f64::NAN;
+    }
+    angles.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| angles[((angles.len() - 1) as f64 * q).round() as usize];
+    at(0.98) - at(0.02)
 }
 
 fn finite3(v: Vec3) -> bool {
