@@ -19,6 +19,8 @@ from .errors import MeshError
 from .histogram import Histogram, Mixture, histogram
 from .mesh import Mesh, RepairReport, load
 from .pipeline import Analysis, analyze
+from .primitives import Primitive, PrimitiveSet, primitives
+from .quality import Quality, quality
 
 __all__ = [
     "Analysis",
@@ -27,10 +29,15 @@ __all__ = [
     "Mesh",
     "MeshError",
     "Mixture",
+    "Primitive",
+    "PrimitiveSet",
+    "Quality",
     "RepairReport",
     "__version__",
     "analyze",
     "curvature",
     "histogram",
     "load",
+    "primitives",
+    "quality",
 ]

@@ -100,6 +100,34 @@ def build_parser() -> argparse.ArgumentParser:
     hist.add_argument("--json", action="store_true", help="print the summary as JSON")
     hist.set_defaults(run=_run_histogram)
 
+    prims = commands.add_parser(
+        "primitives",
+        help="primitive type, fitted parameters and noise per region",
+        description="Detect and fit one primitive per region; write labels.npy and "
+        "primitives.json (the synthetic README's prediction format) into DIR. Regions: "
+        "--labels, else the mesh's connected components.",
+    )
+    _add_region_arguments(prims)
+    prims.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    prims.add_argument(
+        "--tolerances",
+        choices=("adaptive", "fixed"),
+        default="adaptive",
+        help="adaptive (curvature histograms, eq. 7-9; default) or fixed (mesh analysis)",
+    )
+    prims.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    prims.set_defaults(run=_run_primitives)
+
+    qual = commands.add_parser(
+        "quality",
+        help="mesh quality (paper Tables 4a/4b, eq. 10) and noise sigma",
+        description="Print the mixture and region curvature deviations, the eq. 10 verdict "
+        "and the noise sigma (mesh units).",
+    )
+    _add_region_arguments(qual)
+    qual.add_argument("--json", action="store_true", help="print JSON")
+    qual.set_defaults(run=_run_quality)
+
     from . import evaluate
 
     scorer = commands.add_parser(
@@ -111,6 +139,82 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_arguments(scorer)
     return parser
+
+
+def _add_region_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("mesh", help="input mesh: .stl, .ply, .obj or .off (ASCII or binary)")
+    parser.add_argument(
+        "--labels", metavar="NPY", help="per-face region labels (.npy, int; negative = none)"
+    )
+    parser.add_argument(
+        "--rings", type=int, default=3, help="curvature neighbourhood in rings (default 3)"
+    )
+
+
+def _regions(args):
+    import numpy as np
+
+    from .mesh import load
+    from .primitives import as_labels
+
+    if args.rings < 1:
+        raise MeshError(f"--rings must be at least 1, got {args.rings}")
+    mesh = load(args.mesh)
+    labels = None
+    if args.labels:
+        try:
+            raw = np.load(args.labels, allow_pickle=False)
+        except (OSError, ValueError) as error:
+            raise MeshError(f"cannot read labels {args.labels}: {error}") from None
+        try:
+            labels = as_labels(raw, mesh.face_count)
+        except ValueError as error:
+            raise MeshError(f"{args.labels}: {error}") from None
+    return mesh, labels
+
+
+def _run_primitives(args) -> int:
+    import json
+
+    import numpy as np
+
+    from .io import atomic_path
+    from .primitives import primitives
+
+    mesh, labels = _regions(args)
+    found = primitives(mesh, labels, rings=args.rings, mode=args.tolerances)
+    out = Path(args.output)
+    with atomic_path(out / "labels.npy") as tmp:
+        with open(tmp, "wb") as handle:
+            np.save(handle, found.labels.astype(np.int64))
+    with atomic_path(out / "primitives.json") as tmp:
+        tmp.write_text(json.dumps(found.to_json(), indent=2) + "\n")
+    if not args.quiet:
+        counts: dict[str, int] = {}
+        for p in found:
+            counts[p.type] = counts.get(p.type, 0) + 1
+        summary = ", ".join(f"{n} {t}" for t, n in sorted(counts.items()))
+        print(
+            f"{len(found)} regions ({summary}); {found.extracted} extracted; "
+            f"noise sigma {found.noise_sigma:.4g}"
+        )
+        print(f"results: {out / 'labels.npy'}, {out / 'primitives.json'}")
+    return EXIT_OK
+
+
+def _run_quality(args) -> int:
+    import json
+
+    from .quality import quality
+
+    mesh, labels = _regions(args)
+    result = quality(mesh, labels, rings=args.rings)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(f"mesh      {Path(args.mesh).name}: {mesh.face_count} faces")
+        print(result.describe())
+    return EXIT_OK
 
 
 def _analysis(args, names=CURVATURE_NAMES):

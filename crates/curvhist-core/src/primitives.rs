@@ -181,12 +181,24 @@ pub struct Tolerances {
     pub plane_zero: f64,
     /// Eq. 8: [min(mu_min - s_min, mu_max - s_max), max(mu_min + s_min, mu_max + s_max)].
     pub sphere_interval: [f64; 2],
-    /// Eq. 9: std of the histogram around zero (the `small` curvature).
+    /// Eq. 9: std of the histogram around zero (the `small` curvature: its robust spread
+    /// combined with the kernel width h, i.e. the std of its KDE histogram).
     pub cylinder_zero: f64,
     /// Inlier distance.
     pub distance: f64,
     /// Noise predicted from the curvature spread (mesh units), behind the adaptive distance.
     pub curvature_noise_sigma: f64,
+}
+
+/// Eq. 7: the zero-curvature tolerance of a plane, (sigma_min + sigma_max) / 2.
+pub fn plane_zero_tolerance(sigma_min: f64, sigma_max: f64) -> f64 {
+    0.5 * (sigma_min + sigma_max)
+}
+
+/// Eq. 8: the curvature similarity interval of a sphere,
+/// [min(mu_min - sigma_min, mu_max - sigma_max), max(mu_min + sigma_min, mu_max + sigma_max)].
+pub fn sphere_interval(mu_min: f64, sigma_min: f64, mu_max: f64, sigma_max: f64) -> [f64; 2] {
+    [(mu_min - sigma_min).min(mu_max - sigma_max), (mu_min + sigma_min).max(mu_max + sigma_max)]
 }
 
 /// One region's primitive.
@@ -611,11 +623,8 @@ impl Context<'_> {
         let curvature_noise_sigma = noise_spread / gain * e;
         match self.options.mode {
             ToleranceMode::Adaptive => Tolerances {
-                plane_zero: 0.5 * (s.kmin_std + s.kmax_std),
-                sphere_interval: [
-                    (s.kmin_mean - s.kmin_std).min(s.kmax_mean - s.kmax_std),
-                    (s.kmin_mean + s.kmin_std).max(s.kmax_mean + s.kmax_std),
-                ],
+                plane_zero: plane_zero_tolerance(s.kmin_std, s.kmax_std),
+                sphere_interval: sphere_interval(s.kmin_mean, s.kmin_std, s.kmax_mean, s.kmax_std),
                 cylinder_zero: s.small_spread.hypot(self.options.histogram.bandwidth),
                 distance: (self.options.inlier_sigmas * curvature_noise_sigma)
                     .max(self.options.distance_floor * e),
