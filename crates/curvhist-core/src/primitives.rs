@@ -20,11 +20,11 @@
 //!    curvatures are re-paired by magnitude into `small` and `large` with their principal
 //!    directions; the direction of `small` is the generator of cylinders and cones, and its
 //!    coherence over the region (largest eigenvalue share of the directions' scatter) is
-//!    reported. plane: both means within the eq.-7 tolerance of zero; sphere: kmin and kmax
-//!    histograms overlap (|mu_max - mu_min| <= sigma_min + sigma_max) away from zero; cylinder:
-//!    `small` within the eq.-9 tolerance of zero and `large` constant (spread not above noise
-//!    plus 5%); cone: `small` zero and `large` varying; torus: `large` constant and `small`
-//!    varying; otherwise other.
+//!    reported. plane: both histogram peaks within the eq.-7 tolerance of zero; sphere: the
+//!    kmin and kmax peaks closer than sigma_min + sigma_max (eq. 8 overlap), same sign;
+//!    cylinder: `small` within the eq.-9 tolerance of zero and `large` constant (spread not
+//!    above noise plus 5%); cone: `small` zero and `large` varying; torus: `large` constant and
+//!    `small` non-zero (varying on a whole torus, constant on a fillet strip); otherwise other.
 //! 4. **Fits and the next plausible type.** All five primitives are fitted (robust LM, see
 //!    [`crate::fitting`]) on at most `max_fit_points` vertices. Degenerate fits (a cone of
 //!    half-angle under 2 degrees, radii over 20 region sizes) are discarded. Every type is
@@ -162,6 +162,10 @@ pub struct CurvatureStats {
     pub kmax_std: f64,
     pub mean_mean: f64,
     pub mean_std: f64,
+    /// Highest bin (mode) of the kmin and kmax histograms: where the values are, robust to the
+    /// tails that border vertices add.
+    pub kmin_mode: f64,
+    pub kmax_mode: f64,
     /// Median and robust std (1.4826 MAD) of the curvatures re-paired by magnitude.
     pub small_median: f64,
     pub small_spread: f64,
@@ -565,6 +569,8 @@ impl Context<'_> {
             stats.kmax_std = nan;
             stats.mean_mean = nan;
             stats.mean_std = nan;
+            stats.kmin_mode = nan;
+            stats.kmax_mode = nan;
             stats.small_median = nan;
             stats.small_spread = nan;
             stats.large_median = nan;
@@ -578,13 +584,19 @@ impl Context<'_> {
         let moments = |values: &[f64]| match kde(values, &self.options.histogram) {
             Ok(h) => {
                 let m = crate::analysis::moments(&h);
-                (m.mean, m.std)
+                let top = h
+                    .density
+                    .iter()
+                    .enumerate()
+                    .max_by(|a, b| a.1.total_cmp(b.1))
+                    .map_or(f64::NAN, |(i, _)| h.centers[i]);
+                (m.mean, m.std, top)
             }
-            Err(_) => (f64::NAN, f64::NAN),
+            Err(_) => (f64::NAN, f64::NAN, f64::NAN),
         };
-        (stats.kmin_mean, stats.kmin_std) = moments(&kmin);
-        (stats.kmax_mean, stats.kmax_std) = moments(&kmax);
-        (stats.mean_mean, stats.mean_std) = moments(&mean);
+        (stats.kmin_mean, stats.kmin_std, stats.kmin_mode) = moments(&kmin);
+        (stats.kmax_mean, stats.kmax_std, stats.kmax_mode) = moments(&kmax);
+        (stats.mean_mean, stats.mean_std, _) = moments(&mean);
         let mut small = Vec::with_capacity(interior.len());
         let mut large = Vec::with_capacity(interior.len());
         let mut small_directions = Vec::with_capacity(interior.len());
@@ -650,29 +662,27 @@ impl Context<'_> {
             return (PrimitiveType::Other, "curvature: no interior vertex".into());
         }
         let zero_plane = t.plane_zero.max(self.options.histogram.bandwidth);
-        if s.kmin_mean.abs() <= zero_plane && s.kmax_mean.abs() <= zero_plane {
+        if s.kmin_mode.abs() <= zero_plane && s.kmax_mode.abs() <= zero_plane {
             return (
                 PrimitiveType::Plane,
                 format!(
-                    "curvature: plane (|mu_min| {:.3}, |mu_max| {:.3} <= eq.7 {:.3})",
-                    s.kmin_mean.abs(),
-                    s.kmax_mean.abs(),
-                    zero_plane
+                    "curvature: plane (kmin, kmax peaks {:.3}, {:.3} within eq.7 {:.3})",
+                    s.kmin_mode, s.kmax_mode, zero_plane
                 ),
             );
         }
         let similar = match self.options.mode {
             ToleranceMode::Adaptive => {
-                (s.kmax_mean - s.kmin_mean).abs() <= s.kmin_std + s.kmax_std
+                (s.kmax_mode - s.kmin_mode).abs() <= s.kmin_std + s.kmax_std
             }
-            ToleranceMode::Fixed => (s.kmax_mean - s.kmin_mean).abs() <= 2.0 * t.plane_zero,
+            ToleranceMode::Fixed => (s.kmax_mode - s.kmin_mode).abs() <= 2.0 * t.plane_zero,
         };
-        if similar && s.kmin_mean.signum() == s.kmax_mean.signum() {
+        if similar && s.kmin_mode.signum() == s.kmax_mode.signum() {
             return (
                 PrimitiveType::Sphere,
                 format!(
-                    "curvature: sphere (mu_min {:.3}, mu_max {:.3} in eq.8 [{:.3}, {:.3}])",
-                    s.kmin_mean, s.kmax_mean, t.sphere_interval[0], t.sphere_interval[1]
+                    "curvature: sphere (kmin, kmax peaks {:.3}, {:.3} in eq.8 [{:.3}, {:.3}])",
+                    s.kmin_mode, s.kmax_mode, t.sphere_interval[0], t.sphere_interval[1]
                 ),
             );
         }
@@ -699,13 +709,14 @@ impl Context<'_> {
                 ),
             );
         }
-        if !varies(s.large_spread, s.small_spread.min(s.large_spread), s.large_median)
-            && varies(s.small_spread, s.large_spread, s.small_median)
-        {
+        // Torus: the tube curvature is constant; the other varies over a whole torus and is
+        // (nearly) constant on a fillet strip, where both are then non-zero and different.
+        if !varies(s.large_spread, s.small_spread.min(s.large_spread), s.large_median) {
             return (
                 PrimitiveType::Torus,
                 format!(
-                    "curvature: torus (large {:.3} +- {:.3} constant, small {:.3} +- {:.3})",
+                    "curvature: torus (large {:.3} +- {:.3} constant, small {:.3} +- {:.3} \
+                     non-zero)",
                     s.large_median, s.large_spread, s.small_median, s.small_spread
                 ),
             );

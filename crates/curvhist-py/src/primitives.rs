@@ -86,6 +86,8 @@ fn region_dict<'py>(py: Python<'py>, r: &RegionPrimitive) -> PyResult<Bound<'py,
     st.set_item("kmax_std", s.kmax_std)?;
     st.set_item("mean_mean", s.mean_mean)?;
     st.set_item("mean_std", s.mean_std)?;
+    st.set_item("kmin_mode", s.kmin_mode)?;
+    st.set_item("kmax_mode", s.kmax_mode)?;
     st.set_item("small_median", s.small_median)?;
     st.set_item("small_spread", s.small_spread)?;
     st.set_item("large_median", s.large_median)?;
