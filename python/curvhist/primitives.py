@@ -221,7 +221,7 @@ def primitives(
     curv: Curvature | None = None,
     mode: str = "adaptive",
     min_faces: int = 6,
-    max_fit_points: int = 2000,
+    max_fit_points: int = 1000,
     min_inlier_share: float = 0.8,
     model_f_critical: float = 6.0,
     inlier_sigmas: float = 3.0,
@@ -246,8 +246,9 @@ def primitives(
         the mesh's mean edge length (the paper's "mesh analysis" baseline).
     min_faces : int, default 6
         Smaller regions are ``other`` ("degenerate").
-    max_fit_points : int, default 2000
-        Vertices the fits use (strided subsample); RMS and inliers always use all.
+    max_fit_points : int, default 1000
+        Vertices the final fit of the chosen type uses (strided subsample; all five types are
+        first screened on 300); RMS and inliers always use all.
     min_inlier_share : float, default 0.8
         Share of vertices within the distance tolerance for a fit to be accepted; a rejected
         region is ``other``. Lower accepts noisier or rougher regions.

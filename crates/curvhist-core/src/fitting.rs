@@ -91,26 +91,20 @@ impl Shape {
     /// on the nappe that holds the apex-to-point direction (the one fitted).
     #[inline]
     pub fn distance(&self, p: Vec3) -> f64 {
+        self.prepared().distance(p)
+    }
+
+    /// The shape with its trigonometry precomputed, for evaluating many distances.
+    #[inline]
+    pub fn prepared(&self) -> Prepared {
         match *self {
-            Shape::Plane { normal, offset } => dot(normal, p) - offset,
-            Shape::Sphere { center, radius } => norm(sub(p, center)) - radius,
-            Shape::Cylinder { axis, point, radius } => {
-                let w = sub(p, point);
-                let h = dot(w, axis);
-                (dot(w, w) - h * h).max(0.0).sqrt() - radius
-            }
-            Shape::Cone { apex, axis, half_angle } => {
-                let w = sub(p, apex);
-                let h = dot(w, axis);
-                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
-                rho * half_angle.cos() - h * half_angle.sin()
-            }
-            Shape::Torus { center, axis, major_radius, minor_radius } => {
-                let w = sub(p, center);
-                let h = dot(w, axis);
-                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
-                (rho - major_radius).hypot(h) - minor_radius
-            }
+            Shape::Cone { apex, axis, half_angle } => Prepared::Cone {
+                apex,
+                axis,
+                cos: half_angle.cos(),
+                sin: half_angle.sin(),
+            },
+            other => Prepared::Other(other),
         }
     }
 
@@ -176,7 +170,9 @@ impl Shape {
         let finite = |v: Vec3| v.iter().all(|c| c.is_finite());
         match *self {
             Shape::Plane { normal, offset } => finite(normal) && offset.is_finite(),
-            Shape::Sphere { center, radius } => finite(center) && radius.is_finite() && radius > 0.0,
+            Shape::Sphere { center, radius } => {
+                finite(center) && radius.is_finite() && radius > 0.0
+            }
             Shape::Cylinder { axis, point, radius } => {
                 finite(axis) && finite(point) && radius.is_finite() && radius > 0.0
             }
@@ -228,6 +224,42 @@ impl Shape {
                 major_radius: major_radius.abs(),
                 minor_radius: minor_radius.abs(),
             },
+        }
+    }
+}
+
+/// A [`Shape`] ready for fast distance evaluation.
+#[derive(Debug, Clone, Copy)]
+pub enum Prepared {
+    Cone { apex: Vec3, axis: Vec3, cos: f64, sin: f64 },
+    Other(Shape),
+}
+
+impl Prepared {
+    #[inline]
+    pub fn distance(&self, p: Vec3) -> f64 {
+        match *self {
+            Prepared::Cone { apex, axis, cos, sin } => {
+                let w = sub(p, apex);
+                let h = dot(w, axis);
+                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
+                rho * cos - h * sin
+            }
+            Prepared::Other(Shape::Plane { normal, offset }) => dot(normal, p) - offset,
+            Prepared::Other(Shape::Sphere { center, radius }) => norm(sub(p, center)) - radius,
+            Prepared::Other(Shape::Cylinder { axis, point, radius }) => {
+                let w = sub(p, point);
+                let h = dot(w, axis);
+                (dot(w, w) - h * h).max(0.0).sqrt() - radius
+            }
+            Prepared::Other(Shape::Torus { center, axis, major_radius, minor_radius }) => {
+                let w = sub(p, center);
+                let h = dot(w, axis);
+                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
+                let radial = rho - major_radius;
+                (radial * radial + h * h).sqrt() - minor_radius
+            }
+            Prepared::Other(cone @ Shape::Cone { .. }) => cone.prepared().distance(p),
         }
     }
 }
@@ -474,9 +506,10 @@ pub fn init_torus(points: &[Vec3], normals: &[Vec3], tube_curvature: f64) -> Opt
 /// Options of [`refine`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
-    /// Reweighting rounds (Huber weights recomputed from the residuals each round). Default 4.
+    /// Reweighting rounds (Huber weights recomputed from the residuals each round). Default 3.
     pub robust_rounds: usize,
-    /// Levenberg-Marquardt iterations per round. Default 30.
+    /// Levenberg-Marquardt iterations per round (stops earlier once the weighted cost falls by
+    /// less than 1e-7 relative). Default 20.
     pub max_iterations: usize,
     /// Huber threshold in robust standard deviations (1.4826 MAD). Default 1.345.
     pub huber: f64,
@@ -486,7 +519,7 @@ pub struct FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { robust_rounds: 4, max_iterations: 30, huber: 1.345, scale_floor: 1e-9 }
+        FitOptions { robust_rounds: 3, max_iterations: 20, huber: 1.345, scale_floor: 1e-9 }
     }
 }
 
@@ -512,11 +545,13 @@ pub fn median_abs(values: &mut [f64]) -> f64 {
 }
 
 fn residuals(shape: &Shape, points: &[Vec3], out: &mut Vec<f64>) {
+    let shape = shape.prepared();
     out.clear();
     out.extend(points.iter().map(|&p| shape.distance(p)));
 }
 
 fn weighted_cost(shape: &Shape, points: &[Vec3], weights: &[f64]) -> f64 {
+    let shape = shape.prepared();
     points.iter().zip(weights).map(|(&p, &w)| w * shape.distance(p).powi(2)).sum()
 }
 
@@ -560,12 +595,12 @@ fn levenberg_marquardt(
     let zero = vec![0.0; p];
     for _ in 0..max_iterations {
         let steps = shape.steps(size);
-        let base = shape.perturbed(&zero);
-        let moved: Vec<Shape> = (0..p)
+        let base = shape.perturbed(&zero).prepared();
+        let moved: Vec<Prepared> = (0..p)
             .map(|j| {
                 let mut d = zero.clone();
                 d[j] = steps[j];
-                shape.perturbed(&d)
+                shape.perturbed(&d).prepared()
             })
             .collect();
         let mut jtj = nalgebra::DMatrix::<f64>::zeros(p, p);
@@ -589,7 +624,9 @@ fn levenberg_marquardt(
             }
         }
         let mut improved = false;
-        while lambda < 1e12 {
+        // A few damping increases per iteration: at the optimum no step helps, and trying
+        // ever larger damping would only repeat the residual evaluation.
+        for _trial in 0..6 {
             let mut a = jtj.clone();
             for i in 0..p {
                 a[(i, i)] += lambda * jtj[(i, i)].max(1e-12);
@@ -605,7 +642,7 @@ fn levenberg_marquardt(
                 shape = candidate;
                 cost = candidate_cost;
                 lambda = (lambda / 3.0).max(1e-12);
-                improved = relative > 1e-12;
+                improved = relative > 1e-7;
                 break;
             }
             lambda *= 4.0;

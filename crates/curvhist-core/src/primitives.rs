@@ -91,9 +91,13 @@ pub struct PrimitiveOptions {
     pub histogram: HistogramSpec,
     /// Regions with fewer faces are `other` ("degenerate"). Default 6.
     pub min_faces: usize,
-    /// Vertices used by the fits (evenly strided subsample); RMS and inliers use all. Default
-    /// 2000. Lower is faster; the radius error grows as 1 / sqrt(points).
+    /// Vertices used by the final fit of the chosen type (evenly strided subsample); RMS and
+    /// inliers use all. Default 1000. Lower is faster; parameter errors grow as
+    /// 1 / sqrt(points).
     pub max_fit_points: usize,
+    /// Vertices used to screen all five types before the chosen one is refined. Default 300.
+    /// Lower is faster but weakens the model selection (the F test) on large regions.
+    pub screen_points: usize,
     /// Inlier share needed to accept a fit ("extracted"). Default 0.8.
     pub min_inlier_share: f64,
     /// Model selection: a simpler type is kept unless the best fit lowers the clipped residual
@@ -118,7 +122,8 @@ impl Default for PrimitiveOptions {
             mode: ToleranceMode::Adaptive,
             histogram: HistogramSpec::default(),
             min_faces: 6,
-            max_fit_points: 2000,
+            max_fit_points: 1000,
+            screen_points: 300,
             min_inlier_share: 0.8,
             model_f_critical: 6.0,
             inlier_sigmas: 3.0,
@@ -312,10 +317,17 @@ impl Regions {
         let mut unique: Vec<i64> = labels.iter().copied().filter(|&l| l >= 0).collect();
         unique.par_sort_unstable();
         unique.dedup();
-        let index: Vec<usize> = labels
-            .par_iter()
-            .map(|l| if *l >= 0 { unique.binary_search(l).unwrap_or(usize::MAX) } else { usize::MAX })
-            .collect();
+        let index: Vec<usize> =
+            labels
+                .par_iter()
+                .map(|l| {
+                    if *l >= 0 {
+                        unique.binary_search(l).unwrap_or(usize::MAX)
+                    } else {
+                        usize::MAX
+                    }
+                })
+                .collect();
         let mut offsets = vec![0usize; unique.len() + 1];
         for &i in index.iter().filter(|&&i| i != usize::MAX) {
             offsets[i + 1] += 1;
@@ -408,8 +420,7 @@ struct Context<'a> {
 impl Context<'_> {
     fn region(&self, label: i64, faces: &[u32]) -> RegionPrimitive {
         let mesh_faces = self.mesh.faces();
-        let mut vertices: Vec<u32> =
-            faces.iter().flat_map(|&f| mesh_faces[f as usize]).collect();
+        let mut vertices: Vec<u32> = faces.iter().flat_map(|&f| mesh_faces[f as usize]).collect();
         vertices.sort_unstable();
         vertices.dedup();
         let mut out = RegionPrimitive {
@@ -465,6 +476,8 @@ impl Context<'_> {
         let normals = self.curvature.normals;
         let stride = vertices.len().div_ceil(self.options.max_fit_points.max(10));
         let sample: Vec<Vec3> = points.iter().step_by(stride).copied().collect();
+        let screen_stride = vertices.len().div_ceil(self.options.screen_points.max(10));
+        let screen: Vec<Vec3> = points.iter().step_by(screen_stride).copied().collect();
         let init_vertices: Vec<u32> = if interior.len() >= 10 {
             interior.clone()
         } else {
@@ -478,9 +491,20 @@ impl Context<'_> {
             .collect();
         let init_normals: Vec<Vec3> =
             init_vertices.iter().step_by(init_stride).map(|&v| normals[v as usize]).collect();
-        let fits = self.fit_all(&sample, &init_points, &init_normals, small_axis, &stats, size);
+        // Screen all five types on a small subsample, then refine the chosen one on more.
+        let fits = self.fit_all(&screen, &init_points, &init_normals, small_axis, &stats, size);
         out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
-        let Some((kind, fit, reason)) = self.select(&fits, &sample, curvature_kind, stats.small_median, size) else {
+        let chosen = self.select(&fits, &screen, curvature_kind, stats.small_median, size);
+        let chosen = chosen.map(|(kind, fit, reason)| {
+            let options = FitOptions { scale_floor: 1e-9 * size, ..self.options.fit };
+            let fit = if sample.len() > screen.len() {
+                crate::fitting::refine(fit.shape, &sample, size, &options).unwrap_or(fit)
+            } else {
+                fit
+            };
+            (kind, fit, reason)
+        });
+        let Some((kind, fit, reason)) = chosen else {
             out.type_reason = format!("{curvature_reason}; no primitive could be fitted");
             out.noise_sigma = out.tolerances.curvature_noise_sigma;
             out.noise_source = "curvature";
@@ -672,9 +696,7 @@ impl Context<'_> {
             );
         }
         let similar = match self.options.mode {
-            ToleranceMode::Adaptive => {
-                (s.kmax_mode - s.kmin_mode).abs() <= s.kmin_std + s.kmax_std
-            }
+            ToleranceMode::Adaptive => (s.kmax_mode - s.kmin_mode).abs() <= s.kmin_std + s.kmax_std,
             ToleranceMode::Fixed => (s.kmax_mode - s.kmin_mode).abs() <= 2.0 * t.plane_zero,
         };
         if similar && s.kmin_mode.signum() == s.kmax_mode.signum() {
@@ -739,7 +761,11 @@ impl Context<'_> {
         stats: &CurvatureStats,
         size: f64,
     ) -> Vec<(PrimitiveType, Fit)> {
-        let options = FitOptions { scale_floor: 1e-9 * size, ..self.options.fit };
+        let options = FitOptions {
+            scale_floor: 1e-9 * size,
+            robust_rounds: 2,
+            ..self.options.fit
+        };
         let mut out = Vec::with_capacity(5);
         let mut push = |kind: PrimitiveType, starts: Vec<Shape>| {
             if let Some(fit) = fit_best(&starts, sample, size, &options) {
@@ -751,7 +777,10 @@ impl Context<'_> {
         push(PrimitiveType::Cylinder, init_cylinder(init_points, init_normals, small_axis));
         push(PrimitiveType::Cone, init_cone(init_points, init_normals).into_iter().collect());
         let tube = stats.large_median / self.mean_edge;
-        push(PrimitiveType::Torus, init_torus(init_points, init_normals, tube).into_iter().collect());
+        push(
+            PrimitiveType::Torus,
+            init_torus(init_points, init_normals, tube).into_iter().collect(),
+        );
         out
     }
 
@@ -934,8 +963,9 @@ pub fn quality_coefficient(kind: PrimitiveType, s: &CurvatureStats) -> f64 {
 
 /// Convex (boss, ball) when the surface curves away from the outward normals.
 fn convexity(shape: &Shape, points: &[Vec3], vertices: &[u32], normals: &[Vec3]) -> Option<bool> {
-    let outward = |p: Vec3, n: Vec3, towards_centre: Vec3| dot(n, scale(towards_centre, -1.0)) > 0.0
-        && finite3(p);
+    let outward = |p: Vec3, n: Vec3, towards_centre: Vec3| {
+        dot(n, scale(towards_centre, -1.0)) > 0.0 && finite3(p)
+    };
     let mut votes = 0i64;
     for (p, &v) in points.iter().zip(vertices) {
         let n = normals[v as usize];

@@ -1,0 +1,264 @@
+//! Fitting, type detection, tolerances and quality against geometry whose answer is known.
+
+use std::f64::consts::{FRAC_PI_6, TAU};
+
+use curvhist_core::curvature::{self, CurvatureOptions};
+use curvhist_core::fitting::{
+    init_cone, init_cylinder, init_plane, init_sphere, init_torus, refine, FitOptions,
+    PrimitiveType, Shape,
+};
+use curvhist_core::histogram::{kde, HistogramSpec};
+use curvhist_core::mixture::{Component, Mixture};
+use curvhist_core::primitives::{
+    detect, plane_zero_tolerance, sphere_interval, CurvatureView, PrimitiveOptions,
+};
+use curvhist_core::quality::{mixture_quality, verdict, Verdict};
+use curvhist_core::topology::Topology;
+use curvhist_core::{Mesh, Vec3};
+
+/// Points and outward normals of a surface of revolution about z sampled on a grid:
+/// `profile(t) -> (radius, height, normal_r, normal_z)`.
+fn revolution(
+    profile: impl Fn(f64) -> (f64, f64, f64, f64),
+    nu: usize,
+    nv: usize,
+) -> (Vec<Vec3>, Vec<Vec3>) {
+    let mut points = Vec::new();
+    let mut normals = Vec::new();
+    for i in 0..nu {
+        let phi = TAU * i as f64 / nu as f64 + 0.1;
+        for j in 0..=nv {
+            let (r, z, nr, nz) = profile(j as f64 / nv as f64);
+            points.push([r * phi.cos(), r * phi.sin(), z]);
+            normals.push([nr * phi.cos(), nr * phi.sin(), nz]);
+        }
+    }
+    (points, normals)
+}
+
+fn refined(start: Shape, points: &[Vec3]) -> Shape {
+    refine(start, points, 30.0, &FitOptions::default()).expect("fit").shape
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * b.abs().max(1.0)
+}
+
+fn parallel(a: Vec3, b: Vec3) -> f64 {
+    (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).abs()
+}
+
+#[test]
+fn plane_and_sphere_exact() {
+    let points: Vec<Vec3> =
+        (0..200).map(|i| [(i % 20) as f64, (i / 20) as f64, 0.3 * (i % 20) as f64 + 2.0]).collect();
+    let Shape::Plane { normal, offset } = refined(init_plane(&points).unwrap(), &points) else {
+        panic!()
+    };
+    let n = 1.0 / (1.0f64 + 0.09).sqrt();
+    assert!(parallel(normal, [-0.3 * n, 0.0, n]) > 1.0 - 1e-12);
+    assert!(close(offset.abs(), 2.0 * n, 1e-10));
+
+    let (points, _) = revolution(
+        |t| {
+            let theta = 0.2 + 2.5 * t;
+            (7.0 * theta.sin(), 7.0 * theta.cos() + 1.0, theta.sin(), theta.cos())
+        },
+        30,
+        20,
+    );
+    let Shape::Sphere { center, radius } = refined(init_sphere(&points).unwrap(), &points) else {
+        panic!()
+    };
+    assert!(close(radius, 7.0, 1e-9));
+    assert!((center[2] - 1.0).abs() < 1e-9 && center[0].abs() < 1e-9);
+}
+
+#[test]
+fn cylinder_cone_torus_exact() {
+    let (points, normals) = revolution(|t| (4.0, 10.0 * t, 1.0, 0.0), 40, 20);
+    let starts = init_cylinder(&points, &normals, None);
+    let Shape::Cylinder { axis, radius, .. } = refined(starts[0], &points) else { panic!() };
+    assert!(close(radius, 4.0, 1e-9) && parallel(axis, [0.0, 0.0, 1.0]) > 1.0 - 1e-12);
+
+    let half = FRAC_PI_6;
+    let (points, normals) = revolution(
+        |t| {
+            let h = 3.0 + 8.0 * t;
+            (h * half.tan(), h, half.cos(), -half.sin())
+        },
+        40,
+        20,
+    );
+    let start = init_cone(&points, &normals).unwrap();
+    let shape = refined(start, &points).canonical([0.0, 0.0, 7.0], [1.0, 0.0, 0.0]);
+    let Shape::Cone { apex, axis, half_angle } = shape else { panic!() };
+    assert!(close(half_angle, half, 1e-9));
+    assert!(apex.iter().all(|c| c.abs() < 1e-8));
+    assert!(axis[2] > 1.0 - 1e-12);
+
+    let (points, normals) = revolution(
+        |t| {
+            let theta = TAU * t * 0.999;
+            (9.0 + 2.0 * theta.cos(), 2.0 * theta.sin(), theta.cos(), theta.sin())
+        },
+        60,
+        24,
+    );
+    let Shape::Torus { major_radius, minor_radius, axis, .. } =
+        refined(init_torus(&points, &normals, 0.5).unwrap(), &points)
+    else {
+        panic!()
+    };
+    assert!(close(major_radius, 9.0, 1e-9) && close(minor_radius, 2.0, 1e-9));
+    assert!(parallel(axis, [0.0, 0.0, 1.0]) > 1.0 - 1e-12);
+}
+
+/// A closed grid mesh of a cylinder with random normal noise; returns the mesh.
+fn noisy_cylinder(sigma: f64, seed: u64) -> Mesh {
+    let (nu, nv, r, h) = (48usize, 40usize, 5.0, 20.0);
+    let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut gaussian = || {
+        let mut u = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (a, b) = (1.0 - u(), u());
+        (-2.0 * a.ln()).sqrt() * (TAU * b).cos()
+    };
+    let mut vertices = Vec::new();
+    for i in 0..nu {
+        let phi = TAU * i as f64 / nu as f64;
+        for j in 0..=nv {
+            let rr = r + sigma * gaussian();
+            vertices.push([rr * phi.cos(), rr * phi.sin(), h * j as f64 / nv as f64]);
+        }
+    }
+    let index = |i: usize, j: usize| ((i % nu) * (nv + 1) + j) as u32;
+    let mut faces = Vec::new();
+    for i in 0..nu {
+        for j in 0..nv {
+            faces.push([index(i, j), index(i + 1, j), index(i + 1, j + 1)]);
+            faces.push([index(i, j), index(i + 1, j + 1), index(i, j + 1)]);
+        }
+    }
+    Mesh::new(vertices, faces).unwrap()
+}
+
+#[test]
+fn detect_cylinder_under_noise_statistically() {
+    // 10 seeds at noise 0.1 mean edge: at least 8 give a cylinder with radius within 1 %.
+    let mut good = 0;
+    for seed in 0..10 {
+        let mesh0 = noisy_cylinder(0.0, seed);
+        let e = Topology::build(&mesh0).mean_edge_length;
+        let mesh = noisy_cylinder(0.1 * e, seed);
+        let topology = Topology::build(&mesh);
+        let c = curvature::compute(
+            &mesh,
+            &topology,
+            &CurvatureOptions { rings: 3, ..Default::default() },
+        )
+        .unwrap();
+        let view = CurvatureView {
+            kmin: &c.kmin,
+            kmax: &c.kmax,
+            dmin: &c.dmin,
+            dmax: &c.dmax,
+            normals: &c.normals,
+            rings: 3,
+        };
+        let labels = vec![0i64; mesh.face_count()];
+        let found = detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap();
+        if let (PrimitiveType::Cylinder, Some(Shape::Cylinder { radius, .. })) =
+            (found[0].kind, found[0].shape)
+        {
+            if (radius - 5.0).abs() < 0.05 {
+                good += 1;
+            }
+        }
+    }
+    assert!(good >= 8, "{good} of 10");
+}
+
+#[test]
+fn degenerate_regions_are_other() {
+    let mesh = noisy_cylinder(0.0, 1);
+    let topology = Topology::build(&mesh);
+    let c = curvature::compute(&mesh, &topology, &CurvatureOptions::default()).unwrap();
+    let view = CurvatureView {
+        kmin: &c.kmin,
+        kmax: &c.kmax,
+        dmin: &c.dmin,
+        dmax: &c.dmax,
+        normals: &c.normals,
+        rings: 1,
+    };
+    let mut labels = vec![0i64; mesh.face_count()];
+    labels[..4].iter_mut().for_each(|l| *l = 9);
+    labels[4] = -1;
+    let found = detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap();
+    let tiny = found.iter().find(|r| r.label == 9).unwrap();
+    assert_eq!(tiny.kind, PrimitiveType::Other);
+    assert!(tiny.type_reason.contains("degenerate"));
+    assert_eq!(found.len(), 2);
+    let wrong = detect(&mesh, &topology, &view, &labels[1..], &PrimitiveOptions::default());
+    assert!(wrong.is_err());
+}
+
+#[test]
+fn tolerances_of_equations_7_to_9_on_constructed_histograms() {
+    // Curvature values drawn as two Gaussians; the KDE histogram std is sqrt(s^2 + h^2).
+    let spec = HistogramSpec::default();
+    let sample = |mean: f64, std: f64| -> Vec<f64> {
+        (1..4000)
+            .map(|i| {
+                let p = i as f64 / 4000.0;
+                // inverse normal by a rational approximation (enough for a test)
+                let t = (-2.0 * (if p < 0.5 { p } else { 1.0 - p }).ln()).sqrt();
+                let z = t
+                    - (2.515517 + 0.802853 * t + 0.010328 * t * t)
+                        / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
+                mean + std * if p < 0.5 { -z } else { z }
+            })
+            .collect()
+    };
+    let moments = |v: &[f64]| {
+        let m = curvhist_core::analysis::moments(&kde(v, &spec).unwrap());
+        (m.mean, m.std)
+    };
+    let (mu_min, s_min) = moments(&sample(-0.01, 0.02));
+    let (mu_max, s_max) = moments(&sample(0.01, 0.03));
+    assert!((s_min - (0.02f64.powi(2) + 0.01f64.powi(2)).sqrt()).abs() < 1e-3);
+    assert!((plane_zero_tolerance(s_min, s_max) - 0.5 * (s_min + s_max)).abs() < 1e-15);
+    let [lo, hi] = sphere_interval(mu_min, s_min, mu_max, s_max);
+    assert!((lo - (mu_min - s_min)).abs() < 1e-12, "lower bound from kmin");
+    assert!((hi - (mu_max + s_max)).abs() < 1e-12, "upper bound from kmax");
+}
+
+#[test]
+fn quality_verdict_bands_and_sharp_components() {
+    let h = 0.01;
+    assert_eq!(verdict(0.0199, h), Verdict::Good);
+    assert_eq!(verdict(0.02, h), Verdict::Middle);
+    assert_eq!(verdict(0.0299, h), Verdict::Middle);
+    assert_eq!(verdict(0.03, h), Verdict::Bad);
+    assert_eq!(verdict(f64::NAN, h), Verdict::Unknown);
+    let mixture = Mixture {
+        components: vec![
+            Component { weight: 0.5, mean: 0.0, std: 0.02 },
+            Component { weight: 0.4, mean: 0.2, std: 0.03 },
+            Component { weight: 0.1, mean: 0.5, std: 0.005 },
+        ],
+        iterations: 1,
+        converged: true,
+        log_likelihood: 0.0,
+    };
+    let q = mixture_quality(&mixture, 0.5);
+    assert_eq!(q.outlier, vec![false, false, true]);
+    assert!((q.mean - 0.055 / 3.0).abs() < 1e-12);
+    assert!((q.weighted_mean - (0.01 + 0.012 + 0.0005)).abs() < 1e-12);
+    assert!((q.weighted_mean_without_outliers - 0.022 / 0.9).abs() < 1e-12);
+}
