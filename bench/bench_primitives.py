@@ -34,7 +34,9 @@ def build(copies: int):
     size = part.vertices.max(axis=0) - part.vertices.min(axis=0)
     vertices, faces, labels = [], [], []
     for i in range(copies):
-        vertices.append(part.vertices + np.array([0.0, (i % 5) * 1.5 * size[1], (i // 5) * 1.5 * size[2]]))
+        vertices.append(
+            part.vertices + np.array([0.0, (i % 5) * 1.5 * size[1], (i // 5) * 1.5 * size[2]])
+        )
         faces.append(part.faces + i * part.vertex_count)
         labels.append(gt.labels + i * 1000)
     return curvhist.Mesh(np.concatenate(vertices), np.concatenate(faces)), np.concatenate(labels)
@@ -62,12 +64,17 @@ def main() -> None:
         hist = histogram(curv.normalized("mean"))
         table_a = mixture_quality(hist.mixture)
         quality_s = time.perf_counter() - start
-        runs.append({"detect_fit_s": detect_s, "quality_s": quality_s, "total_s": detect_s + quality_s})
+        runs.append(
+            {"detect_fit_s": detect_s, "quality_s": quality_s, "total_s": detect_s + quality_s}
+        )
     best = min(runs, key=lambda r: r["total_s"])
     result = {
         "benchmark": "bench_primitives",
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
-                    "rayon_threads": os.environ.get("RAYON_NUM_THREADS", "default (all cores)")},
+        "machine": {
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "rayon_threads": os.environ.get("RAYON_NUM_THREADS", "default (all cores)"),
+        },
         "faces": mesh.face_count,
         "vertices": mesh.vertex_count,
         "regions": len(found),

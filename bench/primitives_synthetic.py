@@ -188,8 +188,14 @@ def markdown(result: dict) -> str:
             f"{_fmt(s['max_noise_rel_error'])} | "
             f"{s['extracted_fixed']} / {s['extracted_adaptive']} ({s['regions']}) |"
         )
-    rings = sorted({int(k[len("type_accuracy_rings") :]) for s in result["summary"].values()
-                    for k in s if k.startswith("type_accuracy_rings")})
+    rings = sorted(
+        {
+            int(k[len("type_accuracy_rings") :])
+            for s in result["summary"].values()
+            for k in s
+            if k.startswith("type_accuracy_rings")
+        }
+    )
     if rings:
         lines += [
             "",
@@ -205,8 +211,14 @@ def markdown(result: dict) -> str:
                 for r in rings
             ]
             lines.append(f"| {variant} | " + " | ".join(cells) + " |")
-    lines += ["", "Per part (adaptive):", "", "| part | variant | type acc. | median radius err. "
-              "| max axis err. (deg) | noise est. / true (mm) | wrong |", "|---|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "Per part (adaptive):",
+        "",
+        "| part | variant | type acc. | median radius err. "
+        "| max axis err. (deg) | noise est. / true (mm) | wrong |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in result["runs"]:
         if r["mode"] != "adaptive":
             continue

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+
+import curvhist
 from conftest import (
     cylinder_surface,
     icosphere,
@@ -15,8 +17,6 @@ from conftest import (
     shared_path,
     torus_surface,
 )
-
-import curvhist
 from curvhist.cli import main
 from curvhist.primitives import primitives
 
@@ -194,7 +194,7 @@ def test_tiny_region_is_other():
     v, f = _surfaces()["plane"]
     labels = np.zeros(len(f), np.int64)
     labels[:3] = 7
-    found = primitives(curvhist.Mesh(v, f), labels)
+    found = primitives(curvhist.Mesh(v, f), labels, min_faces=6)
     tiny = [p for p in found if p.label == 7][0]
     assert tiny.type == "other" and "degenerate" in tiny.type_reason
     assert tiny.params == {}
@@ -246,11 +246,27 @@ def test_cli_primitives_writes_scorable_prediction(tmp_path):
     gt = load_ground_truth(path)
     np.save(tmp_path / "oracle.npy", gt.labels)
     out = tmp_path / "out"
-    assert main(["primitives", str(path), "-o", str(out), "--labels", str(tmp_path / "oracle.npy"), "-q"]) == 0
+    assert (
+        main(
+            [
+                "primitives",
+                str(path),
+                "-o",
+                str(out),
+                "--labels",
+                str(tmp_path / "oracle.npy"),
+                "-q",
+            ]
+        )
+        == 0
+    )
     pred = json.loads((out / "primitives.json").read_text())
     score = score_primitives(
-        pred["regions"], np.load(out / "labels.npy"), gt,
-        noise_sigma=pred["noise_sigma"], variant=gt.variant,
+        pred["regions"],
+        np.load(out / "labels.npy"),
+        gt,
+        noise_sigma=pred["noise_sigma"],
+        variant=gt.variant,
     )
     assert score["type_accuracy"] >= 0.95
     assert score["noise"]["rel_error"] < 0.25
@@ -263,8 +279,19 @@ def test_cli_bad_labels(tmp_path, capsys):
 
     write_ply(tmp_path / "s.ply", v, f)
     np.save(tmp_path / "bad.npy", np.zeros(3, np.int64))
-    assert main(["primitives", str(tmp_path / "s.ply"), "-o", str(tmp_path / "o"),
-                 "--labels", str(tmp_path / "bad.npy")]) == 2
+    assert (
+        main(
+            [
+                "primitives",
+                str(tmp_path / "s.ply"),
+                "-o",
+                str(tmp_path / "o"),
+                "--labels",
+                str(tmp_path / "bad.npy"),
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "labels" in err
     assert not (tmp_path / "o" / "primitives.json").exists()

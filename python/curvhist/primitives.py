@@ -220,10 +220,10 @@ def primitives(
     rings: int = DEFAULT_RINGS,
     curv: Curvature | None = None,
     mode: str = "adaptive",
-    min_faces: int = 6,
+    min_faces: int = 1,
     max_fit_points: int = 1000,
     min_inlier_share: float = 0.8,
-    model_f_critical: float = 6.0,
+    model_f_critical: float = 16.0,
     inlier_sigmas: float = 3.0,
     fixed_distance_tolerance: float = 0.2,
     fixed_curvature_tolerance: float = 0.02,
@@ -244,15 +244,16 @@ def primitives(
     mode : {'adaptive', 'fixed'}, default 'adaptive'
         Tolerances from each region's curvature histograms (eq. 7-9, the paper) or fixed from
         the mesh's mean edge length (the paper's "mesh analysis" baseline).
-    min_faces : int, default 6
-        Smaller regions are ``other`` ("degenerate").
+    min_faces : int, default 1
+        Smaller regions are ``other`` ("degenerate"). Regions of under 4 vertices always are;
+        each type is only fitted to more vertices than it has parameters.
     max_fit_points : int, default 1000
         Vertices the final fit of the chosen type uses (strided subsample; all five types are
         first screened on 300); RMS and inliers always use all.
     min_inlier_share : float, default 0.8
         Share of vertices within the distance tolerance for a fit to be accepted; a rejected
         region is ``other``. Lower accepts noisier or rougher regions.
-    model_f_critical : float, default 6
+    model_f_critical : float, default 16
         Model selection: the simplest type whose clipped residual sum is not significantly
         above the best fit's (F statistic per extra parameter at most this) is reported.
         Raising it prefers simpler types; lowering it lets structured noise pick complex ones.

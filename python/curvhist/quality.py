@@ -91,9 +91,7 @@ class Quality:
     def describe(self) -> str:
         """A human summary, a few lines."""
         m = self.mixture
-        stds = ", ".join(
-            f"{s:.4f}{'*' if o else ''}" for s, o in zip(m["stds"], m["outlier"])
-        )
+        stds = ", ".join(f"{s:.4f}{'*' if o else ''}" for s, o in zip(m["stds"], m["outlier"]))
         lines = [
             f"mixture   {len(m['stds'])} components, std {stds or 'none'} (* sharp: outlier)",
             f"          mean {m['mean']:.4f}, weighted mean {m['weighted_mean']:.4f} "

@@ -98,12 +98,9 @@ impl Shape {
     #[inline]
     pub fn prepared(&self) -> Prepared {
         match *self {
-            Shape::Cone { apex, axis, half_angle } => Prepared::Cone {
-                apex,
-                axis,
-                cos: half_angle.cos(),
-                sin: half_angle.sin(),
-            },
+            Shape::Cone { apex, axis, half_angle } => {
+                Prepared::Cone { apex, axis, cos: half_angle.cos(), sin: half_angle.sin() }
+            }
             other => Prepared::Other(other),
         }
     }
@@ -647,11 +644,20 @@ fn levenberg_marquardt(
             }
             lambda *= 4.0;
         }
-        if !improved || cost <= 0.0 {
+        // Converged (no meaningful decrease) or damped to a standstill.
+        if cost <= 0.0 || (!improved && lambda > 1e6) {
+            break;
+        }
+        if !improved && lambda <= 1e6 && cost_converged(lambda) {
             break;
         }
     }
     shape
+}
+
+/// With moderate damping a step that does not lower the cost means the optimum is reached.
+fn cost_converged(lambda: f64) -> bool {
+    lambda < 1e-2
 }
 
 /// Best of several starts of one type, by the robust scale of the refined fit.

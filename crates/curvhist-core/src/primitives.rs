@@ -89,7 +89,9 @@ pub struct PrimitiveOptions {
     pub mode: ToleranceMode,
     /// Histograms of normalized curvature (default: the paper's 1001 bins on [-2, 2], h 0.01).
     pub histogram: HistogramSpec,
-    /// Regions with fewer faces are `other` ("degenerate"). Default 6.
+    /// Regions with fewer faces are `other` ("degenerate"). Default 1: a region of two
+    /// triangles (four vertices) can still be a plane, as on sparse CAD exports; each type is
+    /// only fitted to more vertices than it has parameters.
     pub min_faces: usize,
     /// Vertices used by the final fit of the chosen type (evenly strided subsample); RMS and
     /// inliers use all. Default 1000. Lower is faster; parameter errors grow as
@@ -102,7 +104,7 @@ pub struct PrimitiveOptions {
     pub min_inlier_share: f64,
     /// Model selection: a simpler type is kept unless the best fit lowers the clipped residual
     /// sum by an F statistic above this (per extra parameter, over the best fit's residual
-    /// variance). Default 6. Raising it prefers simpler types (a sphere for a narrow cone band
+    /// variance). Default 16 (type accuracy on the synthetic set: 6 -> 96.4%, 10 -> 98.8%, 16 and 25 -> 99.8%). Raising it prefers simpler types (a sphere for a narrow cone band
     /// under noise); lowering it lets structured noise pick needlessly complex types.
     pub model_f_critical: f64,
     /// Adaptive distance tolerance in predicted noise sigmas. Default 3.
@@ -121,11 +123,11 @@ impl Default for PrimitiveOptions {
         PrimitiveOptions {
             mode: ToleranceMode::Adaptive,
             histogram: HistogramSpec::default(),
-            min_faces: 6,
+            min_faces: 1,
             max_fit_points: 1000,
             screen_points: 300,
             min_inlier_share: 0.8,
-            model_f_critical: 6.0,
+            model_f_critical: 16.0,
             inlier_sigmas: 3.0,
             distance_floor: 0.02,
             fixed_distance_tolerance: 0.2,
@@ -447,7 +449,7 @@ impl Context<'_> {
         };
         let points: Vec<Vec3> =
             vertices.iter().map(|&v| self.mesh.vertices()[v as usize]).collect();
-        if faces.len() < self.options.min_faces || vertices.len() < 6 {
+        if faces.len() < self.options.min_faces || vertices.len() < 4 {
             out.type_reason = format!(
                 "degenerate: {} faces, {} vertices (at least {} faces needed)",
                 faces.len(),
@@ -457,7 +459,8 @@ impl Context<'_> {
             return out;
         }
         let (centroid, spread, _) = principal_axes(&points);
-        if !(spread[1] > 1e-12 * spread[2]) || !(spread[2] > 0.0) {
+        let flat_enough = spread[2] > 0.0 && spread[1] > 1e-12 * spread[2];
+        if !flat_enough {
             out.type_reason = "degenerate: collinear or coincident points".into();
             return out;
         }
@@ -491,19 +494,77 @@ impl Context<'_> {
             .collect();
         let init_normals: Vec<Vec3> =
             init_vertices.iter().step_by(init_stride).map(|&v| normals[v as usize]).collect();
+        // Face centroids and normals: exact planes of the tessellation, reliable where the
+        // region has (almost) no interior vertex, as on sparse CAD exports.
+        let face_stride = faces.len().div_ceil(self.options.screen_points.max(10));
+        let mut face_points = Vec::new();
+        let mut face_normals = Vec::new();
+        for &f in faces.iter().step_by(face_stride) {
+            let [a, b, c] = mesh_faces[f as usize].map(|i| self.mesh.vertices()[i as usize]);
+            let n = crate::mesh::vec3::cross(
+                crate::mesh::vec3::sub(b, a),
+                crate::mesh::vec3::sub(c, a),
+            );
+            if let Some(n) = normalized(n) {
+                face_points.push(scale(add(add(a, b), c), 1.0 / 3.0));
+                face_normals.push(n);
+            }
+        }
+        let sparse = erosion <= 1 || interior.len() * 2 < vertices.len();
+        let faces_for_init = sparse.then_some((&face_points[..], &face_normals[..]));
         // Screen all five types on a small subsample, then refine the chosen one on more.
-        let fits = self.fit_all(&screen, &init_points, &init_normals, small_axis, &stats, size);
+        let fits = self.fit_all(
+            &screen,
+            &init_points,
+            &init_normals,
+            faces_for_init,
+            small_axis,
+            &stats,
+            size,
+        );
         out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
-        let chosen = self.select(&fits, &screen, curvature_kind, stats.small_median, size);
-        let chosen = chosen.map(|(kind, fit, reason)| {
+        let mut chosen =
+            self.select(&fits, &screen, &face_points, curvature_kind, stats.small_median, size);
+        if sample.len() > screen.len() {
+            // Refine the chosen type and the best-screened one on the larger sample and decide
+            // between them again, with the power of the larger sample.
             let options = FitOptions { scale_floor: 1e-9 * size, ..self.options.fit };
-            let fit = if sample.len() > screen.len() {
-                crate::fitting::refine(fit.shape, &sample, size, &options).unwrap_or(fit)
-            } else {
-                fit
-            };
-            (kind, fit, reason)
-        });
+            let best = fits
+                .iter()
+                .filter(|(_, f)| !degenerate(&f.shape, size))
+                .min_by(|a, b| a.1.robust_scale.total_cmp(&b.1.robust_scale))
+                .copied();
+            if let Some((kind, fit, reason)) = chosen.take() {
+                let mut finals = vec![(
+                    kind,
+                    crate::fitting::refine(fit.shape, &sample, size, &options).unwrap_or(fit),
+                )];
+                if let Some((best_kind, best_fit)) = best.filter(|(k, _)| *k != kind) {
+                    let refined = crate::fitting::refine(best_fit.shape, &sample, size, &options)
+                        .unwrap_or(best_fit);
+                    finals.push((best_kind, refined));
+                    finals.sort_by_key(|(k, _)| k.parameter_count());
+                    chosen = self
+                        .select(
+                            &finals,
+                            &sample,
+                            &face_points,
+                            curvature_kind,
+                            stats.small_median,
+                            size,
+                        )
+                        .map(|(k, f, r)| {
+                            if k == kind {
+                                (k, f, reason.clone())
+                            } else {
+                                (k, f, format!("{r} (on {} vertices)", sample.len()))
+                            }
+                        });
+                } else {
+                    chosen = Some((kind, finals[0].1, reason));
+                }
+            }
+        }
         let Some((kind, fit, reason)) = chosen else {
             out.type_reason = format!("{curvature_reason}; no primitive could be fitted");
             out.noise_sigma = out.tolerances.curvature_noise_sigma;
@@ -757,25 +818,30 @@ impl Context<'_> {
         sample: &[Vec3],
         init_points: &[Vec3],
         init_normals: &[Vec3],
+        faces: Option<(&[Vec3], &[Vec3])>,
         small_axis: Option<Vec3>,
         stats: &CurvatureStats,
         size: f64,
     ) -> Vec<(PrimitiveType, Fit)> {
-        let options = FitOptions {
-            scale_floor: 1e-9 * size,
-            robust_rounds: 2,
-            ..self.options.fit
-        };
+        let options = FitOptions { scale_floor: 1e-9 * size, robust_rounds: 2, ..self.options.fit };
         let mut out = Vec::with_capacity(5);
         let mut push = |kind: PrimitiveType, starts: Vec<Shape>| {
             if let Some(fit) = fit_best(&starts, sample, size, &options) {
                 out.push((kind, fit));
             }
         };
-        push(PrimitiveType::Plane, init_plane(init_points).into_iter().collect());
-        push(PrimitiveType::Sphere, init_sphere(init_points).into_iter().collect());
-        push(PrimitiveType::Cylinder, init_cylinder(init_points, init_normals, small_axis));
-        push(PrimitiveType::Cone, init_cone(init_points, init_normals).into_iter().collect());
+        // Plane and sphere starts from all the sampled points (a narrow strip's interior can be
+        // nearly collinear); the axis-based starts from interior normals.
+        push(PrimitiveType::Plane, init_plane(sample).into_iter().collect());
+        push(PrimitiveType::Sphere, init_sphere(sample).into_iter().collect());
+        let mut cylinders = init_cylinder(init_points, init_normals, small_axis);
+        let mut cones: Vec<Shape> = init_cone(init_points, init_normals).into_iter().collect();
+        if let Some((centroids, normals)) = faces {
+            cylinders.extend(init_cylinder(centroids, normals, None));
+            cones.extend(init_cone(centroids, normals));
+        }
+        push(PrimitiveType::Cylinder, cylinders);
+        push(PrimitiveType::Cone, cones);
         let tube = stats.large_median / self.mean_edge;
         push(
             PrimitiveType::Torus,
@@ -791,6 +857,7 @@ impl Context<'_> {
         &self,
         fits: &[(PrimitiveType, Fit)],
         sample: &[Vec3],
+        face_points: &[Vec3],
         curvature_kind: PrimitiveType,
         small_curvature: f64,
         size: f64,
@@ -803,12 +870,13 @@ impl Context<'_> {
             .copied()?;
         // Residual sums with the same Huber-like clip for every model: 3 robust sigmas of the
         // best fit (plus a hair so that noise-free fits compare too).
-        let clip = 3.0 * best.1.robust_scale + 1e-9 * self.mean_edge;
+        let clip = 3.0 * best.1.robust_scale + 1e-6 * self.mean_edge;
         let rss = |shape: &Shape| -> f64 {
             sample.iter().map(|&p| shape.distance(p).powi(2).min(clip * clip)).sum()
         };
-        let best_rss = rss(&best.1.shape).max(f64::MIN_POSITIVE);
+        // Residuals under 1e-8 edge lengths are rounding: exact fits of several types tie.
         let n = sample.len() as f64;
+        let best_rss = rss(&best.1.shape).max(n * (1e-8 * self.mean_edge).powi(2));
         let dof = (n - best.0.parameter_count() as f64).max(1.0);
         let f_statistic = |kind: PrimitiveType, shape: &Shape| -> f64 {
             let extra = (best.0.parameter_count() as f64 - kind.parameter_count() as f64).max(1.0);
@@ -821,11 +889,39 @@ impl Context<'_> {
             .filter(|(_, _, f)| *f <= f_critical)
             .collect();
         let (mut kind, mut fit, mut f) = *passing.first()?;
+        // Types that fit the vertices alike can differ between them: two coaxial circles of
+        // vertices (a sparse cylinder) lie exactly on a sphere too, but the triangles' centroids
+        // do not. A more complex passing type whose centroids sit at under half the distance
+        // (and the simpler's at least 1% of an edge away) wins.
+        let centroid_rms = |shape: &Shape| -> f64 {
+            let shape = shape.prepared();
+            let sum: f64 = face_points.iter().map(|&p| shape.distance(p).powi(2)).sum();
+            (sum / face_points.len().max(1) as f64).sqrt()
+        };
+        let mut chord = String::new();
+        if passing.len() > 1 && !face_points.is_empty() {
+            let first = centroid_rms(&fit.shape);
+            if first > 0.01 * self.mean_edge {
+                if let Some(better) =
+                    passing[1..].iter().find(|(_, g, _)| centroid_rms(&g.shape) < 0.5 * first)
+                {
+                    chord = format!(
+                        "{} and {} fit the vertices alike, face centroids {:.3e} vs {:.3e}: {}; ",
+                        kind.name(),
+                        better.0.name(),
+                        first,
+                        centroid_rms(&better.1.shape),
+                        better.0.name()
+                    );
+                    (kind, fit, f) = *better;
+                }
+            }
+        }
         // A narrow zone of a sphere and a narrow band of a cone fit equally well under noise.
         // The principal curvature along the band tells them apart when it can be measured (1/R
         // on a sphere, 0 on a cone); on a band a few edges wide it cannot, and the CAD prior
         // decides: a zone spanning under 40 degrees of latitude is a chamfer (cone).
-        let mut band = String::new();
+        let mut band = chord;
         if let (Shape::Sphere { center, radius }, Some(cone)) =
             (fit.shape, passing.iter().find(|(k, _, _)| *k == PrimitiveType::Cone))
         {

@@ -32,7 +32,8 @@ impl Verdict {
 
 /// Eq. 10 for a deviation `sigma` of a histogram built with kernel width `bandwidth`.
 pub fn verdict(sigma: f64, bandwidth: f64) -> Verdict {
-    if !sigma.is_finite() || !(bandwidth > 0.0) {
+    let usable = sigma.is_finite() && bandwidth > 0.0;
+    if !usable {
         Verdict::Unknown
     } else if sigma < 2.0 * bandwidth {
         Verdict::Good

@@ -199,7 +199,8 @@ fn degenerate_regions_are_other() {
     let mut labels = vec![0i64; mesh.face_count()];
     labels[..4].iter_mut().for_each(|l| *l = 9);
     labels[4] = -1;
-    let found = detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap();
+    let options = PrimitiveOptions { min_faces: 6, ..PrimitiveOptions::default() };
+    let found = detect(&mesh, &topology, &view, &labels, &options).unwrap();
     let tiny = found.iter().find(|r| r.label == 9).unwrap();
     assert_eq!(tiny.kind, PrimitiveType::Other);
     assert!(tiny.type_reason.contains("degenerate"));

@@ -167,16 +167,16 @@ fn detect_primitives<'py>(
         normals: rows3(&normals, "normals")?,
         rings,
     };
-    let labels = labels.as_slice().map_err(|_| PyValueError::new_err("labels must be contiguous"))?;
+    let labels =
+        labels.as_slice().map_err(|_| PyValueError::new_err("labels must be contiguous"))?;
     let topology = mesh.topology(py);
     let core_mesh = &mesh.mesh;
     let (regions, summary) = py
         .detach(|| {
-            primitives::detect(core_mesh, topology, &view, labels, &options)
-                .map(|r| {
-                    let q = quality::region_quality(&r);
-                    (r, q)
-                })
+            primitives::detect(core_mesh, topology, &view, labels, &options).map(|r| {
+                let q = quality::region_quality(&r);
+                (r, q)
+            })
         })
         .map_err(to_py_error)?;
     let list = PyList::empty(py);
