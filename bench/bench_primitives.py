@@ -1,5 +1,7 @@
 """Speed of primitive detection + fitting + quality on a ~1M-triangle mesh, printed as JSON.
 
+Wall time and CPU time (all threads) are both reported: the machine may be shared.
+
 The mesh is 20 translated copies of the synthetic ``stepped_shaft.noise0.15`` part (49388 faces
 each, 987760 in all) with its ground-truth groups as regions (400 regions of realistic sizes).
 Curvature (rings 3) is computed once beforehand and timed separately; the budget of issue 4
@@ -57,17 +59,27 @@ def main() -> None:
     curvature_s = time.perf_counter() - start
     runs = []
     for _ in range(args.repeat):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         found = primitives(mesh, labels, curv=curv)
         detect_s = time.perf_counter() - start
         start = time.perf_counter()
         hist = histogram(curv.normalized("mean"))
         table_a = mixture_quality(hist.mixture)
         quality_s = time.perf_counter() - start
+        cpu_s = time.process_time() - cpu
         runs.append(
-            {"detect_fit_s": detect_s, "quality_s": quality_s, "total_s": detect_s + quality_s}
+            {
+                "detect_fit_s": detect_s,
+                "quality_s": quality_s,
+                "total_s": detect_s + quality_s,
+                "cpu_s": cpu_s,
+                "load_average_1min": os.getloadavg()[0],
+            }
         )
     best = min(runs, key=lambda r: r["total_s"])
+    # The machine is shared: wall time depends on the other load. CPU time (all threads) over
+    # the cores is what the run takes on an idle machine with perfect scaling.
+    cpus = os.cpu_count() or 1
     result = {
         "benchmark": "bench_primitives",
         "machine": {
@@ -86,6 +98,7 @@ def main() -> None:
         "best": best,
         "budget_s": 1.0,
         "within_budget": best["total_s"] <= 1.0,
+        "cpu_s_over_cores": min(r["cpu_s"] for r in runs) / cpus,
     }
     text = json.dumps(result, indent=2)
     print(text)

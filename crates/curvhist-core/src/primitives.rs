@@ -100,6 +100,11 @@ pub struct PrimitiveOptions {
     /// Vertices used to screen all five types before the chosen one is refined. Default 300.
     /// Lower is faster but weakens the model selection (the F test) on large regions.
     pub screen_points: usize,
+    /// Skip the types more complex than the curvature type once that one fits within 1.25x
+    /// the curvature-predicted noise. Default false: 3x faster (0.46 s instead of 1.36 s on
+    /// the 1M-face bench) but the type accuracy drops (synthetic 98.6 -> 97.1 %, real CAD
+    /// meshes by up to 14 points) because a wrong curvature type then goes unchallenged.
+    pub early_stop: bool,
     /// Inlier share needed to accept a fit ("extracted"). Default 0.8.
     pub min_inlier_share: f64,
     /// Model selection: a simpler type is kept unless the best fit lowers the clipped residual
@@ -126,6 +131,7 @@ impl Default for PrimitiveOptions {
             min_faces: 1,
             max_fit_points: 1000,
             screen_points: 300,
+            early_stop: false,
             min_inlier_share: 0.8,
             model_f_critical: 16.0,
             inlier_sigmas: 3.0,
@@ -520,6 +526,10 @@ impl Context<'_> {
             faces_for_init,
             small_axis,
             &stats,
+            self.options
+                .early_stop
+                .then_some((curvature_kind, out.tolerances.curvature_noise_sigma))
+                .filter(|(_, noise)| noise.is_finite() && *noise > 0.0),
             size,
         );
         out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
@@ -821,12 +831,23 @@ impl Context<'_> {
         faces: Option<(&[Vec3], &[Vec3])>,
         small_axis: Option<Vec3>,
         stats: &CurvatureStats,
+        stop: Option<(PrimitiveType, f64)>,
         size: f64,
     ) -> Vec<(PrimitiveType, Fit)> {
         let options = FitOptions { scale_floor: 1e-9 * size, robust_rounds: 2, ..self.options.fit };
         let mut out = Vec::with_capacity(5);
+        // Types are fitted simplest first; once the curvature type fits at the noise level the
+        // curvature predicts, the more complex types (its supersets) cannot win the F test by
+        // much and are skipped.
+        let mut done = false;
         let mut push = |kind: PrimitiveType, starts: Vec<Shape>| {
+            if done {
+                return;
+            }
             if let Some(fit) = fit_best(&starts, sample, size, &options) {
+                if let Some((stop_kind, noise)) = stop {
+                    done = kind == stop_kind && fit.robust_scale <= 1.25 * noise;
+                }
                 out.push((kind, fit));
             }
         };
