@@ -416,6 +416,21 @@ fn border_depth(topology: &Topology, vertex_region: &[i64], cap: usize) -> Vec<u
     depth
 }
 
+/// What the five-type screening needs.
+#[derive(Clone, Copy)]
+struct FitInputs<'a> {
+    sample: &'a [Vec3],
+    init_points: &'a [Vec3],
+    init_normals: &'a [Vec3],
+    /// Face centroids and normals, for starts on sparse regions.
+    faces: Option<(&'a [Vec3], &'a [Vec3])>,
+    small_axis: Option<Vec3>,
+    stats: &'a CurvatureStats,
+    /// Early stop: the curvature type and the predicted noise.
+    stop: Option<(PrimitiveType, f64)>,
+    size: f64,
+}
+
 struct Context<'a> {
     mesh: &'a Mesh,
     curvature: &'a CurvatureView<'a>,
@@ -519,19 +534,20 @@ impl Context<'_> {
         let sparse = erosion <= 1 || interior.len() * 2 < vertices.len();
         let faces_for_init = sparse.then_some((&face_points[..], &face_normals[..]));
         // Screen all five types on a small subsample, then refine the chosen one on more.
-        let fits = self.fit_all(
-            &screen,
-            &init_points,
-            &init_normals,
-            faces_for_init,
+        let fits = self.fit_all(&FitInputs {
+            sample: &screen,
+            init_points: &init_points,
+            init_normals: &init_normals,
+            faces: faces_for_init,
             small_axis,
-            &stats,
-            self.options
+            stats: &stats,
+            stop: self
+                .options
                 .early_stop
                 .then_some((curvature_kind, out.tolerances.curvature_noise_sigma))
                 .filter(|(_, noise)| noise.is_finite() && *noise > 0.0),
             size,
-        );
+        });
         out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
         let mut chosen =
             self.select(&fits, &screen, &face_points, curvature_kind, stats.small_median, size);
@@ -823,17 +839,9 @@ impl Context<'_> {
         )
     }
 
-    fn fit_all(
-        &self,
-        sample: &[Vec3],
-        init_points: &[Vec3],
-        init_normals: &[Vec3],
-        faces: Option<(&[Vec3], &[Vec3])>,
-        small_axis: Option<Vec3>,
-        stats: &CurvatureStats,
-        stop: Option<(PrimitiveType, f64)>,
-        size: f64,
-    ) -> Vec<(PrimitiveType, Fit)> {
+    fn fit_all(&self, input: &FitInputs<'_>) -> Vec<(PrimitiveType, Fit)> {
+        let FitInputs { sample, init_points, init_normals, faces, small_axis, stats, stop, size } =
+            *input;
         let options = FitOptions { scale_floor: 1e-9 * size, robust_rounds: 2, ..self.options.fit };
         let mut out = Vec::with_capacity(5);
         // Types are fitted simplest first; once the curvature type fits at the noise level the
