@@ -164,6 +164,7 @@ class PrimitiveSet:
                 "regions": [p.to_dict() for p in self.primitives],
                 "noise_sigma": self.noise_sigma,
                 "noise_sigma_units": "mm",
+                "noise_sigma_source": "fits" if math.isfinite(self.noise_sigma) else "none",
                 "tolerance_mode": self.mode,
                 "curvature_rings": self.rings,
                 "extracted": self.extracted,
@@ -295,11 +296,9 @@ def primitives(
         float(fixed_curvature_tolerance),
     )
     result = [_primitive(r) for r in regions]
+    # Pooled over accepted fits only; NaN (null in JSON) when none was accepted: the curvature
+    # spread of unfitted regions mixes noise with shape, so no value is invented from it.
     noise = float(summary["noise_sigma"])
-    if not math.isfinite(noise):  # nothing fitted: fall back on the curvature prediction
-        predicted = [p.tolerances["curvature_noise_sigma"] for p in result]
-        predicted = [x for x in predicted if x is not None and math.isfinite(x)]
-        noise = float(np.median(predicted)) if predicted else math.nan
     return PrimitiveSet(result, labels, noise, summary, int(curv.rings), mode)
 
 

@@ -116,6 +116,11 @@ pub struct PrimitiveOptions {
     pub inlier_sigmas: f64,
     /// Floor of the adaptive distance tolerance, x mean edge. Default 0.02.
     pub distance_floor: f64,
+    /// Cap of the adaptive distance tolerance, x mean edge. Default 0.5 (Gaussian noise of 0.3
+    /// mean edge still puts 90% of the vertices within it). The curvature spread of
+    /// a region holding several primitives (or a free form) is no noise, and would otherwise
+    /// accept any fit.
+    pub distance_cap: f64,
     /// Fixed mode: distance tolerance, x mean edge length. Default 0.2.
     pub fixed_distance_tolerance: f64,
     /// Fixed mode: curvature tolerance, normalized (x mean edge). Default 0.02 (2 h).
@@ -136,6 +141,7 @@ impl Default for PrimitiveOptions {
             model_f_critical: 16.0,
             inlier_sigmas: 3.0,
             distance_floor: 0.02,
+            distance_cap: 0.5,
             fixed_distance_tolerance: 0.2,
             fixed_curvature_tolerance: 0.02,
             fit: FitOptions::default(),
@@ -750,7 +756,8 @@ impl Context<'_> {
                 sphere_interval: sphere_interval(s.kmin_mean, s.kmin_std, s.kmax_mean, s.kmax_std),
                 cylinder_zero: s.small_spread.hypot(self.options.histogram.bandwidth),
                 distance: (self.options.inlier_sigmas * curvature_noise_sigma)
-                    .max(self.options.distance_floor * e),
+                    .max(self.options.distance_floor * e)
+                    .min(self.options.distance_cap * e),
                 curvature_noise_sigma,
             },
             ToleranceMode::Fixed => {
