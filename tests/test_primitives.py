@@ -174,7 +174,9 @@ def test_tolerances_follow_equations():
     hi = max(s["kmin_mean"] + s["kmin_std"], s["kmax_mean"] + s["kmax_std"])
     assert t["sphere_interval"] == pytest.approx([lo, hi])
     assert t["cylinder_zero"] == pytest.approx(math.hypot(s["small_spread"], 0.01))
-    assert t["distance"] == pytest.approx(3 * t["curvature_noise_sigma"])
+    e = curvhist.Mesh(noisy, f).mean_edge_length
+    expected = min(max(3 * t["curvature_noise_sigma"], 0.02 * e), 0.5 * e)
+    assert t["distance"] == pytest.approx(expected)
 
 
 def test_fixed_baseline_rejects_noisy_fits_adaptive_keeps_them():
