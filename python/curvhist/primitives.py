@@ -194,11 +194,7 @@ def connected_components(mesh: Mesh) -> np.ndarray:
 
     faces = mesh.faces
     rows = np.repeat(np.arange(len(faces)), 3)
-    graph = coo_matrix(
-        (np.ones(len(rows), np.int8), (rows, faces.ravel())),
-        shape=(len(faces), mesh.vertex_count),
-    ).tocsr()
-    # Faces and vertices as one bipartite graph: components of the faces.
+    # Faces and vertices as one bipartite graph: its components, restricted to the faces.
     full = coo_matrix(
         (
             np.ones(2 * len(rows), np.int8),
@@ -209,7 +205,6 @@ def connected_components(mesh: Mesh) -> np.ndarray:
         ),
         shape=(len(faces) + mesh.vertex_count,) * 2,
     )
-    del graph
     _, labels = components(full, directed=False)
     return labels[: len(faces)].astype(np.int64)
 
