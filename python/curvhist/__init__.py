@@ -19,6 +19,8 @@ from .errors import MeshError
 from .histogram import Histogram, Mixture, histogram
 from .mesh import Mesh, RepairReport, load
 from .pipeline import Analysis, analyze
+from .primitives import Primitive, PrimitiveSet, primitives
+from .quality import Quality, quality
 from .segment import Region, Segmentation, segment
 
 __all__ = [
@@ -29,6 +31,9 @@ __all__ = [
     "MeshError",
     "Mixture",
     "Region",
+    "Primitive",
+    "PrimitiveSet",
+    "Quality",
     "RepairReport",
     "Segmentation",
     "__version__",
@@ -37,4 +42,6 @@ __all__ = [
     "histogram",
     "load",
     "segment",
+    "primitives",
+    "quality",
 ]

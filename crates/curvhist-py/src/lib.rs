@@ -46,13 +46,14 @@ fn process_pool() -> Option<Arc<rayon::ThreadPool>> {
 }
 
 /// Release the GIL and run `work` on this process's rayon pool.
-fn without_gil<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> T {
+pub(crate) fn without_gil<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> T {
     py.detach(|| match process_pool() {
         Some(pool) => pool.install(work),
         None => work(), // no thread could be started: run on this one
     })
 }
 
+mod primitives;
 mod segmentation;
 
 create_exception!(_core, MeshError, PyValueError, "The mesh cannot be processed.");
@@ -412,5 +413,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze_histogram, m)?)?;
     m.add_function(wrap_pyfunction!(fit_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(segmentation::segment, m)?)?;
+    primitives::register(m)?;
     Ok(())
 }

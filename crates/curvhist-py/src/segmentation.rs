@@ -7,7 +7,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{parse_weighting, to_py_error, CoreMesh};
+use crate::{parse_weighting, to_py_error, without_gil, CoreMesh};
 
 fn parse_driver(name: &str) -> PyResult<Driver> {
     match name {
@@ -101,8 +101,8 @@ pub(crate) fn segment<'py>(
     };
     let core = &*mesh;
     let topology = core.topology(py);
-    let result =
-        py.detach(|| segmentation::segment(&core.mesh, topology, &options)).map_err(to_py_error)?;
+    let result = without_gil(py, || segmentation::segment(&core.mesh, topology, &options))
+        .map_err(to_py_error)?;
     let d = PyDict::new(py);
     let regions = &result.regions;
     let column =
