@@ -97,7 +97,8 @@ def rendered(tmp_path_factory):
     """The sample's report with ground-truth regions, its DOM after rendering, its console."""
     out = tmp_path_factory.mktemp("report")
     analysis = attach_ground_truth(
-        curvhist.analyze(SAMPLE), SAMPLE.with_name("flat_target.segments.json")
+        curvhist.analyze(SAMPLE, segment_regions=False),
+        SAMPLE.with_name("flat_target.segments.json"),
     )
     written = write_analysis(analysis, out)
     result, console = run_chromium(written["html"], out / "profile", "--dump-dom")
@@ -219,7 +220,7 @@ def test_decimated_view_renders(tmp_path):
     vertices, faces = parametric_grid(
         torus_surface(10.0, 3.0), 300, 100, periodic_u=True, periodic_v=True, jitter=0.1
     )
-    analysis = curvhist.analyze(curvhist.Mesh(vertices, faces))
+    analysis = curvhist.analyze(curvhist.Mesh(vertices, faces), segment_regions=False)
     analysis.segmentation = label_regions(analysis.mesh, sector_labels(vertices, faces, 12))
     written = write_analysis(analysis, tmp_path, max_display_faces=20_000, png=False)
     result, console = run_chromium(written["html"], tmp_path / "profile", "--dump-dom")

@@ -46,7 +46,7 @@ def strict_json(path: Path) -> dict:
 
 @pytest.fixture(scope="module")
 def sample_analysis():
-    return curvhist.analyze(SAMPLE)
+    return curvhist.analyze(SAMPLE, segment_regions=False)
 
 
 def test_schema_is_shipped_in_the_package():
@@ -77,7 +77,7 @@ def test_sample_report_without_regions_validates(tmp_path, sample_analysis):
 
 
 def test_sample_report_with_regions_primitives_and_quality(tmp_path):
-    analysis = attach_ground_truth(curvhist.analyze(SAMPLE), SIDECAR)
+    analysis = attach_ground_truth(curvhist.analyze(SAMPLE, segment_regions=False), SIDECAR)
     written = write_analysis(analysis, tmp_path)
     report = strict_json(written["report"])
     validate(report)
@@ -102,7 +102,7 @@ def test_sample_report_with_regions_primitives_and_quality(tmp_path):
 def test_segments_ply_has_colours_labels_and_types(tmp_path):
     import trimesh
 
-    analysis = attach_ground_truth(curvhist.analyze(SAMPLE), SIDECAR)
+    analysis = attach_ground_truth(curvhist.analyze(SAMPLE, segment_regions=False), SIDECAR)
     written = write_analysis(analysis, tmp_path, html=False, png=False)
     loaded = trimesh.load(written["segments"], process=False)
     face = loaded.metadata["_ply_raw"]["face"]["data"]
@@ -120,7 +120,8 @@ def test_segments_ply_has_colours_labels_and_types(tmp_path):
 def test_real_labelled_mesh_report_validates(tmp_path):
     mesh_path = shared_path("real", "labelled_mesh", "occ_RookTargetv12.ply")
     analysis = attach_ground_truth(
-        curvhist.analyze(mesh_path), mesh_path.with_name("occ_RookTargetv12.segments.json")
+        curvhist.analyze(mesh_path, segment_regions=False),
+        mesh_path.with_name("occ_RookTargetv12.segments.json"),
     )
     written = write_analysis(analysis, tmp_path)
     report = strict_json(written["report"])
@@ -130,7 +131,9 @@ def test_real_labelled_mesh_report_validates(tmp_path):
 
 
 def test_real_scan_report_validates(tmp_path):
-    written = write_analysis(curvhist.analyze(shared_path("real", "scan", "bunny.ply")), tmp_path)
+    written = write_analysis(
+        curvhist.analyze(shared_path("real", "scan", "bunny.ply"), segment_regions=False), tmp_path
+    )
     validate(strict_json(written["report"]))
 
 
@@ -157,7 +160,7 @@ def test_segmentation_thresholds_land_on_the_driving_histogram(sample_analysis):
 def test_thresholds_on_another_curvature_get_its_histogram(tmp_path):
     """A segmentation driven by e.g. absmax: its histogram is added (same bins) with the
     thresholds, in the report, the PNG (five panels) and the HTML."""
-    analysis = curvhist.analyze(SAMPLE)
+    analysis = curvhist.analyze(SAMPLE, segment_regions=False)
     curv = analysis.curvature
     values = np.maximum(np.abs(curv.normalized("kmin")), np.abs(curv.normalized("kmax")))
 
@@ -230,7 +233,7 @@ def test_objects_shaped_like_the_primitives_stage_render(tmp_path):
         def to_dict(self):
             return {**self.__dict__, "region_table": [{"label": 0}], "mixture": {"stds": [0.01]}}
 
-    analysis = curvhist.analyze(SAMPLE)
+    analysis = curvhist.analyze(SAMPLE, segment_regions=False)
     analysis.segmentation = label_regions(analysis.mesh, analysis.mesh.face_attributes["segment"])
     analysis.primitives = PrimitiveSet(
         Primitive(r.label, "plane", {"normal": np.array([0, 0, 1.0])}, 0.01, 0.97, {}, 0.002, 0.02)
@@ -303,7 +306,7 @@ def test_decimate_bounds_faces_and_keeps_winding():
 
 def test_decimated_report_says_so(tmp_path):
     vertices, faces = _torus(60_000)
-    analysis = curvhist.analyze(curvhist.Mesh(vertices, faces))
+    analysis = curvhist.analyze(curvhist.Mesh(vertices, faces), segment_regions=False)
     analysis.segmentation = label_regions(analysis.mesh, sector_labels(vertices, faces, 12))
     written = write_analysis(analysis, tmp_path, max_display_faces=20_000, png=False)
     report = strict_json(written["report"])
@@ -447,3 +450,21 @@ def test_analyze_shows_progress_on_a_terminal(tmp_path):
     text = screen.decode()
     assert "curvature" in text and "write html" in text and "[" in text and " s" in text
     assert "mesh       flat_target.ply" in out
+
+
+def test_the_whole_pipeline_fills_regions_primitives_and_quality(tmp_path):
+    analysis = curvhist.analyze(SAMPLE)
+    written = write_analysis(analysis, tmp_path)
+    report = strict_json(written["report"])
+    validate(report)
+    labels = np.load(tmp_path / "labels.npy")
+    assert labels.shape == (32112,) and labels.min() >= 0  # a partition: no edge faces left
+    regions = report["regions"]
+    assert len(regions) == len(np.unique(labels)) > 1
+    assert {r["label"] for r in regions} == set(np.unique(labels).tolist())
+    assert all(
+        r["type"] in ("plane", "cylinder", "cone", "sphere", "torus", "other") for r in regions
+    )
+    assert report["quality"]["verdict"] in ("good", "middle", "bad", "unknown")
+    for stage in ("segmentation", "primitives", "quality"):
+        assert report["timings"][stage] >= 0

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 import warnings
 from pathlib import Path
 
@@ -320,19 +319,27 @@ def _read_primitives(path: str) -> list:
     return regions
 
 
-def _analysis_with_progress(args):
+def _analysis_with_progress(args, labels=None):
     from .pipeline import analyze
 
     if args.rings < 1:
         raise MeshError(f"--rings must be at least 1, got {args.rings}")
-    return analyze(
-        args.mesh,
-        rings=args.rings,
-        bins=args.bins,
-        range=tuple(args.range),
-        bandwidth=args.bandwidth,
-        progress=args.progress,
-    )
+    try:
+        return analyze(
+            args.mesh,
+            rings=args.rings,
+            bins=args.bins,
+            range=tuple(args.range),
+            bandwidth=args.bandwidth,
+            labels=labels,
+            labels_source=f"labels file {Path(args.labels).name}" if args.labels else "labels",
+            fit_primitives=not args.primitives,
+            progress=args.progress,
+        )
+    except ValueError as error:
+        if labels is not None and "labels" in str(error):
+            raise MeshError(f"{args.labels}: {error}") from None
+        raise
 
 
 class _StageHooks:
@@ -353,7 +360,6 @@ class _StageHooks:
 
 
 def _run_analyze(args) -> int:
-    from .pipeline import label_regions
     from .progress import Progress
     from .report import preload, write_analysis
 
@@ -364,25 +370,15 @@ def _run_analyze(args) -> int:
     labels = _read_labels(args.labels) if args.labels else None
     primitives = _read_primitives(args.primitives) if args.primitives else None
     stages = ["load", "topology", "curvature", "histograms"]
-    stages += ["regions"] * bool(args.labels) + ["write labels"] * bool(args.labels)
-    stages += ["write curvature", "write png"] + ["write decimate", "write html"] * (
-        not args.no_html
-    )
+    stages += ["regions"] if args.labels else ["segmentation"]
+    stages += [] if args.primitives else ["primitives", "quality"]
+    stages += ["write labels", "write curvature", "write png"]
+    stages += ["write decimate", "write html"] * (not args.no_html)
     with Progress(stages, enabled=False if args.quiet else None) as progress:
         # matplotlib and plotly import during the Rust stages (which release the GIL)
         args.progress = _StageHooks(progress, {"topology": preload})
-        analysis = _analysis_with_progress(args)
-        if labels is not None:
-            progress.start("regions")
-            start = time.perf_counter()
-            try:
-                analysis.segmentation = label_regions(
-                    analysis.mesh, labels, source=f"labels file {Path(args.labels).name}"
-                )
-            except ValueError as error:
-                raise MeshError(f"{args.labels}: {error}") from None
-            analysis.timings["regions"] = time.perf_counter() - start
-            progress.finish("regions", analysis.timings["regions"])
+        analysis = _analysis_with_progress(args, labels)
+        if primitives is not None:
             analysis.primitives = primitives
         written = write_analysis(
             analysis,

@@ -1,11 +1,12 @@
-"""The whole job, stage by stage: load -> topology -> curvature -> histograms -> analysis.
+"""The whole job, stage by stage: load -> topology -> curvature -> histograms -> analysis ->
+segmentation -> primitives -> quality.
 
 Each stage is one call into its module; :func:`analyze` times them and keeps every result in
 one :class:`Analysis`. Writing results is :mod:`curvhist.report`'s job.
 
 Segmentation, primitives and quality are optional fields of :class:`Analysis`: the report
-renders whatever is there. Until the segmentation stage is wired in, :func:`label_regions`
-turns any per-face labels (ground truth, a file from another tool) into the same shape.
+renders whatever is there. :func:`label_regions` turns given per-face labels (ground truth, a
+file from another tool) into the shape of a segmentation.
 """
 
 from __future__ import annotations
@@ -83,12 +84,25 @@ def analyze(
     bins: int = DEFAULT_BINS,
     range: tuple[float, float] = DEFAULT_RANGE,  # noqa: A002
     bandwidth: float = DEFAULT_BANDWIDTH,
+    labels=None,
+    labels_source: str = "labels",
+    segment_regions: bool = True,
+    fit_primitives: bool = True,
     progress=None,
 ) -> Analysis:
     """Run the pipeline on a mesh or a mesh file; see :class:`Analysis`.
 
-    ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
+    Stages: load, topology, curvature (``rings``), the four normalized histograms and their
+    analysis, then the regions: ``labels`` (one integer per face, e.g. ground truth) when
+    given (described as ``labels_source`` in the report), else :func:`curvhist.segment` unless
+    ``segment_regions`` is off; then, unless
+    ``fit_primitives`` is off, :func:`curvhist.primitives` and :func:`curvhist.quality` on
+    those regions. ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
     """
+    from .primitives import primitives
+    from .quality import quality
+    from .segment import segment
+
     watch = _Stopwatch(progress)
     mesh = source if isinstance(source, Mesh) else watch.run("load", load, source)
     watch.run("topology", lambda: mesh.topology)
@@ -100,7 +114,16 @@ def analyze(
             for name in CURVATURE_NAMES
         },
     )
-    return Analysis(mesh, curv, histograms, watch.timings)
+    analysis = Analysis(mesh, curv, histograms, watch.timings)
+    if labels is not None:
+        analysis.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
+    elif segment_regions:
+        analysis.segmentation = watch.run("segmentation", segment, mesh)
+    if analysis.segmentation is not None and fit_primitives:
+        found = watch.run("primitives", primitives, mesh, analysis.segmentation)
+        analysis.primitives = found
+        analysis.quality = watch.run("quality", quality, mesh, analysis.segmentation, found=found)
+    return analysis
 
 
 def add_driver_histogram(analysis: Analysis) -> str | None:
