@@ -168,7 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="primitive type, fitted parameters and noise per region",
         description="Detect and fit one primitive per region; write labels.npy and "
         "primitives.json (the synthetic README's prediction format) into DIR. Regions: "
-        "--labels, else the mesh's connected components.",
+        "--labels, else the segmentation (curvhist segment).",
     )
     _add_region_arguments(prims)
     prims.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
@@ -207,7 +207,9 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_region_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("mesh", help="input mesh: .stl, .ply, .obj or .off (ASCII or binary)")
     parser.add_argument(
-        "--labels", metavar="NPY", help="per-face region labels (.npy, int; negative = none)"
+        "--labels",
+        metavar="NPY",
+        help="per-face region labels (.npy, int; negative = none); default: curvhist.segment",
     )
     parser.add_argument(
         "--rings", type=int, default=3, help="curvature neighbourhood in rings (default 3)"
@@ -233,6 +235,10 @@ def _regions(args):
             labels = as_labels(raw, mesh.face_count)
         except ValueError as error:
             raise MeshError(f"{args.labels}: {error}") from None
+    else:  # no regions given: find them, as `curvhist segment` does
+        from .segment import segment
+
+        labels = segment(mesh)
     return mesh, labels
 
 
