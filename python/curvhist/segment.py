@@ -133,6 +133,7 @@ def segment(
     keep_edges: bool = False,
     bounded_growth: bool = True,
     secondary_split: bool = True,
+    crease_split: bool = True,
     multiple_thresholds: bool = True,
     valley_fraction: float = 0.3,
     noise_target: float = 1.5,
@@ -171,6 +172,11 @@ def segment(
         largest principal curvature for 'mean', the other (smaller) principal curvature for
         'signedmax' and 'absmax' (which separates a sphere or torus from a tangent cylinder of
         the same radius).
+    crease_split : bool, default True
+        Split the mesh along sharp creases first (adjacent face normals more than
+        ``20 deg + 4 x`` their median angle apart): each crease-bounded patch is refined by the
+        histogram recursion, and a patch too small for a histogram is a region of its own
+        (sparse CAD tessellations, whose planes are a few long triangles).
     multiple_thresholds : bool, default True
         Every valley pair as thresholds (Fig. 13); False uses only the extreme pair (Fig. 12).
     valley_fraction : float in (0, 1], default 0.3
@@ -222,6 +228,7 @@ def segment(
         "keep_edges": bool(keep_edges),
         "bounded_growth": bool(bounded_growth),
         "secondary_split": bool(secondary_split),
+        "crease_split": bool(crease_split),
         "multiple_thresholds": bool(multiple_thresholds),
         "valley_fraction": float(valley_fraction),
         "noise_target": float(noise_target),
@@ -256,6 +263,7 @@ def segment(
         bool(keep_edges),
         bool(bounded_growth),
         bool(secondary_split),
+        bool(crease_split),
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]

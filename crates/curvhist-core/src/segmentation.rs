@@ -163,6 +163,12 @@ pub struct SegmentationOptions {
     /// Where the driving curvature does not split a node, try the other principal curvature
     /// ([`Driver::secondary_values`]). Default true.
     pub secondary_split: bool,
+    /// Split the mesh along sharp creases first (face-normal angle above the loose smooth
+    /// angle, `20 deg + 4 x median`): every crease-bounded patch becomes a child of the root,
+    /// refined by the histogram recursion, and a patch too small to analyse is a region of its
+    /// own. Default true; what makes sparse CAD tessellations (planes of a few long triangles,
+    /// no vertex off a crease) segmentable.
+    pub crease_split: bool,
 }
 
 impl Default for SegmentationOptions {
@@ -183,6 +189,7 @@ impl Default for SegmentationOptions {
             keep_edges: false,
             bounded_growth: true,
             secondary_split: true,
+            crease_split: true,
         }
     }
 }
@@ -244,6 +251,9 @@ pub struct TreeNode {
     pub vertex_count: usize,
     /// The thresholds below are in the secondary driving value (the primary did not split).
     pub secondary: bool,
+    /// The node was split along sharp creases (the root only, with `crease_split`), not by its
+    /// histogram: its children are the crease-bounded patches and it has no histogram summary.
+    pub creases: bool,
     /// Robust peaks and all robust valleys of the node's histogram (normalized values).
     pub peaks: Vec<f64>,
     pub valleys: Vec<f64>,
@@ -459,10 +469,12 @@ pub fn segment_values(
     let face_normals = crate::normals::face_normals(mesh);
     let smooth_cos = smooth_angle_cosine(&face_normals, topology, LOOSE_SMOOTH_ANGLE);
     let tight_cos = smooth_angle_cosine(&face_normals, topology, TIGHT_SMOOTH_ANGLE);
+    let crease_cos = angle_quantile_cosine(&face_normals, topology, CREASE_ANGLE, 0.25);
     let mut state = State::new(mesh, topology, values, options);
     state.face_normals = &face_normals;
     state.secondary = secondary;
     state.smooth_cos = smooth_cos;
+    state.crease_cos = crease_cos;
     state.recurse();
     let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
     let mut labels: Vec<i32> =
@@ -569,6 +581,8 @@ struct State<'a> {
     /// Face normals and the smooth-edge cosine of [`smooth_angle_cosine`] (the crease test).
     face_normals: &'a [crate::Vec3],
     smooth_cos: f64,
+    /// Cosine of the crease angle ([`CREASE_ANGLE`]) of the crease split.
+    crease_cos: f64,
     /// Stamp of the next node analysed with this scratch (unique per scratch).
     next_stamp: u32,
 }
@@ -587,6 +601,7 @@ impl<'a> State<'a> {
         state.secondary = self.secondary;
         state.face_normals = self.face_normals;
         state.smooth_cos = self.smooth_cos;
+        state.crease_cos = self.crease_cos;
         state
     }
 
@@ -615,6 +630,7 @@ impl<'a> State<'a> {
             leaf_intervals: Vec::new(),
             face_normals: &[],
             smooth_cos: -1.0,
+            crease_cos: -1.0,
             tree: Vec::new(),
             next_stamp: 1,
         }
@@ -625,14 +641,20 @@ impl<'a> State<'a> {
     /// parallel (their faces are disjoint; each worker has its own scratch, and the results are
     /// joined in child order, so they do not depend on the thread count).
     fn recurse(&mut self) {
-        let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
         let everything = (f64::NEG_INFINITY, f64::INFINITY);
+        let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
         let (root, children) = self.analyse_node(0, &all, None, 0, everything);
         self.tree.push(root);
         if children.is_empty() {
             self.add_leaf(all, everything, 0);
             return;
         }
+        self.attach_children(children);
+    }
+
+    /// The subtrees of the root's children (computed in parallel), appended to the tree in
+    /// child order, their leaves labelled in pre-order.
+    fn attach_children(&mut self, children: Vec<Child>) {
         let subtrees = self.children_subtrees(children);
         for subtree in subtrees {
             let base = self.tree.len();
@@ -744,6 +766,7 @@ impl<'a> State<'a> {
             face_count: faces.len(),
             vertex_count: node_vertices.len(),
             secondary: false,
+            creases: false,
             peaks: Vec::new(),
             valleys: Vec::new(),
             mean: f64::NAN,
@@ -759,7 +782,8 @@ impl<'a> State<'a> {
         };
         if faces.len() < 2 * self.options.min_region_faces {
             node.outcome = NodeOutcome::TooSmall;
-            return (node, Vec::new());
+            let children = self.crease_children(faces, stamp, interval, &mut node);
+            return (node, children);
         }
         let primary = self.values;
         let mut children = self.split(primary, &node_vertices, faces, stamp, &mut node);
@@ -777,7 +801,82 @@ impl<'a> State<'a> {
                 }
             }
         }
-        (node, children.unwrap_or_default())
+        match children {
+            Some(children) => (node, children),
+            None if node.outcome == NodeOutcome::DepthLimit => (node, Vec::new()),
+            None => {
+                let children = self.crease_children(faces, stamp, interval, &mut node);
+                (node, children)
+            }
+        }
+    }
+
+    /// Where the histogram does not split a node: its crease-bounded patches (faces connected
+    /// across smooth edges, the loose smooth angle) as children, each keeping the node's
+    /// interval, when there are at least two (with `crease_split`). Marks the node split along
+    /// creases. Empty otherwise.
+    fn crease_children(
+        &mut self,
+        faces: &[u32],
+        stamp: u32,
+        interval: Interval,
+        node: &mut TreeNode,
+    ) -> Vec<Child> {
+        if !self.options.crease_split {
+            return Vec::new();
+        }
+        let adjacency = &self.topology.face_neighbors;
+        let normals = self.face_normals;
+        for &f in faces {
+            self.face_component[f as usize] = NO_COMPONENT;
+        }
+        let mut patches: Vec<Vec<u32>> = Vec::new();
+        for &seed in faces {
+            if self.face_component[seed as usize] != NO_COMPONENT {
+                continue;
+            }
+            let id = patches.len() as u32;
+            self.face_component[seed as usize] = id;
+            let mut members = vec![seed];
+            let mut head = 0;
+            while head < members.len() {
+                let f = members[head] as usize;
+                head += 1;
+                for &g in adjacency.row(f) {
+                    let g_ = g as usize;
+                    if self.face_node[g_] == stamp
+                        && self.face_component[g_] == NO_COMPONENT
+                        && !(crate::mesh::vec3::dot(normals[f], normals[g_]) < self.crease_cos)
+                    {
+                        self.face_component[g_] = id;
+                        members.push(g);
+                    }
+                }
+            }
+            members.sort_unstable();
+            patches.push(members);
+        }
+        // A smooth node (a core with at most the share of sharp edges a real region may hold)
+        // is not cut: its sharp edges are noise, and the loops they close are specks.
+        let (mut inner, mut sharp) = (0usize, 0usize);
+        for &f in faces {
+            for &g in adjacency.row(f as usize) {
+                if g > f && self.face_node[g as usize] == stamp {
+                    inner += 1;
+                    let c = crate::mesh::vec3::dot(normals[f as usize], normals[g as usize]);
+                    sharp += (c < self.crease_cos) as usize;
+                }
+            }
+        }
+        if patches.len() < 2 || (sharp as f64) <= MAX_SHARP_EDGE_SHARE * inner as f64 {
+            return Vec::new();
+        }
+        node.creases = true;
+        node.outcome = NodeOutcome::Split;
+        node.candidates = patches.len();
+        node.real_regions = patches.len();
+        node.edge_faces = 0;
+        patches.into_iter().map(|p| (p, interval)).collect()
     }
 
     /// Thresholds from the histogram of `values` over the node's vertices, classes, candidate
@@ -1063,7 +1162,26 @@ const TIGHT_SMOOTH_ANGLE: (f64, f64) = (10.0, 3.0);
 fn smooth_angle_cosine(
     face_normals: &[crate::Vec3],
     topology: &Topology,
+    floor_and_factor: (f64, f64),
+) -> f64 {
+    angle_quantile_cosine(face_normals, topology, floor_and_factor, 0.5)
+}
+
+/// The crease angle of the crease split: `20 deg + 8 x` the lower quartile of the angles
+/// between adjacent face normals, at most 80 degrees. On a noisy mesh it is the loose smooth
+/// angle (the quartile is 0.47 of the median on the synthetic set at every noise level, so
+/// 8 x quartile = 4 x median); on a CAD tessellation, whose planes give exact zeros but whose
+/// curved faces give facet angles of 2-8 degrees (the median), the quartile is 0 and the
+/// crease angle 20 degrees: the 35-45 degree creases of a chamfered part stay creases.
+const CREASE_ANGLE: (f64, f64) = (20.0, 8.0);
+
+/// `floor_degrees + factor x` the `quantile` of the angles between adjacent face normals (one
+/// neighbour a face), at most 80 degrees, as a cosine.
+fn angle_quantile_cosine(
+    face_normals: &[crate::Vec3],
+    topology: &Topology,
     (floor_degrees, factor): (f64, f64),
+    quantile: f64,
 ) -> f64 {
     let mut angles: Vec<f64> = (0..face_normals.len())
         .filter_map(|f| {
@@ -1075,9 +1193,9 @@ fn smooth_angle_cosine(
     if angles.is_empty() {
         return floor_degrees.to_radians().cos();
     }
-    let middle = angles.len() / 2;
-    let (_, median, _) = angles.select_nth_unstable_by(middle, f64::total_cmp);
-    (floor_degrees.to_radians() + factor * *median).min(80f64.to_radians()).cos()
+    let rank = ((angles.len() as f64 * quantile) as usize).min(angles.len() - 1);
+    let (_, value, _) = angles.select_nth_unstable_by(rank, f64::total_cmp);
+    (floor_degrees.to_radians() + factor * *value).min(80f64.to_radians()).cos()
 }
 
 /// Leftover faces (label -1) as new regions where they form a smooth patch of their own:

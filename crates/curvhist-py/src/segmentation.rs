@@ -36,6 +36,7 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
     d.set_item("parent", n.parent)?;
     d.set_item("depth", n.depth)?;
     d.set_item("secondary", n.secondary)?;
+    d.set_item("creases", n.creases)?;
     d.set_item("face_count", n.face_count)?;
     d.set_item("vertex_count", n.vertex_count)?;
     d.set_item("peaks", n.peaks.clone())?;
@@ -59,7 +60,7 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (mesh, driver, bins, lo, hi, bandwidth, window, valley_fraction,
     multiple_thresholds, rings, noise_target, max_rings, normals, min_region_faces, erosion,
-    max_depth, keep_edges, bounded_growth=true, secondary_split=true))]
+    max_depth, keep_edges, bounded_growth=true, secondary_split=true, crease_split=true))]
 pub(crate) fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -81,6 +82,7 @@ pub(crate) fn segment<'py>(
     keep_edges: bool,
     bounded_growth: bool,
     secondary_split: bool,
+    crease_split: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = SegmentationOptions {
         driver: parse_driver(driver)?,
@@ -98,6 +100,7 @@ pub(crate) fn segment<'py>(
         keep_edges,
         bounded_growth,
         secondary_split,
+        crease_split,
     };
     let core = &*mesh;
     let topology = core.topology(py);
