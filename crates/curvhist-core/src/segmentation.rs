@@ -846,7 +846,9 @@ impl<'a> State<'a> {
                     let g_ = g as usize;
                     if self.face_node[g_] == stamp
                         && self.face_component[g_] == NO_COMPONENT
-                        && !(crate::mesh::vec3::dot(normals[f], normals[g_]) < self.crease_cos)
+                        && crate::mesh::vec3::dot(normals[f], normals[g_])
+                            .partial_cmp(&self.crease_cos)
+                            != Some(std::cmp::Ordering::Less)
                     {
                         self.face_component[g_] = id;
                         members.push(g);
