@@ -188,6 +188,31 @@ def test_capsule_needs_the_secondary_curvature():
     assert np.all(_purities(result.labels, truth) == 1.0)
 
 
+def test_sparse_cad_box_is_its_six_sides():
+    """A box of 12 triangles (an STL export): no vertex lies off a crease and no side has an
+    interior, so only the crease split finds the sides; each side is one 2-triangle region."""
+    size = np.array([4.0, 3.0, 2.0])
+    patches = []
+    for axis in range(3):
+        u, v = [a for a in range(3) if a != axis]
+        du, dv = np.zeros(3), np.zeros(3)
+        du[u], dv[v] = size[u], size[v]
+        for side in (0, 1):
+            origin = np.zeros(3)
+            origin[axis] = side * size[axis]
+            points, faces = _grid(origin, du, dv, 1, 1)
+            patches.append((points, faces, 2 * axis + side))
+    vertices, faces, truth = _assemble(patches)
+    mesh = curvhist.Mesh(vertices, faces)
+    assert mesh.face_count == 12 and mesh.vertex_count == 8
+    result = segment(mesh)
+    assert result.region_count == 6
+    assert result.tree[0]["creases"]
+    assert np.all(_purities(result.labels, truth) == 1.0)
+    assert all(len(r.neighbours) == 4 for r in result.regions)
+    assert segment(mesh, crease_split=False).region_count == 1
+
+
 # ---- the result's structure ----------------------------------------------------------------
 
 
