@@ -544,6 +544,35 @@ pub fn segment_values(
         region_values = regroup(&merged, &region_values, |a, b| if a.is_nan() { b } else { a });
         cores = regroup(&merged, &cores, |a, b| a + b);
         nodes = regroup(&merged, &nodes, |a, b| a.or(b));
+        if options.crease_split {
+            // Regions below a crease split stay crease-bounded: the hand-back may have carried
+            // edge faces of a patch's histogram split across a crease.
+            let below_creases: Vec<bool> = nodes
+                .iter()
+                .map(|node| {
+                    let mut at = *node;
+                    while let Some(n) = at {
+                        if tree[n].creases {
+                            return true;
+                        }
+                        at = tree[n].parent;
+                    }
+                    false
+                })
+                .collect();
+            let origin = split_regions_along_creases(
+                &face_normals,
+                topology,
+                &mut labels,
+                &below_creases,
+                crease_cos,
+            );
+            for old in origin {
+                region_values.push(region_values[old]);
+                cores.push(0);
+                nodes.push(None);
+            }
+        }
     }
     let regions = region_table(mesh, topology, &labels, &region_values, &cores, &nodes);
     Ok(Segmentation {
@@ -1427,6 +1456,75 @@ fn merge_coplanar_siblings(
     groups
 }
 
+/// The regions flagged in `split` cut along the creases inside them (faces of one label
+/// connected across edges whose normals' cosine is at least `crease_cos`, as
+/// [`State::crease_children`] cuts a node): the largest piece (ties: the one with the smallest
+/// face) keeps the label, the others become new labels `count, count + 1, ...` in order of
+/// their smallest face. Returns the old label of each new one.
+fn split_regions_along_creases(
+    normals: &[crate::Vec3],
+    topology: &Topology,
+    labels: &mut [i32],
+    split: &[bool],
+    crease_cos: f64,
+) -> Vec<usize> {
+    let count = split.len();
+    let adjacency = &topology.face_neighbors;
+    let mut piece = vec![u32::MAX; labels.len()];
+    // (label, size) per piece, pieces numbered in order of their first face.
+    let mut pieces: Vec<(i32, usize)> = Vec::new();
+    let mut members = Vec::new();
+    for seed in 0..labels.len() {
+        if labels[seed] < 0 || !split[labels[seed] as usize] || piece[seed] != u32::MAX {
+            continue;
+        }
+        let id = pieces.len() as u32;
+        piece[seed] = id;
+        members.clear();
+        members.push(seed as u32);
+        let mut head = 0;
+        while head < members.len() {
+            let f = members[head] as usize;
+            head += 1;
+            for &g in adjacency.row(f) {
+                let g_ = g as usize;
+                if piece[g_] == u32::MAX
+                    && labels[g_] == labels[f]
+                    && crate::mesh::vec3::dot(normals[f], normals[g_]).partial_cmp(&crease_cos)
+                        != Some(std::cmp::Ordering::Less)
+                {
+                    piece[g_] = id;
+                    members.push(g);
+                }
+            }
+        }
+        pieces.push((labels[seed], members.len()));
+    }
+    let mut keeper: Vec<Option<usize>> = vec![None; count];
+    for (id, &(label, size)) in pieces.iter().enumerate() {
+        let best = &mut keeper[label as usize];
+        if best.map_or(true, |b| size > pieces[b].1) {
+            *best = Some(id);
+        }
+    }
+    let mut new_label = vec![-1i32; pieces.len()];
+    let mut origin = Vec::new();
+    for (id, &(label, _)) in pieces.iter().enumerate() {
+        new_label[id] = if keeper[label as usize] == Some(id) {
+            label
+        } else {
+            origin.push(label as usize);
+            (count + origin.len() - 1) as i32
+        };
+    }
+    for (label, &p) in labels.iter_mut().zip(&piece) {
+        if p != u32::MAX {
+            *label = new_label[p as usize];
+        }
+    }
+    origin
+}
+
 /// Per-group values from per-old-label values, folded in old-label order.
 fn regroup<T: Copy>(groups: &[Vec<usize>], values: &[T], fold: impl Fn(T, T) -> T) -> Vec<T> {
     groups
@@ -1472,6 +1570,18 @@ fn label_islands(topology: &Topology, labels: &mut [i32], first: u32, min_faces:
     next - first
 }
 
+/// Area of every face.
+fn face_areas(mesh: &Mesh) -> Vec<f64> {
+    let vertices = mesh.vertices();
+    mesh.faces()
+        .par_iter()
+        .map(|&[a, b, c]| {
+            let [pa, pb, pc] = [a, b, c].map(|v| vertices[v as usize]);
+            0.5 * norm(cross(sub(pb, pa), sub(pc, pa)))
+        })
+        .collect()
+}
+
 /// Face count, area, vertex count and neighbours of every region.
 fn region_table(
     mesh: &Mesh,
@@ -1482,15 +1592,7 @@ fn region_table(
     nodes: &[Option<usize>],
 ) -> Vec<Region> {
     let count = values.len();
-    let vertices = mesh.vertices();
-    let areas: Vec<f64> = mesh
-        .faces()
-        .par_iter()
-        .map(|&[a, b, c]| {
-            let [pa, pb, pc] = [a, b, c].map(|v| vertices[v as usize]);
-            0.5 * norm(cross(sub(pb, pa), sub(pc, pa)))
-        })
-        .collect();
+    let areas = face_areas(mesh);
     let mut regions: Vec<Region> = (0..count)
         .map(|r| Region {
             label: r as u32,
