@@ -29,8 +29,11 @@
 //!    is segmented again with its own histogram; where the driving value does not split a node,
 //!    a second one is tried ([`Driver::secondary_values`]); otherwise the node is a leaf, one
 //!    final region. Curvature is computed once on the whole mesh and reused (the submeshes'
-//!    cores are away from their borders, where a recomputation would differ). `max_depth` is a
-//!    safeguard. The subtrees of the root's children run in parallel.
+//!    cores are away from their borders, where a recomputation would differ). Where neither
+//!    splits and more than 2% of the node's inner edges are creases, the node is split into its
+//!    crease-bounded patches of any size (`crease_split`; sparse CAD tessellations, whose
+//!    vertices all lie on creases, are segmented by this). `max_depth` is a safeguard. The
+//!    subtrees of the root's children run in parallel.
 //! 7. **Edge faces handed back** (unless `keep_edges`), seeded region growing (Adams and
 //!    Bischof) in four steps: (a) bounded: only across smooth edges and only faces whose value
 //!    lies in the region's homogeneous interval; (b) leftover smooth patches that meet the
@@ -39,7 +42,8 @@
 //!    between the face's normal and that of the face it is reached from, minimax path key: a
 //!    tangent boundary ends half-way in curvature, a sharp edge at the crease; (d) coplanar
 //!    sibling pieces merged (`merge_coplanar_siblings`). Faces no region reaches form regions
-//!    of their own, so the result is a partition.
+//!    of their own, so the result is a partition. (e) Regions below a crease split are cut
+//!    along creases again (`split_regions_along_creases`).
 //!
 //! Everything is deterministic: the parallel parts (curvature, KDE, subtrees) are thread-count
 //! independent (fixed chunking, results joined in a fixed order), the rest runs in a fixed
@@ -163,11 +167,12 @@ pub struct SegmentationOptions {
     /// Where the driving curvature does not split a node, try the other principal curvature
     /// ([`Driver::secondary_values`]). Default true.
     pub secondary_split: bool,
-    /// Split the mesh along sharp creases first (face-normal angle above the loose smooth
-    /// angle, `20 deg + 4 x median`): every crease-bounded patch becomes a child of the root,
-    /// refined by the histogram recursion, and a patch too small to analyse is a region of its
-    /// own. Default true; what makes sparse CAD tessellations (planes of a few long triangles,
-    /// no vertex off a crease) segmentable.
+    /// Where the histogram does not split a node (or the node is too small for one) and more
+    /// than 2% of its inner edges are creases (normal angle above `20 deg + 8 x` the lower
+    /// quartile of the angles), split it into its crease-bounded patches, whatever their size;
+    /// regions below such a split are cut along creases again after the hand-back. Default true; what makes sparse CAD
+    /// tessellations (planes of a few long triangles, no vertex off a crease) segmentable. No
+    /// effect on the synthetic set's dense meshes at noise 0-0.3 but for the striped variant.
     pub crease_split: bool,
 }
 
@@ -251,8 +256,8 @@ pub struct TreeNode {
     pub vertex_count: usize,
     /// The thresholds below are in the secondary driving value (the primary did not split).
     pub secondary: bool,
-    /// The node was split along sharp creases (the root only, with `crease_split`), not by its
-    /// histogram: its children are the crease-bounded patches and it has no histogram summary.
+    /// The node was split along creases (`crease_split`), not by its histogram: its children
+    /// are its crease-bounded patches (the histogram summary, if any, is of the failed try).
     pub creases: bool,
     /// Robust peaks and all robust valleys of the node's histogram (normalized values).
     pub peaks: Vec<f64>,
