@@ -77,9 +77,10 @@ class Segmentation:
         ``depth``, ``face_count``, ``vertex_count``, the histogram summary ``peaks``,
         ``valleys``, ``mean``, ``std`` (normalized curvature), the ``thresholds`` used,
         ``uniform_intervals``, ``candidates`` and ``real_regions`` (connected candidate regions
-        and how many were big enough), ``edge_faces``, ``children``, ``region`` (leaves) and
-        ``outcome`` (``split``, ``single_region``, ``no_threshold``, ``depth_limit``,
-        ``too_small``).
+        and how many were big enough), ``edge_faces``, ``children``, ``region`` (leaves),
+        ``secondary`` (split by the second curvature), ``creases`` (split along creases, its
+        children the crease-bounded patches) and ``outcome`` (``split``, ``single_region``,
+        ``no_threshold``, ``depth_limit``, ``too_small``).
     values : (V,) float64
         The per-vertex normalized driving curvature the thresholds were applied to.
     rings : int
