@@ -29,8 +29,11 @@
 //!    is segmented again with its own histogram; where the driving value does not split a node,
 //!    a second one is tried ([`Driver::secondary_values`]); otherwise the node is a leaf, one
 //!    final region. Curvature is computed once on the whole mesh and reused (the submeshes'
-//!    cores are away from their borders, where a recomputation would differ). `max_depth` is a
-//!    safeguard. The subtrees of the root's children run in parallel.
+//!    cores are away from their borders, where a recomputation would differ). Where neither
+//!    splits and more than 2% of the node's inner edges are creases, the node is split into its
+//!    crease-bounded patches of any size (`crease_split`; sparse CAD tessellations, whose
+//!    vertices all lie on creases, are segmented by this). `max_depth` is a safeguard. The
+//!    subtrees of the root's children run in parallel.
 //! 7. **Edge faces handed back** (unless `keep_edges`), seeded region growing (Adams and
 //!    Bischof) in four steps: (a) bounded: only across smooth edges and only faces whose value
 //!    lies in the region's homogeneous interval; (b) leftover smooth patches that meet the
@@ -39,7 +42,8 @@
 //!    between the face's normal and that of the face it is reached from, minimax path key: a
 //!    tangent boundary ends half-way in curvature, a sharp edge at the crease; (d) coplanar
 //!    sibling pieces merged (`merge_coplanar_siblings`). Faces no region reaches form regions
-//!    of their own, so the result is a partition.
+//!    of their own, so the result is a partition. (e) Regions below a crease split are cut
+//!    along creases again (`split_regions_along_creases`).
 //!
 //! Everything is deterministic: the parallel parts (curvature, KDE, subtrees) are thread-count
 //! independent (fixed chunking, results joined in a fixed order), the rest runs in a fixed
@@ -163,6 +167,13 @@ pub struct SegmentationOptions {
     /// Where the driving curvature does not split a node, try the other principal curvature
     /// ([`Driver::secondary_values`]). Default true.
     pub secondary_split: bool,
+    /// Where the histogram does not split a node (or the node is too small for one) and more
+    /// than 2% of its inner edges are creases (normal angle above `20 deg + 8 x` the lower
+    /// quartile of the angles), split it into its crease-bounded patches, whatever their size;
+    /// regions below such a split are cut along creases again after the hand-back. Default true; what makes sparse CAD
+    /// tessellations (planes of a few long triangles, no vertex off a crease) segmentable. No
+    /// effect on the synthetic set's dense meshes at noise 0-0.3 but for the striped variant.
+    pub crease_split: bool,
 }
 
 impl Default for SegmentationOptions {
@@ -183,6 +194,7 @@ impl Default for SegmentationOptions {
             keep_edges: false,
             bounded_growth: true,
             secondary_split: true,
+            crease_split: true,
         }
     }
 }
@@ -244,6 +256,9 @@ pub struct TreeNode {
     pub vertex_count: usize,
     /// The thresholds below are in the secondary driving value (the primary did not split).
     pub secondary: bool,
+    /// The node was split along creases (`crease_split`), not by its histogram: its children
+    /// are its crease-bounded patches (the histogram summary, if any, is of the failed try).
+    pub creases: bool,
     /// Robust peaks and all robust valleys of the node's histogram (normalized values).
     pub peaks: Vec<f64>,
     pub valleys: Vec<f64>,
@@ -459,10 +474,12 @@ pub fn segment_values(
     let face_normals = crate::normals::face_normals(mesh);
     let smooth_cos = smooth_angle_cosine(&face_normals, topology, LOOSE_SMOOTH_ANGLE);
     let tight_cos = smooth_angle_cosine(&face_normals, topology, TIGHT_SMOOTH_ANGLE);
+    let crease_cos = angle_quantile_cosine(&face_normals, topology, CREASE_ANGLE, 0.25);
     let mut state = State::new(mesh, topology, values, options);
     state.face_normals = &face_normals;
     state.secondary = secondary;
     state.smooth_cos = smooth_cos;
+    state.crease_cos = crease_cos;
     state.recurse();
     let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
     let mut labels: Vec<i32> =
@@ -532,6 +549,35 @@ pub fn segment_values(
         region_values = regroup(&merged, &region_values, |a, b| if a.is_nan() { b } else { a });
         cores = regroup(&merged, &cores, |a, b| a + b);
         nodes = regroup(&merged, &nodes, |a, b| a.or(b));
+        if options.crease_split {
+            // Regions below a crease split stay crease-bounded: the hand-back may have carried
+            // edge faces of a patch's histogram split across a crease.
+            let below_creases: Vec<bool> = nodes
+                .iter()
+                .map(|node| {
+                    let mut at = *node;
+                    while let Some(n) = at {
+                        if tree[n].creases {
+                            return true;
+                        }
+                        at = tree[n].parent;
+                    }
+                    false
+                })
+                .collect();
+            let origin = split_regions_along_creases(
+                &face_normals,
+                topology,
+                &mut labels,
+                &below_creases,
+                crease_cos,
+            );
+            for old in origin {
+                region_values.push(region_values[old]);
+                cores.push(0);
+                nodes.push(None);
+            }
+        }
     }
     let regions = region_table(mesh, topology, &labels, &region_values, &cores, &nodes);
     Ok(Segmentation {
@@ -569,6 +615,8 @@ struct State<'a> {
     /// Face normals and the smooth-edge cosine of [`smooth_angle_cosine`] (the crease test).
     face_normals: &'a [crate::Vec3],
     smooth_cos: f64,
+    /// Cosine of the crease angle ([`CREASE_ANGLE`]) of the crease split.
+    crease_cos: f64,
     /// Stamp of the next node analysed with this scratch (unique per scratch).
     next_stamp: u32,
 }
@@ -587,6 +635,7 @@ impl<'a> State<'a> {
         state.secondary = self.secondary;
         state.face_normals = self.face_normals;
         state.smooth_cos = self.smooth_cos;
+        state.crease_cos = self.crease_cos;
         state
     }
 
@@ -615,6 +664,7 @@ impl<'a> State<'a> {
             leaf_intervals: Vec::new(),
             face_normals: &[],
             smooth_cos: -1.0,
+            crease_cos: -1.0,
             tree: Vec::new(),
             next_stamp: 1,
         }
@@ -625,14 +675,20 @@ impl<'a> State<'a> {
     /// parallel (their faces are disjoint; each worker has its own scratch, and the results are
     /// joined in child order, so they do not depend on the thread count).
     fn recurse(&mut self) {
-        let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
         let everything = (f64::NEG_INFINITY, f64::INFINITY);
+        let all: Vec<u32> = (0..self.mesh.face_count() as u32).collect();
         let (root, children) = self.analyse_node(0, &all, None, 0, everything);
         self.tree.push(root);
         if children.is_empty() {
             self.add_leaf(all, everything, 0);
             return;
         }
+        self.attach_children(children);
+    }
+
+    /// The subtrees of the root's children (computed in parallel), appended to the tree in
+    /// child order, their leaves labelled in pre-order.
+    fn attach_children(&mut self, children: Vec<Child>) {
         let subtrees = self.children_subtrees(children);
         for subtree in subtrees {
             let base = self.tree.len();
@@ -744,6 +800,7 @@ impl<'a> State<'a> {
             face_count: faces.len(),
             vertex_count: node_vertices.len(),
             secondary: false,
+            creases: false,
             peaks: Vec::new(),
             valleys: Vec::new(),
             mean: f64::NAN,
@@ -759,7 +816,8 @@ impl<'a> State<'a> {
         };
         if faces.len() < 2 * self.options.min_region_faces {
             node.outcome = NodeOutcome::TooSmall;
-            return (node, Vec::new());
+            let children = self.crease_children(faces, stamp, interval, &mut node);
+            return (node, children);
         }
         let primary = self.values;
         let mut children = self.split(primary, &node_vertices, faces, stamp, &mut node);
@@ -777,7 +835,84 @@ impl<'a> State<'a> {
                 }
             }
         }
-        (node, children.unwrap_or_default())
+        match children {
+            Some(children) => (node, children),
+            None if node.outcome == NodeOutcome::DepthLimit => (node, Vec::new()),
+            None => {
+                let children = self.crease_children(faces, stamp, interval, &mut node);
+                (node, children)
+            }
+        }
+    }
+
+    /// Where the histogram does not split a node: its crease-bounded patches (faces connected
+    /// across smooth edges, the loose smooth angle) as children, each keeping the node's
+    /// interval, when there are at least two (with `crease_split`). Marks the node split along
+    /// creases. Empty otherwise.
+    fn crease_children(
+        &mut self,
+        faces: &[u32],
+        stamp: u32,
+        interval: Interval,
+        node: &mut TreeNode,
+    ) -> Vec<Child> {
+        if !self.options.crease_split {
+            return Vec::new();
+        }
+        let adjacency = &self.topology.face_neighbors;
+        let normals = self.face_normals;
+        for &f in faces {
+            self.face_component[f as usize] = NO_COMPONENT;
+        }
+        let mut patches: Vec<Vec<u32>> = Vec::new();
+        for &seed in faces {
+            if self.face_component[seed as usize] != NO_COMPONENT {
+                continue;
+            }
+            let id = patches.len() as u32;
+            self.face_component[seed as usize] = id;
+            let mut members = vec![seed];
+            let mut head = 0;
+            while head < members.len() {
+                let f = members[head] as usize;
+                head += 1;
+                for &g in adjacency.row(f) {
+                    let g_ = g as usize;
+                    if self.face_node[g_] == stamp
+                        && self.face_component[g_] == NO_COMPONENT
+                        && crate::mesh::vec3::dot(normals[f], normals[g_])
+                            .partial_cmp(&self.crease_cos)
+                            != Some(std::cmp::Ordering::Less)
+                    {
+                        self.face_component[g_] = id;
+                        members.push(g);
+                    }
+                }
+            }
+            members.sort_unstable();
+            patches.push(members);
+        }
+        // A smooth node (a core with at most the share of sharp edges a real region may hold)
+        // is not cut: its sharp edges are noise, and the loops they close are specks.
+        let (mut inner, mut sharp) = (0usize, 0usize);
+        for &f in faces {
+            for &g in adjacency.row(f as usize) {
+                if g > f && self.face_node[g as usize] == stamp {
+                    inner += 1;
+                    let c = crate::mesh::vec3::dot(normals[f as usize], normals[g as usize]);
+                    sharp += (c < self.crease_cos) as usize;
+                }
+            }
+        }
+        if patches.len() < 2 || (sharp as f64) <= MAX_SHARP_EDGE_SHARE * inner as f64 {
+            return Vec::new();
+        }
+        node.creases = true;
+        node.outcome = NodeOutcome::Split;
+        node.candidates = patches.len();
+        node.real_regions = patches.len();
+        node.edge_faces = 0;
+        patches.into_iter().map(|p| (p, interval)).collect()
     }
 
     /// Thresholds from the histogram of `values` over the node's vertices, classes, candidate
@@ -1063,7 +1198,26 @@ const TIGHT_SMOOTH_ANGLE: (f64, f64) = (10.0, 3.0);
 fn smooth_angle_cosine(
     face_normals: &[crate::Vec3],
     topology: &Topology,
+    floor_and_factor: (f64, f64),
+) -> f64 {
+    angle_quantile_cosine(face_normals, topology, floor_and_factor, 0.5)
+}
+
+/// The crease angle of the crease split: `20 deg + 8 x` the lower quartile of the angles
+/// between adjacent face normals, at most 80 degrees. On a noisy mesh it is the loose smooth
+/// angle (the quartile is 0.47 of the median on the synthetic set at every noise level, so
+/// 8 x quartile = 4 x median); on a CAD tessellation, whose planes give exact zeros but whose
+/// curved faces give facet angles of 2-8 degrees (the median), the quartile is 0 and the
+/// crease angle 20 degrees: the 35-45 degree creases of a chamfered part stay creases.
+const CREASE_ANGLE: (f64, f64) = (20.0, 8.0);
+
+/// `floor_degrees + factor x` the `quantile` of the angles between adjacent face normals (one
+/// neighbour a face), at most 80 degrees, as a cosine.
+fn angle_quantile_cosine(
+    face_normals: &[crate::Vec3],
+    topology: &Topology,
     (floor_degrees, factor): (f64, f64),
+    quantile: f64,
 ) -> f64 {
     let mut angles: Vec<f64> = (0..face_normals.len())
         .filter_map(|f| {
@@ -1075,9 +1229,9 @@ fn smooth_angle_cosine(
     if angles.is_empty() {
         return floor_degrees.to_radians().cos();
     }
-    let middle = angles.len() / 2;
-    let (_, median, _) = angles.select_nth_unstable_by(middle, f64::total_cmp);
-    (floor_degrees.to_radians() + factor * *median).min(80f64.to_radians()).cos()
+    let rank = ((angles.len() as f64 * quantile) as usize).min(angles.len() - 1);
+    let (_, value, _) = angles.select_nth_unstable_by(rank, f64::total_cmp);
+    (floor_degrees.to_radians() + factor * *value).min(80f64.to_radians()).cos()
 }
 
 /// Leftover faces (label -1) as new regions where they form a smooth patch of their own:
@@ -1307,6 +1461,75 @@ fn merge_coplanar_siblings(
     groups
 }
 
+/// The regions flagged in `split` cut along the creases inside them (faces of one label
+/// connected across edges whose normals' cosine is at least `crease_cos`, as
+/// [`State::crease_children`] cuts a node): the largest piece (ties: the one with the smallest
+/// face) keeps the label, the others become new labels `count, count + 1, ...` in order of
+/// their smallest face. Returns the old label of each new one.
+fn split_regions_along_creases(
+    normals: &[crate::Vec3],
+    topology: &Topology,
+    labels: &mut [i32],
+    split: &[bool],
+    crease_cos: f64,
+) -> Vec<usize> {
+    let count = split.len();
+    let adjacency = &topology.face_neighbors;
+    let mut piece = vec![u32::MAX; labels.len()];
+    // (label, size) per piece, pieces numbered in order of their first face.
+    let mut pieces: Vec<(i32, usize)> = Vec::new();
+    let mut members = Vec::new();
+    for seed in 0..labels.len() {
+        if labels[seed] < 0 || !split[labels[seed] as usize] || piece[seed] != u32::MAX {
+            continue;
+        }
+        let id = pieces.len() as u32;
+        piece[seed] = id;
+        members.clear();
+        members.push(seed as u32);
+        let mut head = 0;
+        while head < members.len() {
+            let f = members[head] as usize;
+            head += 1;
+            for &g in adjacency.row(f) {
+                let g_ = g as usize;
+                if piece[g_] == u32::MAX
+                    && labels[g_] == labels[f]
+                    && crate::mesh::vec3::dot(normals[f], normals[g_]).partial_cmp(&crease_cos)
+                        != Some(std::cmp::Ordering::Less)
+                {
+                    piece[g_] = id;
+                    members.push(g);
+                }
+            }
+        }
+        pieces.push((labels[seed], members.len()));
+    }
+    let mut keeper: Vec<Option<usize>> = vec![None; count];
+    for (id, &(label, size)) in pieces.iter().enumerate() {
+        let best = &mut keeper[label as usize];
+        if best.map_or(true, |b| size > pieces[b].1) {
+            *best = Some(id);
+        }
+    }
+    let mut new_label = vec![-1i32; pieces.len()];
+    let mut origin = Vec::new();
+    for (id, &(label, _)) in pieces.iter().enumerate() {
+        new_label[id] = if keeper[label as usize] == Some(id) {
+            label
+        } else {
+            origin.push(label as usize);
+            (count + origin.len() - 1) as i32
+        };
+    }
+    for (label, &p) in labels.iter_mut().zip(&piece) {
+        if p != u32::MAX {
+            *label = new_label[p as usize];
+        }
+    }
+    origin
+}
+
 /// Per-group values from per-old-label values, folded in old-label order.
 fn regroup<T: Copy>(groups: &[Vec<usize>], values: &[T], fold: impl Fn(T, T) -> T) -> Vec<T> {
     groups
@@ -1352,6 +1575,18 @@ fn label_islands(topology: &Topology, labels: &mut [i32], first: u32, min_faces:
     next - first
 }
 
+/// Area of every face.
+fn face_areas(mesh: &Mesh) -> Vec<f64> {
+    let vertices = mesh.vertices();
+    mesh.faces()
+        .par_iter()
+        .map(|&[a, b, c]| {
+            let [pa, pb, pc] = [a, b, c].map(|v| vertices[v as usize]);
+            0.5 * norm(cross(sub(pb, pa), sub(pc, pa)))
+        })
+        .collect()
+}
+
 /// Face count, area, vertex count and neighbours of every region.
 fn region_table(
     mesh: &Mesh,
@@ -1362,15 +1597,7 @@ fn region_table(
     nodes: &[Option<usize>],
 ) -> Vec<Region> {
     let count = values.len();
-    let vertices = mesh.vertices();
-    let areas: Vec<f64> = mesh
-        .faces()
-        .par_iter()
-        .map(|&[a, b, c]| {
-            let [pa, pb, pc] = [a, b, c].map(|v| vertices[v as usize]);
-            0.5 * norm(cross(sub(pb, pa), sub(pc, pa)))
-        })
-        .collect();
+    let areas = face_areas(mesh);
     let mut regions: Vec<Region> = (0..count)
         .map(|r| Region {
             label: r as u32,
