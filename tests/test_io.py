@@ -177,3 +177,12 @@ def test_sample_mesh_loads_in_file_order(sample_mesh_path):
     assert (mesh.vertex_count, mesh.face_count) == (16050, 32112)
     assert mesh.face_origin is None and not mesh.repairs.changed_anything
     assert set(mesh.face_attributes) == {"segment", "primitive"}
+
+
+def test_written_files_get_the_usual_permissions(tmp_path, sphere):
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    write_ply(tmp_path / "out.ply", *sphere)
+    assert (tmp_path / "out.ply").stat().st_mode & 0o777 == 0o666 & ~mask

@@ -48,9 +48,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import min_weight_full_bipartite_matching
 
 #: Primitive types of the README, in the order of the confusion matrix rows.
 TYPES = ("plane", "cylinder", "cone", "sphere", "torus", "other")
@@ -585,6 +582,11 @@ def _hungarian(
     matching of the units exists, and cost ``2 - IoU`` (never 0, which sparse storage drops).
     Both are exact.
     """
+    # scipy imports here: the command line builds this module's parser for every command.
+    from scipy.optimize import linear_sum_assignment
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+
     empty = np.zeros(0, np.int64)
     if len(iou) == 0:
         return empty, empty, np.zeros(0)

@@ -27,6 +27,7 @@ from .io import atomic_path, write_ply
 from .pipeline import Analysis, add_driver_histogram
 from .pipeline import face_areas as pipeline_face_areas
 from .plots import save_histogram_figure
+from .segment import label_colors
 
 #: Major version changes break readers; minor versions only add fields.
 REPORT_SCHEMA_VERSION = "1.0"
@@ -378,25 +379,6 @@ def write_curvature(path: str | os.PathLike, analysis: Analysis) -> None:
         write_ply(path, analysis.mesh.vertices, analysis.mesh.faces, vertex_properties=scalars)
     else:
         raise ValueError(f"curvature output must end in .npz or .ply, got {path.name}")
-
-
-def label_colors(labels: np.ndarray) -> np.ndarray:
-    """(n, 3) uint8: a fixed, well-spread colour per label (golden-ratio hues, the same as
-    ``curvhist segment``'s), grey for negative labels. Deterministic."""
-    labels = np.asarray(labels)
-    hue = (np.maximum(labels, 0) * 0.618033988749895) % 1.0
-    sat = np.where(labels % 2 == 0, 0.65, 0.9)
-    val = np.where(labels % 3 == 0, 0.95, 0.8)
-    i = np.floor(hue * 6).astype(int) % 6
-    f = hue * 6 - np.floor(hue * 6)
-    p, q, t = val * (1 - sat), val * (1 - f * sat), val * (1 - (1 - f) * sat)
-    choices = [(val, t, p), (q, val, p), (p, val, t), (p, q, val), (t, p, val), (val, p, q)]
-    rgb = np.zeros((len(labels), 3))
-    for k, (r, g, b) in enumerate(choices):
-        mask = i == k
-        rgb[mask] = np.stack([r[mask], g[mask], b[mask]], axis=1)
-    rgb[labels < 0] = 0.5
-    return np.round(rgb * 255).astype(np.uint8)
 
 
 def type_codes(regions: list[dict], labels: np.ndarray) -> np.ndarray:
