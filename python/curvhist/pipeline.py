@@ -99,6 +99,7 @@ def analyze(
     ``fit_primitives`` is off, :func:`curvhist.primitives` and :func:`curvhist.quality` on
     those regions. ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
     """
+    from .primitives import DEFAULT_RINGS as FIT_RINGS
     from .primitives import primitives
     from .quality import quality
     from .segment import segment
@@ -120,9 +121,13 @@ def analyze(
     elif segment_regions:
         analysis.segmentation = watch.run("segmentation", segment, mesh)
     if analysis.segmentation is not None and fit_primitives:
-        found = watch.run("primitives", primitives, mesh, analysis.segmentation)
+        # One wider-scale curvature serves both the type detection and the quality histograms.
+        fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)
+        found = watch.run("primitives", primitives, mesh, analysis.segmentation, curv=fit_curv)
         analysis.primitives = found
-        analysis.quality = watch.run("quality", quality, mesh, analysis.segmentation, found=found)
+        analysis.quality = watch.run(
+            "quality", quality, mesh, analysis.segmentation, found=found, curv=fit_curv
+        )
     return analysis
 
 

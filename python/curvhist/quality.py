@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from . import _core
-from .curvature import curvature
+from .curvature import Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, histogram
 from .mesh import Mesh
 from .primitives import DEFAULT_RINGS, PrimitiveSet, _json_safe, primitives
@@ -147,6 +147,7 @@ def quality(
     bandwidth: float = DEFAULT_BANDWIDTH,
     sharp_ratio: float = SHARP_RATIO,
     found: PrimitiveSet | None = None,
+    curv: Curvature | None = None,
 ) -> Quality:
     """Quality of ``mesh`` (Tables 4a/4b, eq. 10) and its noise sigma.
 
@@ -165,8 +166,11 @@ def quality(
         (outliers: a primitive rather than noise).
     found : PrimitiveSet, optional
         Reuse primitives already computed for the same mesh and labels.
+    curv : Curvature, optional
+        Reuse a curvature already computed for ``mesh`` (then ``rings`` is ignored).
     """
-    curv = curvature(mesh, rings=rings)
+    if curv is None:
+        curv = curvature(mesh, rings=rings)
     hist = histogram(curv.normalized("mean"), bandwidth=bandwidth)
     table_a = mixture_quality(hist.mixture, sharp_ratio)
     if found is None:
