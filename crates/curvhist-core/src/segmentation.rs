@@ -61,7 +61,7 @@ use crate::histogram::{kde, Histogram, HistogramSpec};
 use crate::mesh::vec3::{cross, norm, sub};
 use crate::mesh::Mesh;
 use crate::normals::NormalWeighting;
-use crate::topology::Topology;
+use crate::topology::{Csr, Topology};
 
 /// Which normalized curvature drives the thresholds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -872,23 +872,16 @@ impl<'a> State<'a> {
             let id = patches.len() as u32;
             self.face_component[seed as usize] = id;
             let mut members = vec![seed];
-            let mut head = 0;
-            while head < members.len() {
-                let f = members[head] as usize;
-                head += 1;
-                for &g in adjacency.row(f) {
-                    let g_ = g as usize;
-                    if self.face_node[g_] == stamp
-                        && self.face_component[g_] == NO_COMPONENT
-                        && crate::mesh::vec3::dot(normals[f], normals[g_])
-                            .partial_cmp(&self.crease_cos)
-                            != Some(std::cmp::Ordering::Less)
-                    {
-                        self.face_component[g_] = id;
-                        members.push(g);
-                    }
+            flood_fill(adjacency, &mut members, |f, g| {
+                let joins = self.face_node[g] == stamp
+                    && self.face_component[g] == NO_COMPONENT
+                    && crate::mesh::vec3::dot(normals[f], normals[g]).partial_cmp(&self.crease_cos)
+                        != Some(std::cmp::Ordering::Less);
+                if joins {
+                    self.face_component[g] = id;
                 }
-            }
+                joins
+            });
             members.sort_unstable();
             patches.push(members);
         }
@@ -1032,21 +1025,15 @@ impl<'a> State<'a> {
             let class = self.face_class[s];
             let mut members = vec![seed];
             self.face_component[s] = id;
-            let mut head = 0;
-            while head < members.len() {
-                let f = members[head] as usize;
-                head += 1;
-                for &g in adjacency.row(f) {
-                    let g_ = g as usize;
-                    if self.face_node[g_] == stamp
-                        && self.face_class[g_] == class
-                        && self.face_component[g_] == NO_COMPONENT
-                    {
-                        self.face_component[g_] = id;
-                        members.push(g);
-                    }
+            flood_fill(adjacency, &mut members, |_, g| {
+                let joins = self.face_node[g] == stamp
+                    && self.face_class[g] == class
+                    && self.face_component[g] == NO_COMPONENT;
+                if joins {
+                    self.face_component[g] = id;
                 }
-            }
+                joins
+            });
             components.push(members);
         }
         components
@@ -1262,17 +1249,13 @@ fn flat_islands(
         labels[seed] = PENDING;
         members.clear();
         members.push(seed as u32);
-        let mut head = 0;
-        while head < members.len() {
-            let f = members[head] as usize;
-            head += 1;
-            for &g in adjacency.row(f) {
-                if labels[g as usize] == -1 && smooth(f, g as usize) {
-                    labels[g as usize] = PENDING;
-                    members.push(g);
-                }
+        flood_fill(adjacency, &mut members, |f, g| {
+            let joins = labels[g] == -1 && smooth(f, g);
+            if joins {
+                labels[g] = PENDING;
             }
-        }
+            joins
+        });
         // Edges to region faces: a band cut off a region meets it mostly across smooth edges,
         // a narrow primitive meets its neighbours mostly across creases.
         let (mut border, mut smooth_border) = (0usize, 0usize);
@@ -1487,22 +1470,16 @@ fn split_regions_along_creases(
         piece[seed] = id;
         members.clear();
         members.push(seed as u32);
-        let mut head = 0;
-        while head < members.len() {
-            let f = members[head] as usize;
-            head += 1;
-            for &g in adjacency.row(f) {
-                let g_ = g as usize;
-                if piece[g_] == u32::MAX
-                    && labels[g_] == labels[f]
-                    && crate::mesh::vec3::dot(normals[f], normals[g_]).partial_cmp(&crease_cos)
-                        != Some(std::cmp::Ordering::Less)
-                {
-                    piece[g_] = id;
-                    members.push(g);
-                }
+        flood_fill(adjacency, &mut members, |f, g| {
+            let joins = piece[g] == u32::MAX
+                && labels[g] == labels[f]
+                && crate::mesh::vec3::dot(normals[f], normals[g]).partial_cmp(&crease_cos)
+                    != Some(std::cmp::Ordering::Less);
+            if joins {
+                piece[g] = id;
             }
-        }
+            joins
+        });
         pieces.push((labels[seed], members.len()));
     }
     let mut keeper: Vec<Option<usize>> = vec![None; count];
@@ -1552,17 +1529,13 @@ fn label_islands(topology: &Topology, labels: &mut [i32], first: u32, min_faces:
         labels[seed] = PENDING;
         members.clear();
         members.push(seed as u32);
-        let mut head = 0;
-        while head < members.len() {
-            let f = members[head] as usize;
-            head += 1;
-            for &g in adjacency.row(f) {
-                if labels[g as usize] == -1 {
-                    labels[g as usize] = PENDING;
-                    members.push(g);
-                }
+        flood_fill(adjacency, &mut members, |_, g| {
+            let joins = labels[g] == -1;
+            if joins {
+                labels[g] = PENDING;
             }
-        }
+            joins
+        });
         let label = if members.len() >= min_faces {
             next += 1;
             next as i32 - 1
@@ -1573,6 +1546,26 @@ fn label_islands(topology: &Topology, labels: &mut [i32], first: u32, min_faces:
     }
     labels.iter_mut().filter(|l| **l == PENDING).for_each(|l| *l = -1);
     next - first
+}
+
+/// Breadth-first flood over the face adjacency from the faces already in `members` (marked by
+/// the caller): a neighbour `g` of a member `f` joins when `claim(f, g)` says so, and `claim`
+/// marks it so that it is not claimed twice. `members` ends holding the set in visit order.
+fn flood_fill(
+    adjacency: &Csr,
+    members: &mut Vec<u32>,
+    mut claim: impl FnMut(usize, usize) -> bool,
+) {
+    let mut head = 0;
+    while head < members.len() {
+        let f = members[head] as usize;
+        head += 1;
+        for &g in adjacency.row(f) {
+            if claim(f, g as usize) {
+                members.push(g);
+            }
+        }
+    }
 }
 
 /// Area of every face.
