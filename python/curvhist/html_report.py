@@ -134,10 +134,10 @@ class DisplayMesh:
 def decimate_for_display(analysis, regions: list[dict] | None, max_faces: int) -> DisplayMesh:
     """The 3D view's mesh: :func:`decimate` of the analysed mesh and per drawn face its
     region, primitive type and normalized mean curvature (taken from the source face)."""
-    from .report import _field, face_areas, type_codes
+    from .report import _field, type_codes
 
     mesh = analysis.mesh
-    area = float(face_areas(analysis).sum())
+    area = float(analysis.mesh.face_areas().sum())
     vertices, faces, face_index, cell = decimate(mesh.vertices, mesh.faces, max_faces, area=area)
     region = type_code = None
     if regions is not None and analysis.segmentation is not None:

@@ -53,8 +53,6 @@ class Analysis:
     segmentation: Any = None
     primitives: list | None = None
     quality: Any = None
-    #: Derived arrays computed once for the writers (e.g. face areas); not part of the result.
-    cache: dict = field(default_factory=dict, repr=False, compare=False)
 
 
 class _Stopwatch:
@@ -157,18 +155,6 @@ def add_driver_histogram(analysis: Analysis) -> str | None:
     return driver
 
 
-def face_areas(mesh: Mesh) -> np.ndarray:
-    """(F,) triangle areas, as ``Mesh.face_areas`` with the cross product written out (3x
-    faster than ``np.cross``: 0.12 s for 1M faces)."""
-    v, f = mesh.vertices, mesh.faces
-    p0 = v[f[:, 0]]
-    e1, e2 = v[f[:, 1]] - p0, v[f[:, 2]] - p0
-    cx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    return 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
-
-
 def _vertex_counts(mesh: Mesh, labels, inside, size: int) -> np.ndarray:
     """Distinct vertices per label. A vertex whose faces all carry one label counts once for
     it (smallest and largest incident label agree); only the few vertices on region borders
@@ -227,7 +213,7 @@ def label_regions(mesh: Mesh, labels, source: str = "labels") -> LabelSegmentati
     inside = labels >= 0
     size = int(labels.max(initial=-1)) + 1
     faces = np.bincount(labels[inside], minlength=size)
-    area = np.bincount(labels[inside], weights=face_areas(mesh)[inside], minlength=size)
+    area = np.bincount(labels[inside], weights=mesh.face_areas()[inside], minlength=size)
     vertices = _vertex_counts(mesh, labels, inside, size)
     regions = [
         LabelRegion(int(k), int(faces[k]), float(area[k]), int(vertices[k]))

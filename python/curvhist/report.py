@@ -25,7 +25,6 @@ import numpy as np
 from . import __version__
 from .io import atomic_path, write_ply
 from .pipeline import Analysis, add_driver_histogram
-from .pipeline import face_areas as pipeline_face_areas
 from .plots import save_histogram_figure
 from .segment import label_colors
 
@@ -132,14 +131,6 @@ def _field(obj, *names, default=None):
 # ---- report sections ------------------------------------------------------------------------
 
 
-def face_areas(analysis: Analysis) -> np.ndarray:
-    """``analysis.mesh.face_areas()``, computed once per analysis (0.2 s at 1M faces)."""
-    cached = analysis.cache.get("face_areas")
-    if cached is None or len(cached) != analysis.mesh.face_count:
-        cached = analysis.cache["face_areas"] = pipeline_face_areas(analysis.mesh)
-    return cached
-
-
 def mesh_summary(analysis: Analysis) -> dict:
     mesh = analysis.mesh
     lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
@@ -149,7 +140,7 @@ def mesh_summary(analysis: Analysis) -> dict:
         "faces": mesh.face_count,
         "mean_edge_length": mesh.mean_edge_length,
         "bbox": [lo.tolist(), hi.tolist()],
-        "area": float(face_areas(analysis).sum()),
+        "area": float(analysis.mesh.face_areas().sum()),
         "topology": {k: v for k, v in mesh.topology.items() if k != "mean_edge_length"},
         "repairs": mesh.repairs.to_dict(),
     }
@@ -208,7 +199,7 @@ def region_table(analysis: Analysis) -> list[dict] | None:
     if seg is None:
         return None
     labels = np.asarray(_field(seg, "labels"))
-    areas = face_areas(analysis)
+    areas = analysis.mesh.face_areas()
     total_area = float(areas.sum())
     inside = labels >= 0
     size = int(labels.max(initial=-1)) + 1
