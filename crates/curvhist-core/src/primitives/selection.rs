@@ -1,0 +1,361 @@
+//! Step 4 of the primitive detection (paper Section 4.2; the paper stops at the curvature
+//! type, this step checks it against fits): all five primitives are fitted, degenerate fits
+//! discarded, and the simplest type whose clipped residual sum is not significantly above the
+//! best fit's (F test, `model_f_critical`) is reported. Every type is nested in a more complex
+//! one (a plane is a cylinder of infinite radius, a cylinder a cone of zero angle or a torus of
+//! infinite major radius), so the F test is the classical nested-model comparison. Two
+//! tie-breaks between types that fit the vertices alike: the face centroids, and the latitude
+//! span of a sphere zone against a cone band.
+
+use super::region::{Context, FitSamples};
+use super::{CurvatureStats, RegionPrimitive};
+use crate::fitting::{
+    fit_best, init_cone, init_cylinder, init_plane, init_sphere, init_torus, refine, Fit,
+    FitOptions, PrimitiveType, Shape,
+};
+use crate::mesh::vec3::{dot, normalized, sub};
+use crate::Vec3;
+
+/// A type, its fit and the sentence saying why it was chosen.
+pub(super) type Choice = (PrimitiveType, Fit, String);
+
+/// A type, its fit and its F statistic against the best fit.
+type Candidate = (PrimitiveType, Fit, f64);
+
+/// What the five-type screening needs.
+#[derive(Clone, Copy)]
+struct FitInputs<'a> {
+    sample: &'a [Vec3],
+    init_points: &'a [Vec3],
+    init_normals: &'a [Vec3],
+    /// Face centroids and normals, for starts on sparse regions.
+    faces: Option<(&'a [Vec3], &'a [Vec3])>,
+    small_axis: Option<Vec3>,
+    stats: &'a CurvatureStats,
+    /// Early stop: the curvature type and the predicted noise.
+    stop: Option<(PrimitiveType, f64)>,
+    size: f64,
+}
+
+/// The F test of the model selection: residual sums with the same Huber-like clip for every
+/// model, 3 robust sigmas of the best fit (plus a hair so that noise-free fits compare too).
+struct ModelTest<'a> {
+    sample: &'a [Vec3],
+    clip: f64,
+    best_kind: PrimitiveType,
+    best_rss: f64,
+    /// Degrees of freedom of the best fit's residuals.
+    dof: f64,
+}
+
+impl<'a> ModelTest<'a> {
+    fn new(best: &(PrimitiveType, Fit), sample: &'a [Vec3], mean_edge: f64) -> Self {
+        let n = sample.len() as f64;
+        let mut test = ModelTest {
+            sample,
+            clip: 3.0 * best.1.robust_scale + 1e-6 * mean_edge,
+            best_kind: best.0,
+            best_rss: 0.0,
+            dof: (n - best.0.parameter_count() as f64).max(1.0),
+        };
+        // Residuals under 1e-8 edge lengths are rounding: exact fits of several types tie.
+        test.best_rss = test.rss(&best.1.shape).max(n * (1e-8 * mean_edge).powi(2));
+        test
+    }
+
+    fn rss(&self, shape: &Shape) -> f64 {
+        let clip2 = self.clip * self.clip;
+        self.sample.iter().map(|&p| shape.distance(p).powi(2).min(clip2)).sum()
+    }
+
+    /// Decrease of the clipped residual sum from `shape` to the best fit, per extra parameter,
+    /// over the best fit's residual variance.
+    fn f_statistic(&self, kind: PrimitiveType, shape: &Shape) -> f64 {
+        let extra =
+            (self.best_kind.parameter_count() as f64 - kind.parameter_count() as f64).max(1.0);
+        ((self.rss(shape) - self.best_rss).max(0.0) / extra) / (self.best_rss / self.dof)
+    }
+}
+
+impl Context<'_> {
+    /// Screen all five types on the small subsample (`out` holds the region's statistics,
+    /// tolerances and curvature type so far).
+    pub(super) fn screen(
+        &self,
+        samples: &FitSamples,
+        small_axis: Option<Vec3>,
+        out: &RegionPrimitive,
+        size: f64,
+    ) -> Vec<(PrimitiveType, Fit)> {
+        self.fit_all(&FitInputs {
+            sample: &samples.screen,
+            init_points: &samples.init_points,
+            init_normals: &samples.init_normals,
+            faces: samples.sparse.then_some((&samples.face_points[..], &samples.face_normals[..])),
+            small_axis,
+            stats: &out.stats,
+            stop: self
+                .options
+                .early_stop
+                .then_some((out.curvature_kind, out.tolerances.curvature_noise_sigma))
+                .filter(|(_, noise)| noise.is_finite() && *noise > 0.0),
+            size,
+        })
+    }
+
+    fn fit_all(&self, input: &FitInputs<'_>) -> Vec<(PrimitiveType, Fit)> {
+        let FitInputs { sample, init_points, init_normals, faces, small_axis, stats, stop, size } =
+            *input;
+        let options = FitOptions { scale_floor: 1e-9 * size, robust_rounds: 2, ..self.options.fit };
+        let mut out = Vec::with_capacity(5);
+        // Types are fitted simplest first; once the curvature type fits at the noise level the
+        // curvature predicts, the more complex types (its supersets) cannot win the F test by
+        // much and are skipped.
+        let mut done = false;
+        let mut push = |kind: PrimitiveType, starts: Vec<Shape>| {
+            if done {
+                return;
+            }
+            if let Some(fit) = fit_best(&starts, sample, size, &options) {
+                if let Some((stop_kind, noise)) = stop {
+                    done = kind == stop_kind && fit.robust_scale <= 1.25 * noise;
+                }
+                out.push((kind, fit));
+            }
+        };
+        // Plane and sphere starts from all the sampled points (a narrow strip's interior can be
+        // nearly collinear); the axis-based starts from interior normals.
+        push(PrimitiveType::Plane, init_plane(sample).into_iter().collect());
+        push(PrimitiveType::Sphere, init_sphere(sample).into_iter().collect());
+        let mut cylinders = init_cylinder(init_points, init_normals, small_axis);
+        let mut cones: Vec<Shape> = init_cone(init_points, init_normals).into_iter().collect();
+        if let Some((centroids, normals)) = faces {
+            cylinders.extend(init_cylinder(centroids, normals, None));
+            cones.extend(init_cone(centroids, normals));
+        }
+        push(PrimitiveType::Cylinder, cylinders);
+        push(PrimitiveType::Cone, cones);
+        let tube = stats.large_median / self.mean_edge;
+        push(
+            PrimitiveType::Torus,
+            init_torus(init_points, init_normals, tube).into_iter().collect(),
+        );
+        out
+    }
+
+    /// Refine the chosen type and the best-screened one on the larger sample and decide
+    /// between them again, with the power of the larger sample.
+    pub(super) fn refine_choice(
+        &self,
+        chosen: Option<Choice>,
+        fits: &[(PrimitiveType, Fit)],
+        samples: &FitSamples,
+        curvature_kind: PrimitiveType,
+        stats: &CurvatureStats,
+        size: f64,
+    ) -> Option<Choice> {
+        let sample = &samples.sample;
+        if sample.len() <= samples.screen.len() {
+            return chosen;
+        }
+        let (kind, fit, reason) = chosen?;
+        let options = FitOptions { scale_floor: 1e-9 * size, ..self.options.fit };
+        let best = fits
+            .iter()
+            .filter(|(_, f)| !degenerate(&f.shape, size))
+            .min_by(|a, b| a.1.robust_scale.total_cmp(&b.1.robust_scale))
+            .copied();
+        let mut finals = vec![(kind, refine(fit.shape, sample, size, &options).unwrap_or(fit))];
+        let Some((best_kind, best_fit)) = best.filter(|(k, _)| *k != kind) else {
+            return Some((kind, finals[0].1, reason));
+        };
+        let refined = refine(best_fit.shape, sample, size, &options).unwrap_or(best_fit);
+        finals.push((best_kind, refined));
+        finals.sort_by_key(|(k, _)| k.parameter_count());
+        self.select(&finals, sample, &samples.face_points, curvature_kind, stats.small_median, size)
+            .map(|(k, f, r)| {
+                if k == kind {
+                    (k, f, reason.clone())
+                } else {
+                    (k, f, format!("{r} (on {} vertices)", sample.len()))
+                }
+            })
+    }
+
+    /// The type to report among the fits: the simplest whose robust residual sum is not
+    /// significantly above the best fit's (F statistic at most `f_critical`), which is the
+    /// curvature type whenever that one passes too and no simpler type does.
+    pub(super) fn select(
+        &self,
+        fits: &[(PrimitiveType, Fit)],
+        sample: &[Vec3],
+        face_points: &[Vec3],
+        curvature_kind: PrimitiveType,
+        small_curvature: f64,
+        size: f64,
+    ) -> Option<Choice> {
+        let plausible: Vec<&(PrimitiveType, Fit)> =
+            fits.iter().filter(|(_, f)| !degenerate(&f.shape, size)).collect();
+        let best = plausible
+            .iter()
+            .min_by(|a, b| a.1.robust_scale.total_cmp(&b.1.robust_scale))
+            .copied()?;
+        let test = ModelTest::new(best, sample, self.mean_edge);
+        let f_critical = self.options.model_f_critical;
+        let passing: Vec<Candidate> = plausible
+            .iter()
+            .map(|(k, f)| (*k, *f, test.f_statistic(*k, &f.shape)))
+            .filter(|(_, _, f)| *f <= f_critical)
+            .collect();
+        let first = *passing.first()?;
+        let (candidate, chord) = self.prefer_by_centroids(first, &passing, face_points);
+        let ((kind, fit, f), band) =
+            self.prefer_cone_for_band(candidate, chord, &passing, sample, small_curvature);
+        if kind == curvature_kind {
+            return Some((
+                kind,
+                fit,
+                format!("{band}fit confirms (robust residual {:.3e})", fit.robust_scale),
+            ));
+        }
+        let proposed = self.why_not(fits, curvature_kind, &test, size);
+        Some((
+            kind,
+            fit,
+            format!(
+                "{band}{proposed}: next plausible type {} (robust residual {:.3e}, F {:.1} vs best {})",
+                kind.name(),
+                fit.robust_scale,
+                f,
+                best.0.name()
+            ),
+        ))
+    }
+
+    /// Types that fit the vertices alike can differ between them: two coaxial circles of
+    /// vertices (a sparse cylinder) lie exactly on a sphere too, but the triangles' centroids
+    /// do not. A more complex passing type whose centroids sit at under half the distance
+    /// (and the simpler's at least 1% of an edge away) wins; the string says so.
+    fn prefer_by_centroids(
+        &self,
+        first: Candidate,
+        passing: &[Candidate],
+        face_points: &[Vec3],
+    ) -> (Candidate, String) {
+        let centroid_rms = |shape: &Shape| -> f64 {
+            let shape = shape.prepared();
+            let sum: f64 = face_points.iter().map(|&p| shape.distance(p).powi(2)).sum();
+            (sum / face_points.len().max(1) as f64).sqrt()
+        };
+        if passing.len() > 1 && !face_points.is_empty() {
+            let first_rms = centroid_rms(&first.1.shape);
+            if first_rms > 0.01 * self.mean_edge {
+                if let Some(better) =
+                    passing[1..].iter().find(|(_, g, _)| centroid_rms(&g.shape) < 0.5 * first_rms)
+                {
+                    let why = format!(
+                        "{} and {} fit the vertices alike, face centroids {:.3e} vs {:.3e}: {}; ",
+                        first.0.name(),
+                        better.0.name(),
+                        first_rms,
+                        centroid_rms(&better.1.shape),
+                        better.0.name()
+                    );
+                    return (*better, why);
+                }
+            }
+        }
+        (first, String::new())
+    }
+
+    /// A narrow zone of a sphere and a narrow band of a cone fit equally well under noise.
+    /// The principal curvature along the band tells them apart when it can be measured (1/R
+    /// on a sphere, 0 on a cone); on a band a few edges wide it cannot, and the CAD prior
+    /// decides: a zone spanning under 40 degrees of latitude is a chamfer (cone). The string
+    /// then says so instead of `why`.
+    fn prefer_cone_for_band(
+        &self,
+        candidate: Candidate,
+        why: String,
+        passing: &[Candidate],
+        sample: &[Vec3],
+        small_curvature: f64,
+    ) -> (Candidate, String) {
+        if let (Shape::Sphere { center, radius }, Some(cone)) =
+            (candidate.1.shape, passing.iter().find(|(k, _, _)| *k == PrimitiveType::Cone))
+        {
+            let sphere_curvature = self.mean_edge / radius;
+            let latitude = match cone.1.shape {
+                Shape::Cone { axis, .. } => latitude_span(sample, center, axis),
+                _ => f64::NAN,
+            };
+            if small_curvature.abs() < 0.5 * sphere_curvature || latitude < 40.0 {
+                let why = format!(
+                    "sphere and cone fit alike; smaller curvature {small_curvature:.3} vs \
+                     sphere {sphere_curvature:.3}, zone spans {latitude:.0} deg of latitude: \
+                     cone; "
+                );
+                return (*cone, why);
+            }
+        }
+        (candidate, why)
+    }
+
+    /// Why the curvature type was not taken.
+    fn why_not(
+        &self,
+        fits: &[(PrimitiveType, Fit)],
+        curvature_kind: PrimitiveType,
+        test: &ModelTest<'_>,
+        size: f64,
+    ) -> String {
+        let name = curvature_kind.name();
+        let Some((k, pf)) = fits.iter().find(|(k, _)| *k == curvature_kind) else {
+            return format!("no {name} could be fitted");
+        };
+        let f_proposed = test.f_statistic(*k, &pf.shape);
+        if degenerate(&pf.shape, size) {
+            format!("the {name} fit degenerates")
+        } else if f_proposed > self.options.model_f_critical {
+            format!(
+                "the {name} fits worse (robust residual {:.3e}, F {:.1})",
+                pf.robust_scale, f_proposed
+            )
+        } else {
+            format!("the {name} fits no better than a simpler type")
+        }
+    }
+}
+
+/// Span (degrees, 2%-98% quantiles) of the angle between `axis` and the directions from
+/// `center` to the points: the latitude band a sphere zone covers.
+fn latitude_span(points: &[Vec3], center: Vec3, axis: Vec3) -> f64 {
+    let mut angles: Vec<f64> = points
+        .iter()
+        .filter_map(|&p| normalized(sub(p, center)))
+        .map(|d| dot(d, axis).clamp(-1.0, 1.0).acos().to_degrees())
+        .collect();
+    if angles.len() < 3 {
+        return f64::NAN;
+    }
+    angles.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| angles[((angles.len() - 1) as f64 * q).round() as usize];
+    at(0.98) - at(0.02)
+}
+
+/// A fit that is really a simpler surface or flew off.
+fn degenerate(shape: &Shape, size: f64) -> bool {
+    let far = 20.0 * size;
+    match *shape {
+        Shape::Plane { .. } => false,
+        Shape::Sphere { radius, .. } => radius > far,
+        Shape::Cylinder { radius, .. } => radius > far,
+        Shape::Cone { half_angle, .. } => {
+            let deg = half_angle.to_degrees();
+            !(2.0..=88.0).contains(&deg)
+        }
+        Shape::Torus { major_radius, minor_radius, .. } => {
+            major_radius > far || minor_radius > far || major_radius < 0.05 * minor_radius
+        }
+    }
+}
