@@ -9,10 +9,10 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::mesh::vec3::{cross, dot, normalized, sub};
 use crate::mesh::Mesh;
 use crate::normals::NormalWeighting;
 use crate::topology::{RingScratch, Topology};
+use crate::vec3::{cross, dot, normalized, sub};
 use crate::Vec3;
 
 /// Options of the curvature estimator.

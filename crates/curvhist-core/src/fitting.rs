@@ -14,10 +14,9 @@
 //! radians; sphere `center`, `radius`; torus `center`, `axis`, `major_radius`, `minor_radius`.
 //! Lengths are in mesh units.
 
-use nalgebra::{Matrix3, SymmetricEigen};
-
-use crate::mesh::vec3::{add, cross, dot, norm, normalized, scale, sub};
-use crate::Vec3;
+use crate::linalg::{centroid, principal_axes, scatter, solve_normal, symmetric_eigen};
+use crate::robust::median_abs;
+use crate::vec3::{add, dot, is_finite, norm, normalized, scale, sub, tangent_basis, Vec3};
 
 /// The primitive types of the paper (Section 4.2) and "other" (free-form or not fitted).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -164,7 +163,7 @@ impl Shape {
 
     /// True when every parameter is finite and radii/angles are in range.
     pub fn is_valid(&self) -> bool {
-        let finite = |v: Vec3| v.iter().all(|c| c.is_finite());
+        let finite = is_finite;
         match *self {
             Shape::Plane { normal, offset } => finite(normal) && offset.is_finite(),
             Shape::Sphere { center, radius } => {
@@ -261,89 +260,11 @@ impl Prepared {
     }
 }
 
-/// Orthonormal (e1, e2) perpendicular to the unit vector `n`.
-pub fn tangent_basis(n: Vec3) -> (Vec3, Vec3) {
-    let smallest = if n[0].abs() <= n[1].abs() && n[0].abs() <= n[2].abs() {
-        0
-    } else if n[1].abs() <= n[2].abs() {
-        1
-    } else {
-        2
-    };
-    let mut axis = [0.0; 3];
-    axis[smallest] = 1.0;
-    let e1 = normalized(cross(axis, n)).unwrap_or([1.0, 0.0, 0.0]);
-    (e1, cross(n, e1))
-}
-
 fn turn(axis: Vec3, e1: Vec3, e2: Vec3, u: f64, v: f64) -> Vec3 {
     normalized(add(axis, add(scale(e1, u), scale(e2, v)))).unwrap_or(axis)
 }
 
-// ---- small linear algebra ---------------------------------------------------------------------
-
-fn centroid(points: &[Vec3]) -> Vec3 {
-    let mut c = [0.0; 3];
-    for p in points {
-        c = add(c, *p);
-    }
-    scale(c, 1.0 / points.len().max(1) as f64)
-}
-
-/// Eigen-decomposition of a symmetric 3x3 matrix: eigenvalues ascending with their vectors.
-pub fn symmetric_eigen(m: [[f64; 3]; 3]) -> ([f64; 3], [Vec3; 3]) {
-    let matrix = Matrix3::from_fn(|i, j| m[i][j]);
-    let eigen = SymmetricEigen::new(matrix);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
-    let values = order.map(|i| eigen.eigenvalues[i]);
-    let vectors = order.map(|i| {
-        let c = eigen.eigenvectors.column(i);
-        [c[0], c[1], c[2]]
-    });
-    (values, vectors)
-}
-
-/// Scatter matrix sum v v^T (optionally centred on the mean).
-pub fn scatter(vectors: impl Iterator<Item = Vec3>, centered: bool) -> [[f64; 3]; 3] {
-    let mut m = [[0.0; 3]; 3];
-    let mut sum = [0.0; 3];
-    let mut count = 0.0;
-    for v in vectors {
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] += v[i] * v[j];
-            }
-        }
-        sum = add(sum, v);
-        count += 1.0;
-    }
-    if centered && count > 0.0 {
-        let mean = scale(sum, 1.0 / count);
-        for i in 0..3 {
-            for j in 0..3 {
-                m[i][j] -= count * mean[i] * mean[j];
-            }
-        }
-    }
-    m
-}
-
-/// Covariance eigen-decomposition of points (ascending eigenvalues, per point).
-pub fn principal_axes(points: &[Vec3]) -> (Vec3, [f64; 3], [Vec3; 3]) {
-    let c = centroid(points);
-    let m = scatter(points.iter().map(|&p| sub(p, c)), false);
-    let (mut values, vectors) = symmetric_eigen(m);
-    let n = points.len().max(1) as f64;
-    values.iter_mut().for_each(|v| *v /= n);
-    (c, values, vectors)
-}
-
-/// Least-squares solution of a small dense system given by its normal equations.
-fn solve_normal(a: &nalgebra::DMatrix<f64>, b: &nalgebra::DVector<f64>) -> Option<Vec<f64>> {
-    let solution = a.clone().cholesky().map(|c| c.solve(b)).or_else(|| a.clone().lu().solve(b))?;
-    solution.iter().all(|x| x.is_finite()).then(|| solution.iter().copied().collect())
-}
+// ---- closed-form circle -----------------------------------------------------------------------
 
 /// Algebraic (Kasa) circle fit of 2D points: centre and radius.
 fn circle_2d(points: &[[f64; 2]]) -> Option<([f64; 2], f64)> {
@@ -528,17 +449,6 @@ pub struct Fit {
     pub robust_scale: f64,
     /// RMS of the residuals over the fitted points.
     pub rms: f64,
-}
-
-/// Median of |values| (values are consumed).
-pub fn median_abs(values: &mut [f64]) -> f64 {
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    values.iter_mut().for_each(|v| *v = v.abs());
-    let mid = values.len() / 2;
-    let (_, m, _) = values.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    *m
 }
 
 fn residuals(shape: &Shape, points: &[Vec3], out: &mut Vec<f64>) {

@@ -24,17 +24,19 @@ pub mod curvature;
 pub mod error;
 pub mod fitting;
 pub mod histogram;
+pub mod linalg;
 pub mod mesh;
 pub mod mixture;
 pub mod normals;
 pub mod primitives;
 pub mod quality;
 pub mod repair;
+pub mod robust;
 pub mod segmentation;
 pub mod topology;
+pub mod union_find;
+pub mod vec3;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;
-
-/// A point or vector in 3D.
-pub type Vec3 = [f64; 3];
+pub use vec3::Vec3;

@@ -1,7 +1,7 @@
 //! A validated triangle mesh: finite coordinates, faces that index existing vertices.
 
 use crate::error::{Error, Result};
-use crate::Vec3;
+use crate::vec3::Vec3;
 
 /// Triangle mesh with validated indices. Faces are `[u32; 3]` (enough for 4 billion vertices).
 #[derive(Debug, Clone)]
@@ -66,42 +66,7 @@ impl Mesh {
     }
 }
 
-/// Small vector helpers used across the core.
-pub mod vec3 {
-    use crate::Vec3;
-
-    #[inline]
-    pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
-        [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-    }
-    #[inline]
-    pub fn add(a: Vec3, b: Vec3) -> Vec3 {
-        [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-    }
-    #[inline]
-    pub fn scale(a: Vec3, s: f64) -> Vec3 {
-        [a[0] * s, a[1] * s, a[2] * s]
-    }
-    #[inline]
-    pub fn dot(a: Vec3, b: Vec3) -> f64 {
-        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-    }
-    #[inline]
-    pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    }
-    #[inline]
-    pub fn norm(a: Vec3) -> f64 {
-        dot(a, a).sqrt()
-    }
-    /// Unit vector, or `None` for a (near) zero vector.
-    #[inline]
-    pub fn normalized(a: Vec3) -> Option<Vec3> {
-        let n = norm(a);
-        if n > 0.0 && n.is_finite() {
-            Some(scale(a, 1.0 / n))
-        } else {
-            None
-        }
-    }
-}
+/// The vector helpers' old path, kept while `segmentation.rs` still names
+/// `crate::mesh::vec3::...` in its body (its folder split will use [`crate::vec3`]).
+#[doc(hidden)]
+pub use crate::vec3;

@@ -3,9 +3,9 @@
 
 use rayon::prelude::*;
 
-use crate::mesh::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use crate::mesh::Mesh;
 use crate::topology::Topology;
+use crate::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use crate::Vec3;
 
 const UNDEFINED: Vec3 = [f64::NAN; 3];

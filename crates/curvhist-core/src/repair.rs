@@ -22,7 +22,9 @@
 use rayon::slice::ParallelSliceMut;
 
 use crate::error::{Error, Result};
-use crate::mesh::{vec3, Mesh};
+use crate::mesh::Mesh;
+use crate::union_find::UnionFind;
+use crate::vec3;
 use crate::Vec3;
 
 /// Which repairs to run.
@@ -472,23 +474,14 @@ fn propagate_orientation(adjacency: &FaceAdjacency) -> Patches {
     patches
 }
 
-/// Union-find over patches joined by non-manifold edges: the component root of each patch.
+/// Union-find over patches joined by non-manifold edges: the component root of each patch
+/// (the lowest patch of its component, whatever the order of the bridges).
 fn component_roots(patches: &Patches, bridges: &[(u32, u32)]) -> Vec<u32> {
-    fn find(parent: &mut [u32], mut x: u32) -> u32 {
-        while parent[x as usize] != x {
-            parent[x as usize] = parent[parent[x as usize] as usize];
-            x = parent[x as usize];
-        }
-        x
-    }
-    let mut parent: Vec<u32> = (0..patches.count() as u32).collect();
+    let mut sets = UnionFind::new(patches.count());
     for &(a, b) in bridges {
-        let root_a = find(&mut parent, patches.patch_of[a as usize]);
-        let root_b = find(&mut parent, patches.patch_of[b as usize]);
-        // The lower root wins, so roots do not depend on the order of the bridges.
-        parent[root_a.max(root_b) as usize] = root_a.min(root_b);
+        sets.union(patches.patch_of[a as usize] as usize, patches.patch_of[b as usize] as usize);
     }
-    (0..patches.count() as u32).map(|p| find(&mut parent, p)).collect()
+    sets.roots().into_iter().map(|root| root as u32).collect()
 }
 
 /// Per patch: the signed volume enclosed by its faces, with the propagated flips applied,

@@ -58,10 +58,10 @@ use crate::analysis::{peaks_and_valleys, significant_valleys};
 use crate::curvature::{self, Curvature, CurvatureOptions};
 use crate::error::{Error, Result};
 use crate::histogram::{kde, Histogram, HistogramSpec};
-use crate::mesh::vec3::{cross, norm, sub};
 use crate::mesh::Mesh;
 use crate::normals::NormalWeighting;
 use crate::topology::{Csr, Topology};
+use crate::vec3::{cross, norm, sub};
 
 /// Which normalized curvature drives the thresholds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1291,7 +1291,7 @@ fn merge_coplanar_islands(
     end: u32,
     smooth_cos: f64,
 ) -> u32 {
-    use crate::mesh::vec3::{add, dot, normalized};
+    use crate::vec3::{add, dot, normalized};
     let count = end as usize;
     if end == first {
         return 0;
@@ -1373,7 +1373,7 @@ fn merge_coplanar_siblings(
     siblings: &[Option<(usize, (f64, f64))>],
     smooth_cos: f64,
 ) -> Vec<Vec<usize>> {
-    use crate::mesh::vec3::{add, dot, normalized};
+    use crate::vec3::{add, dot, normalized};
     let count = siblings.len();
     let mut sums = vec![[0.0; 3]; count];
     let mut totals = vec![0.0; count];

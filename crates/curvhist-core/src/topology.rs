@@ -7,7 +7,8 @@
 
 use rayon::prelude::*;
 
-use crate::mesh::{vec3, Mesh};
+use crate::mesh::Mesh;
+use crate::vec3;
 
 /// Compressed sparse rows: row `i` is `indices[offsets[i]..offsets[i + 1]]`.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -4,9 +4,9 @@
 mod analytic;
 
 use analytic::{line_angle_degrees, sphere, Tessellation};
-use curvhist_core::mesh::vec3::dot;
 use curvhist_core::normals::{face_normals, vertex_normals, NormalWeighting};
 use curvhist_core::topology::Topology;
+use curvhist_core::vec3::dot;
 use curvhist_core::Mesh;
 
 const ALL: [NormalWeighting; 3] =

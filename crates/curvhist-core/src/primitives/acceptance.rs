@@ -6,7 +6,8 @@
 use super::convexity::convexity;
 use super::region::{Context, RegionPoints};
 use super::{CurvatureStats, RegionPrimitive};
-use crate::fitting::{median_abs, Fit, PrimitiveType};
+use crate::fitting::{Fit, PrimitiveType};
+use crate::robust::median_abs;
 
 /// Std of residuals: RMS of those within 4 robust sigmas of zero, corrected for the truncation
 /// (x 1 / sqrt(0.99893)) and the fitted parameters (x sqrt(n / (n - p))).

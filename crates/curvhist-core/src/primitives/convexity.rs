@@ -2,10 +2,8 @@
 //! (paper conventions: convex positive), a boss or ball against a bore or socket, by a vote of
 //! the region's vertex normals against the fitted shape's centre of curvature.
 
-use super::finite3;
 use crate::fitting::Shape;
-use crate::mesh::vec3::{add, dot, normalized, scale, sub};
-use crate::Vec3;
+use crate::vec3::{add, dot, is_finite, normalized, scale, sub, Vec3};
 
 /// Convex (boss, ball) when the surface curves away from the outward normals: most vertex
 /// normals point away from the centre of curvature. `None` for a plane.
@@ -16,12 +14,12 @@ pub fn convexity(
     normals: &[Vec3],
 ) -> Option<bool> {
     let outward = |p: Vec3, n: Vec3, towards_centre: Vec3| {
-        dot(n, scale(towards_centre, -1.0)) > 0.0 && finite3(p)
+        dot(n, scale(towards_centre, -1.0)) > 0.0 && is_finite(p)
     };
     let mut votes = 0i64;
     for (p, &v) in points.iter().zip(vertices) {
         let n = normals[v as usize];
-        if !finite3(n) {
+        if !is_finite(n) {
             continue;
         }
         let centre_direction = towards_centre(shape, *p)?;

@@ -56,7 +56,7 @@ use crate::fitting::{FitOptions, PrimitiveType, Shape};
 use crate::histogram::HistogramSpec;
 use crate::mesh::Mesh;
 use crate::topology::Topology;
-use crate::Vec3;
+use crate::vec3::Vec3;
 
 pub mod acceptance;
 pub mod convexity;
@@ -285,9 +285,4 @@ fn check(mesh: &Mesh, c: &CurvatureView<'_>, labels: &[i64]) -> Result<()> {
         return Err(Error::InvalidParameter("curvature rings must be at least 1".into()));
     }
     Ok(())
-}
-
-/// True when every coordinate is finite.
-fn finite3(v: Vec3) -> bool {
-    v.iter().all(|c| c.is_finite())
 }

@@ -3,11 +3,10 @@
 //! driver, which gathers the region's points and samples and hands them from step to step.
 
 use super::statistics::region_statistics;
-use super::{finite3, CurvatureView, PrimitiveOptions, RegionPrimitive};
-use crate::fitting::principal_axes;
-use crate::mesh::vec3::{add, cross, normalized, scale, sub};
+use super::{CurvatureView, PrimitiveOptions, RegionPrimitive};
+use crate::linalg::principal_axes;
 use crate::mesh::Mesh;
-use crate::Vec3;
+use crate::vec3::{add, cross, is_finite, normalized, scale, sub, Vec3};
 
 /// What every region of one [`super::detect`] call reads.
 pub(super) struct Context<'a> {
@@ -132,7 +131,7 @@ impl Context<'_> {
         let init_vertices: Vec<u32> = if interior.len() >= 10 {
             interior.to_vec()
         } else {
-            vertices.iter().copied().filter(|&v| finite3(normals[v as usize])).collect()
+            vertices.iter().copied().filter(|&v| is_finite(normals[v as usize])).collect()
         };
         let init_stride = init_vertices.len().div_ceil(self.options.max_fit_points.max(10)).max(1);
         let init_points: Vec<Vec3> = init_vertices
@@ -169,7 +168,7 @@ impl Context<'_> {
         let mut n = [0.0; 3];
         for &v in vertices {
             let m = self.curvature.normals[v as usize];
-            if finite3(m) {
+            if is_finite(m) {
                 n = add(n, m);
             }
         }

@@ -13,8 +13,7 @@ use crate::fitting::{
     fit_best, init_cone, init_cylinder, init_plane, init_sphere, init_torus, refine, Fit,
     FitOptions, PrimitiveType, Shape,
 };
-use crate::mesh::vec3::{dot, normalized, sub};
-use crate::Vec3;
+use crate::vec3::{dot, normalized, sub, Vec3};
 
 /// A type, its fit and the sentence saying why it was chosen.
 pub(super) type Choice = (PrimitiveType, Fit, String);

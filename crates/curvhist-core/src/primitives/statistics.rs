@@ -4,12 +4,11 @@
 //! principal curvatures re-paired by magnitude (the remedy for the min/max inversion of
 //! Section 4.2.3). The tolerances of eq. 7-9 are computed from these in [`super::tolerances`].
 
-use super::finite3;
 use crate::analysis::moments;
-use crate::fitting::{median_abs, scatter, symmetric_eigen};
 use crate::histogram::{kde, HistogramSpec};
-use crate::mesh::vec3::normalized;
-use crate::Vec3;
+use crate::linalg::{scatter, symmetric_eigen};
+use crate::robust::median_and_spread;
+use crate::vec3::{is_finite, normalized, Vec3};
 
 use super::CurvatureView;
 
@@ -87,10 +86,10 @@ pub fn region_statistics(
     (stats.kmax_mean, stats.kmax_std, stats.kmax_mode) = histogram_summary(&kmax, histogram);
     (stats.mean_mean, stats.mean_std, _) = histogram_summary(&mean, histogram);
     let paired = MagnitudePairs::new(curvature, interior, &kmin, &kmax);
-    (stats.small_median, stats.small_spread) = robust_location(&paired.small);
-    (stats.large_median, stats.large_spread) = robust_location(&paired.large);
-    stats.mean_spread = robust_location(&mean).1;
-    let directions = paired.small_directions.iter().copied().filter(|d| finite3(*d));
+    (stats.small_median, stats.small_spread) = median_and_spread(&paired.small);
+    (stats.large_median, stats.large_spread) = median_and_spread(&paired.large);
+    stats.mean_spread = median_and_spread(&mean).1;
+    let directions = paired.small_directions.iter().copied().filter(|d| is_finite(*d));
     let (values, vectors) = symmetric_eigen(scatter(directions, false));
     let total = values.iter().sum::<f64>();
     stats.small_direction_coherence = if total > 0.0 { values[2] / total } else { f64::NAN };
@@ -140,16 +139,4 @@ impl MagnitudePairs {
         }
         MagnitudePairs { small, large, small_directions }
     }
-}
-
-/// Median and 1.4826 MAD of the finite values.
-fn robust_location(values: &[f64]) -> (f64, f64) {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let mid = v.len() / 2;
-    let median = *v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
-    v.iter_mut().for_each(|x| *x -= median);
-    (median, 1.4826 * median_abs(&mut v))
 }

@@ -10,8 +10,8 @@ use std::collections::HashMap;
 use std::f64::consts::TAU;
 
 use curvhist_core::curvature::Curvature;
-use curvhist_core::mesh::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use curvhist_core::topology::Topology;
+use curvhist_core::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use curvhist_core::{Mesh, Vec3};
 
 /// splitmix64: tiny, deterministic, good enough for test geometry.

@@ -4,7 +4,7 @@
 use std::collections::HashSet;
 use std::f64::consts::TAU;
 
-use curvhist_core::mesh::vec3;
+use curvhist_core::vec3;
 use curvhist_core::{Mesh, Vec3};
 
 /// The unit cube, 8 vertices (index = x + 2y + 4z), 12 outward faces.
