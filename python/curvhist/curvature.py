@@ -12,7 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from .mesh import Mesh
+
+#: The core's defaults (``CurvatureOptions::default()``): rings and normal weighting.
+_DEFAULTS = _core.defaults()["curvature"]
 
 #: Curvature fields a histogram can be built from.
 CURVATURE_NAMES = ("mean", "kmin", "kmax", "gauss")
@@ -63,7 +67,11 @@ class Curvature:
         return getattr(self, name) * self.mean_edge_length**power
 
 
-def curvature(mesh: Mesh, rings: int = 1, normals: str = "max") -> Curvature:
+def curvature(
+    mesh: Mesh,
+    rings: int = _DEFAULTS["rings"],
+    normals: str = _DEFAULTS["normals"],
+) -> Curvature:
     """Principal curvatures of every vertex of ``mesh``.
 
     Parameters
@@ -81,7 +89,5 @@ def curvature(mesh: Mesh, rings: int = 1, normals: str = "max") -> Curvature:
     -------
     Curvature
     """
-    if not isinstance(rings, (int, np.integer)) or rings < 1:
-        raise ValueError(f"rings must be a positive integer, got {rings!r}")
-    fields = mesh._core.curvature(int(rings), normals)
+    fields = mesh._core.curvature(rings, normals)
     return Curvature(mean_edge_length=mesh.mean_edge_length, rings=int(rings), **fields)

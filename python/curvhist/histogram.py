@@ -15,10 +15,14 @@ import numpy as np
 
 from . import _core
 
-#: The paper's histogram (Section 5.1): 1001 bins over [-2, 2], kernel deviation h = 0.01.
-DEFAULT_BINS = 1001
-DEFAULT_RANGE = (-2.0, 2.0)
-DEFAULT_BANDWIDTH = 0.01
+_SPEC = _core.defaults()["histogram"]
+_ANALYSIS = _core.defaults()["analysis"]
+
+#: The paper's histogram (Section 5.1): 1001 bins over [-2, 2], kernel deviation h = 0.01
+#: (the core's ``HistogramSpec::default()``).
+DEFAULT_BINS: int = _SPEC["bins"]
+DEFAULT_RANGE: tuple[float, float] = (_SPEC["lo"], _SPEC["hi"])
+DEFAULT_BANDWIDTH: float = _SPEC["bandwidth"]
 
 
 @dataclass(frozen=True)
@@ -157,10 +161,10 @@ def histogram(
     range: tuple[float, float] = DEFAULT_RANGE,  # noqa: A002 - numpy's name for it
     bandwidth: float = DEFAULT_BANDWIDTH,
     *,
-    window: int = 3,
-    mixture: bool = True,
-    max_em_iterations: int = 200,
-    min_mode_mass: float = 0.005,
+    window: int = _ANALYSIS["window"],
+    mixture: bool = _ANALYSIS["fit_mixture"],
+    max_em_iterations: int = _ANALYSIS["max_em_iterations"],
+    min_mode_mass: float = _ANALYSIS["min_mode_mass"],
 ) -> Histogram:
     """Kernel-density histogram of ``values`` (eq. 4-5) and its analysis (Section 3.2).
 
@@ -191,18 +195,18 @@ def histogram(
     Histogram
     """
     values = np.ascontiguousarray(values, dtype=np.float64).ravel()
-    lo, hi = (float(r) for r in range)
+    lo, hi = range
     centers, density, sample_count, nonfinite = _core.kde(
-        values, int(bins), lo, hi, float(bandwidth)
+        values, bins=bins, lo=lo, hi=hi, bandwidth=bandwidth
     )
     analysis = _core.analyze_histogram(
         centers,
         density,
         sample_count,
-        int(window),
-        bool(mixture),
-        int(max_em_iterations),
-        float(min_mode_mass),
+        window=window,
+        fit_mixture=mixture,
+        max_em_iterations=max_em_iterations,
+        min_mode_mass=min_mode_mass,
     )
     return Histogram(
         centers=centers,

@@ -21,8 +21,12 @@ from .mesh import Mesh
 #: noise 0.05-0.3 mean edges (docs/primitives.md, "Which curvature scale").
 DEFAULT_RINGS = 3
 
-#: Type names, simplest first (README names).
-TYPES = ("plane", "sphere", "cylinder", "cone", "torus", "other")
+#: Type names, simplest first (README names), as the core orders them.
+TYPES: tuple[str, ...] = tuple(_core.primitive_types())
+
+#: The core's detection defaults (``PrimitiveOptions::default()``).
+DEFAULTS: dict = _core.defaults()["primitives"]
+_D = DEFAULTS
 
 
 @dataclass
@@ -215,14 +219,14 @@ def primitives(
     *,
     rings: int = DEFAULT_RINGS,
     curv: Curvature | None = None,
-    mode: str = "adaptive",
-    min_faces: int = 1,
-    max_fit_points: int = 1000,
-    min_inlier_share: float = 0.8,
-    model_f_critical: float = 16.0,
-    inlier_sigmas: float = 3.0,
-    fixed_distance_tolerance: float = 0.2,
-    fixed_curvature_tolerance: float = 0.02,
+    mode: str = _D["mode"],
+    min_faces: int = _D["min_faces"],
+    max_fit_points: int = _D["max_fit_points"],
+    min_inlier_share: float = _D["min_inlier_share"],
+    model_f_critical: float = _D["model_f_critical"],
+    inlier_sigmas: float = _D["inlier_sigmas"],
+    fixed_distance_tolerance: float = _D["fixed_distance_tolerance"],
+    fixed_curvature_tolerance: float = _D["fixed_curvature_tolerance"],
 ) -> PrimitiveSet:
     """Detect, fit and qualify the primitive of every region.
 
@@ -264,8 +268,6 @@ def primitives(
         ``primitives`` in ascending label order, the labels, the pooled ``noise_sigma`` (mesh
         units) and region-quality summaries (Table 4b).
     """
-    if mode not in ("adaptive", "fixed"):
-        raise ValueError(f"mode must be 'adaptive' or 'fixed', got {mode!r}")
     if segmentation is None:
         labels = connected_components(mesh)
     else:
@@ -281,14 +283,14 @@ def primitives(
         np.ascontiguousarray(curv.dmax, np.float64),
         np.ascontiguousarray(curv.normals, np.float64),
         int(curv.rings),
-        mode,
-        int(min_faces),
-        int(max_fit_points),
-        float(min_inlier_share),
-        float(model_f_critical),
-        float(inlier_sigmas),
-        float(fixed_distance_tolerance),
-        float(fixed_curvature_tolerance),
+        mode=mode,
+        min_faces=min_faces,
+        max_fit_points=max_fit_points,
+        min_inlier_share=min_inlier_share,
+        model_f_critical=model_f_critical,
+        inlier_sigmas=inlier_sigmas,
+        fixed_distance_tolerance=fixed_distance_tolerance,
+        fixed_curvature_tolerance=fixed_curvature_tolerance,
     )
     result = [_primitive(r) for r in regions]
     # Pooled over accepted fits only; NaN (null in JSON) when none was accepted: the curvature

@@ -23,7 +23,7 @@ from .mesh import Mesh
 from .primitives import DEFAULT_RINGS, PrimitiveSet, _json_safe, primitives
 
 #: A mixture component is sharp (an outlier for noise) below this share of the median std.
-SHARP_RATIO = 0.5
+SHARP_RATIO: float = _core.defaults()["quality"]["sharp_ratio"]
 
 
 @dataclass

@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from . import _core
-from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE
 from .mesh import Mesh
 
-#: Curvatures that can drive the thresholds.
-DRIVERS = ("absmax", "signedmax", "mean")
+#: The core's defaults (``SegmentationOptions::default()``), keyed as ``Segmentation.options``.
+DEFAULTS: dict = _core.defaults()["segmentation"]
+_D = DEFAULTS
 
 
 @dataclass(frozen=True)
@@ -129,24 +129,24 @@ class Segmentation:
 def segment(
     mesh: Mesh,
     *,
-    curvature: str = "mean",
-    rings: int | None = None,
-    keep_edges: bool = False,
-    bounded_growth: bool = True,
-    secondary_split: bool = True,
-    crease_split: bool = True,
-    multiple_thresholds: bool = True,
-    valley_fraction: float = 0.3,
-    noise_target: float = 1.5,
-    max_rings: int = 5,
-    min_region_faces: int = 10,
-    erosion: int | None = None,
-    max_depth: int = 12,
-    normals: str = "max",
-    bins: int = DEFAULT_BINS,
-    range: tuple[float, float] = DEFAULT_RANGE,  # noqa: A002 - same name as histogram()
-    bandwidth: float = DEFAULT_BANDWIDTH,
-    window: int = 3,
+    curvature: str = _D["curvature"],
+    rings: int | None = _D["rings"],
+    keep_edges: bool = _D["keep_edges"],
+    bounded_growth: bool = _D["bounded_growth"],
+    secondary_split: bool = _D["secondary_split"],
+    crease_split: bool = _D["crease_split"],
+    multiple_thresholds: bool = _D["multiple_thresholds"],
+    valley_fraction: float = _D["valley_fraction"],
+    noise_target: float = _D["noise_target"],
+    max_rings: int = _D["max_rings"],
+    min_region_faces: int = _D["min_region_faces"],
+    erosion: int | None = _D["erosion"],
+    max_depth: int = _D["max_depth"],
+    normals: str = _D["normals"],
+    bins: int = _D["bins"],
+    range: tuple[float, float] = tuple(_D["range"]),  # noqa: A002 - same name as histogram()
+    bandwidth: float = _D["bandwidth"],
+    window: int = _D["window"],
 ) -> Segmentation:
     """Segment ``mesh`` into regions of one primitive each (paper Section 4.1).
 
@@ -202,69 +202,36 @@ def segment(
     -------
     Segmentation
 
-    Raises ``ValueError`` for invalid options, ``TypeError`` when ``mesh`` is not a Mesh.
+    The defaults are the core's (:data:`DEFAULTS`). Raises ``ValueError`` for invalid options
+    (checked once, in the core), ``TypeError`` when ``mesh`` is not a Mesh.
     """
     if not isinstance(mesh, Mesh):
         raise TypeError(
             f"mesh must be a curvhist.Mesh (see curvhist.load), got {type(mesh).__name__}"
         )
-    if curvature not in DRIVERS:
-        raise ValueError(f"unknown curvature {curvature!r}: expected one of {DRIVERS}")
-    for name, value, low in (
-        ("min_region_faces", min_region_faces, 1),
-        ("max_rings", max_rings, 1),
-        ("max_depth", max_depth, 0),
-        ("bins", bins, 3),
-        ("window", window, 0),
-    ):
-        _check_int(name, value, low)
-    if rings is not None:
-        _check_int("rings", rings, 1)
-    if erosion is not None:
-        _check_int("erosion", erosion, 0)
-    lo, hi = (float(x) for x in range)
-    options = {
-        "curvature": curvature,
-        "rings": rings,
-        "keep_edges": bool(keep_edges),
-        "bounded_growth": bool(bounded_growth),
-        "secondary_split": bool(secondary_split),
-        "crease_split": bool(crease_split),
-        "multiple_thresholds": bool(multiple_thresholds),
-        "valley_fraction": float(valley_fraction),
-        "noise_target": float(noise_target),
-        "max_rings": int(max_rings),
-        "min_region_faces": int(min_region_faces),
-        "erosion": erosion,
-        "max_depth": int(max_depth),
-        "normals": normals,
-        "bins": int(bins),
-        "range": [lo, hi],
-        "bandwidth": float(bandwidth),
-        "window": int(window),
-    }
+    lo, hi = range
     start = time.perf_counter()
     out = _core.segment(
         mesh._core,
-        curvature,
-        int(bins),
-        lo,
-        hi,
-        float(bandwidth),
-        int(window),
-        float(valley_fraction),
-        bool(multiple_thresholds),
-        None if rings is None else int(rings),
-        float(noise_target),
-        int(max_rings),
-        normals,
-        int(min_region_faces),
-        None if erosion is None else int(erosion),
-        int(max_depth),
-        bool(keep_edges),
-        bool(bounded_growth),
-        bool(secondary_split),
-        bool(crease_split),
+        curvature=curvature,
+        rings=rings,
+        keep_edges=keep_edges,
+        bounded_growth=bounded_growth,
+        secondary_split=secondary_split,
+        crease_split=crease_split,
+        multiple_thresholds=multiple_thresholds,
+        valley_fraction=valley_fraction,
+        noise_target=noise_target,
+        max_rings=max_rings,
+        min_region_faces=min_region_faces,
+        erosion=erosion,
+        max_depth=max_depth,
+        normals=normals,
+        bins=bins,
+        lo=lo,
+        hi=hi,
+        bandwidth=bandwidth,
+        window=window,
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]
@@ -289,14 +256,9 @@ def segment(
         rings=int(out["rings"]),
         noise_one_ring=float(out["noise_one_ring"]),
         noise_used=float(out["noise_used"]),
-        options=options,
+        options=out["options"],
         seconds=seconds,
     )
-
-
-def _check_int(name: str, value, low: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
 def label_colors(labels: np.ndarray) -> np.ndarray:

@@ -199,7 +199,7 @@ fn check_inputs(mesh: &Mesh, topology: &Topology, normals: &[Vec3], rings: usize
         && adjacency.offsets.windows(2).all(|w| w[0] <= w[1])
         && adjacency.indices.iter().all(|&v| (v as usize) < vertex_count);
     if !consistent {
-        return Err(Error::InvalidParameter("topology does not belong to this mesh".into()));
+        return Err(Error::TopologyMismatch);
     }
     Ok(())
 }

@@ -38,6 +38,32 @@ pub enum NormalWeighting {
     Max,
 }
 
+impl NormalWeighting {
+    /// The lower-case name (`area`, `angle`, `max`).
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalWeighting::Area => "area",
+            NormalWeighting::Angle => "angle",
+            NormalWeighting::Max => "max",
+        }
+    }
+}
+
+impl std::str::FromStr for NormalWeighting {
+    type Err = crate::Error;
+
+    fn from_str(name: &str) -> crate::Result<Self> {
+        match name {
+            "area" => Ok(NormalWeighting::Area),
+            "angle" => Ok(NormalWeighting::Angle),
+            "max" => Ok(NormalWeighting::Max),
+            other => Err(crate::Error::InvalidParameter(format!(
+                "unknown normal weighting {other:?}: expected 'area', 'angle' or 'max'"
+            ))),
+        }
+    }
+}
+
 /// Unit normal of each face (right-hand rule); `[NaN; 3]` for zero-area faces.
 pub fn face_normals(mesh: &Mesh) -> Vec<Vec3> {
     let vertices = mesh.vertices();

@@ -86,7 +86,7 @@ const NONE: u32 = u32::MAX;
 /// Repair a mesh given as raw arrays (indices already validated by [`Mesh::new`]).
 ///
 /// Errors: [`Error::EmptyMesh`] if no face survives (all degenerate);
-/// [`Error::InvalidParameter`] if the mesh has more vertices or faces than `u32` can index.
+/// [`Error::MeshTooLarge`] if the mesh has more vertices or faces than `u32` can index.
 pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     check_index_capacity(&mesh)?;
     let mut report = RepairReport::default();
@@ -126,11 +126,11 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
 fn check_index_capacity(mesh: &Mesh) -> Result<()> {
     let limit = NONE as usize;
     if mesh.vertex_count() >= limit || mesh.face_count() >= limit {
-        return Err(Error::InvalidParameter(format!(
-            "repair supports fewer than {limit} vertices and faces, the mesh has {} and {}",
-            mesh.vertex_count(),
-            mesh.face_count()
-        )));
+        return Err(Error::MeshTooLarge {
+            vertices: mesh.vertex_count(),
+            faces: mesh.face_count(),
+            limit: limit as u64,
+        });
     }
     Ok(())
 }

@@ -1,21 +1,18 @@
 //! Bindings of primitive detection and quality: arrays in, dicts of numbers out, GIL released.
+//! Detection options are keywords; omitted ones take `PrimitiveOptions::default()`.
 
 use curvhist_core::fitting::{PrimitiveType, Shape};
 use curvhist_core::mixture::{Component, Mixture};
-use curvhist_core::primitives::{
-    self, CurvatureView, PrimitiveOptions, RegionPrimitive, ToleranceMode,
-};
+use curvhist_core::primitives::{self, CurvatureView, PrimitiveOptions, RegionPrimitive};
 use curvhist_core::quality;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::{rows3, to_py_error, without_gil, CoreMesh};
-
-fn slice<'a>(a: &'a PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<&'a [f64]> {
-    a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be contiguous")))
-}
+use crate::arrays::{rows3, slice};
+use crate::core_mesh::CoreMesh;
+use crate::defaults::{count, named};
+use crate::{without_gil, IntoPy};
 
 fn params_dict<'py>(py: Python<'py>, shape: &Shape) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -119,7 +116,11 @@ fn quality_dict<'py>(py: Python<'py>, q: &quality::RegionQuality) -> PyResult<Bo
 
 /// Primitives of every labelled region: (list of region dicts, region-quality dict).
 #[pyfunction]
-#[allow(clippy::too_many_arguments)] // the curvature columns and the options, one each
+#[allow(clippy::too_many_arguments)] // the curvature columns and the keyword options, one each
+#[pyo3(signature = (mesh, labels, kmin, kmax, dmin, dmax, normals, rings, *, mode=None,
+    min_faces=None, max_fit_points=None, screen_points=None, early_stop=None,
+    min_inlier_share=None, model_f_critical=None, inlier_sigmas=None, distance_floor=None,
+    distance_cap=None, fixed_distance_tolerance=None, fixed_curvature_tolerance=None))]
 fn detect_primitives<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -129,46 +130,46 @@ fn detect_primitives<'py>(
     dmin: PyReadonlyArray2<'py, f64>,
     dmax: PyReadonlyArray2<'py, f64>,
     normals: PyReadonlyArray2<'py, f64>,
-    rings: usize,
-    mode: &str,
-    min_faces: usize,
-    max_fit_points: usize,
-    min_inlier_share: f64,
-    model_f_critical: f64,
-    inlier_sigmas: f64,
-    fixed_distance_tolerance: f64,
-    fixed_curvature_tolerance: f64,
+    rings: i64,
+    mode: Option<&str>,
+    min_faces: Option<i64>,
+    max_fit_points: Option<i64>,
+    screen_points: Option<i64>,
+    early_stop: Option<bool>,
+    min_inlier_share: Option<f64>,
+    model_f_critical: Option<f64>,
+    inlier_sigmas: Option<f64>,
+    distance_floor: Option<f64>,
+    distance_cap: Option<f64>,
+    fixed_distance_tolerance: Option<f64>,
+    fixed_curvature_tolerance: Option<f64>,
 ) -> PyResult<(Bound<'py, PyList>, Bound<'py, PyDict>)> {
-    let mode = match mode {
-        "adaptive" => ToleranceMode::Adaptive,
-        "fixed" => ToleranceMode::Fixed,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown tolerance mode {other:?}: expected 'adaptive' or 'fixed'"
-            )))
-        }
-    };
+    let base = PrimitiveOptions::default();
     let options = PrimitiveOptions {
-        mode,
-        min_faces,
-        max_fit_points,
-        min_inlier_share,
-        model_f_critical,
-        inlier_sigmas,
-        fixed_distance_tolerance,
-        fixed_curvature_tolerance,
-        ..PrimitiveOptions::default()
+        mode: named(mode, base.mode).or_raise()?,
+        min_faces: count("min_faces", min_faces, base.min_faces).or_raise()?,
+        max_fit_points: count("max_fit_points", max_fit_points, base.max_fit_points).or_raise()?,
+        screen_points: count("screen_points", screen_points, base.screen_points).or_raise()?,
+        early_stop: early_stop.unwrap_or(base.early_stop),
+        min_inlier_share: min_inlier_share.unwrap_or(base.min_inlier_share),
+        model_f_critical: model_f_critical.unwrap_or(base.model_f_critical),
+        inlier_sigmas: inlier_sigmas.unwrap_or(base.inlier_sigmas),
+        distance_floor: distance_floor.unwrap_or(base.distance_floor),
+        distance_cap: distance_cap.unwrap_or(base.distance_cap),
+        fixed_distance_tolerance: fixed_distance_tolerance.unwrap_or(base.fixed_distance_tolerance),
+        fixed_curvature_tolerance: fixed_curvature_tolerance
+            .unwrap_or(base.fixed_curvature_tolerance),
+        ..base
     };
     let view = CurvatureView {
-        kmin: slice(&kmin, "kmin")?,
-        kmax: slice(&kmax, "kmax")?,
-        dmin: rows3(&dmin, "dmin")?,
-        dmax: rows3(&dmax, "dmax")?,
-        normals: rows3(&normals, "normals")?,
-        rings,
+        kmin: slice(&kmin, "kmin").or_raise()?,
+        kmax: slice(&kmax, "kmax").or_raise()?,
+        dmin: rows3(&dmin, "dmin").or_raise()?,
+        dmax: rows3(&dmax, "dmax").or_raise()?,
+        normals: rows3(&normals, "normals").or_raise()?,
+        rings: count("rings", Some(rings), 0).or_raise()?,
     };
-    let labels =
-        labels.as_slice().map_err(|_| PyValueError::new_err("labels must be contiguous"))?;
+    let labels = slice(&labels, "labels").or_raise()?;
     let topology = mesh.topology(py);
     let core_mesh = &mesh.mesh;
     let (regions, summary) = without_gil(py, || {
@@ -177,7 +178,7 @@ fn detect_primitives<'py>(
             (r, q)
         })
     })
-    .map_err(to_py_error)?;
+    .or_raise()?;
     let list = PyList::empty(py);
     for r in &regions {
         list.append(region_dict(py, r)?)?;

@@ -1,22 +1,39 @@
-//! Bindings of the segmentation (Section 4.1): options in, labels and tables out, GIL released.
+//! Bindings of the segmentation (Section 4.1): keyword options in (omitted ones take
+//! `SegmentationOptions::default()`), labels, tables and the options used out, GIL released.
 
-use curvhist_core::histogram::HistogramSpec;
 use curvhist_core::segmentation::{self, Driver, NodeOutcome, SegmentationOptions, TreeNode};
+use curvhist_core::Error;
 use numpy::PyArray1;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{parse_weighting, to_py_error, without_gil, CoreMesh};
+use crate::core_mesh::CoreMesh;
+use crate::defaults::{count, histogram_spec, named, optional_count};
+use crate::{without_gil, IntoPy};
 
-fn parse_driver(name: &str) -> PyResult<Driver> {
-    match name {
-        "absmax" => Ok(Driver::AbsMax),
-        "signedmax" => Ok(Driver::SignedMax),
-        "mean" => Ok(Driver::Mean),
-        other => Err(PyValueError::new_err(format!(
-            "unknown curvature {other:?}: expected 'absmax', 'signedmax' or 'mean'"
-        ))),
+/// The curvature that drives the thresholds, by its Python name.
+struct DriverName(Driver);
+
+impl std::str::FromStr for DriverName {
+    type Err = Error;
+
+    fn from_str(name: &str) -> Result<Self, Error> {
+        match name {
+            "absmax" => Ok(DriverName(Driver::AbsMax)),
+            "signedmax" => Ok(DriverName(Driver::SignedMax)),
+            "mean" => Ok(DriverName(Driver::Mean)),
+            other => Err(Error::InvalidParameter(format!(
+                "unknown curvature {other:?}: expected 'absmax', 'signedmax' or 'mean'"
+            ))),
+        }
+    }
+}
+
+fn driver_name(driver: Driver) -> &'static str {
+    match driver {
+        Driver::AbsMax => "absmax",
+        Driver::SignedMax => "signedmax",
+        Driver::Mean => "mean",
     }
 }
 
@@ -28,6 +45,33 @@ fn outcome_name(outcome: NodeOutcome) -> &'static str {
         NodeOutcome::DepthLimit => "depth_limit",
         NodeOutcome::TooSmall => "too_small",
     }
+}
+
+/// The options as Python names them (`Segmentation.options`, the report's), in that order.
+pub(crate) fn segmentation_options_dict<'py>(
+    py: Python<'py>,
+    o: &SegmentationOptions,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("curvature", driver_name(o.driver))?;
+    d.set_item("rings", o.rings)?;
+    d.set_item("keep_edges", o.keep_edges)?;
+    d.set_item("bounded_growth", o.bounded_growth)?;
+    d.set_item("secondary_split", o.secondary_split)?;
+    d.set_item("crease_split", o.crease_split)?;
+    d.set_item("multiple_thresholds", o.multiple_thresholds)?;
+    d.set_item("valley_fraction", o.valley_fraction)?;
+    d.set_item("noise_target", o.noise_target)?;
+    d.set_item("max_rings", o.max_rings)?;
+    d.set_item("min_region_faces", o.min_region_faces)?;
+    d.set_item("erosion", o.erosion)?;
+    d.set_item("max_depth", o.max_depth)?;
+    d.set_item("normals", o.normal_weighting.name())?;
+    d.set_item("bins", o.histogram.bins)?;
+    d.set_item("range", vec![o.histogram.lo, o.histogram.hi])?;
+    d.set_item("bandwidth", o.histogram.bandwidth)?;
+    d.set_item("window", o.window)?;
+    Ok(d)
 }
 
 fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>> {
@@ -54,58 +98,71 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
     Ok(d)
 }
 
-/// Segment a mesh; returns a dict of arrays (labels, values, region columns, neighbour CSR) and
-/// the recursion tree as a list of dicts.
+/// Segment a mesh; returns a dict of arrays (labels, values, region columns, neighbour CSR),
+/// the recursion tree as a list of dicts and the options used (`options`, every omitted one
+/// filled from `SegmentationOptions::default()`).
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
-#[pyo3(signature = (mesh, driver, bins, lo, hi, bandwidth, window, valley_fraction,
-    multiple_thresholds, rings, noise_target, max_rings, normals, min_region_faces, erosion,
-    max_depth, keep_edges, bounded_growth=true, secondary_split=true, crease_split=true))]
-pub(crate) fn segment<'py>(
+#[allow(clippy::too_many_arguments)] // the keyword options, one each: their names are the API
+#[pyo3(signature = (mesh, *, curvature=None, rings=None, keep_edges=None, bounded_growth=None,
+    secondary_split=None, crease_split=None, multiple_thresholds=None, valley_fraction=None,
+    noise_target=None, max_rings=None, min_region_faces=None, erosion=None, max_depth=None,
+    normals=None, bins=None, lo=None, hi=None, bandwidth=None, window=None))]
+fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
-    driver: &str,
-    bins: usize,
-    lo: f64,
-    hi: f64,
-    bandwidth: f64,
-    window: usize,
-    valley_fraction: f64,
-    multiple_thresholds: bool,
-    rings: Option<usize>,
-    noise_target: f64,
-    max_rings: usize,
-    normals: &str,
-    min_region_faces: usize,
-    erosion: Option<usize>,
-    max_depth: usize,
-    keep_edges: bool,
-    bounded_growth: bool,
-    secondary_split: bool,
-    crease_split: bool,
+    curvature: Option<&str>,
+    rings: Option<i64>,
+    keep_edges: Option<bool>,
+    bounded_growth: Option<bool>,
+    secondary_split: Option<bool>,
+    crease_split: Option<bool>,
+    multiple_thresholds: Option<bool>,
+    valley_fraction: Option<f64>,
+    noise_target: Option<f64>,
+    max_rings: Option<i64>,
+    min_region_faces: Option<i64>,
+    erosion: Option<i64>,
+    max_depth: Option<i64>,
+    normals: Option<&str>,
+    bins: Option<i64>,
+    lo: Option<f64>,
+    hi: Option<f64>,
+    bandwidth: Option<f64>,
+    window: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let base = SegmentationOptions::default();
     let options = SegmentationOptions {
-        driver: parse_driver(driver)?,
-        histogram: HistogramSpec { bins, lo, hi, bandwidth },
-        window,
-        valley_fraction,
-        multiple_thresholds,
-        rings,
-        noise_target,
-        max_rings,
-        normal_weighting: parse_weighting(normals)?,
-        min_region_faces,
-        erosion,
-        max_depth,
-        keep_edges,
-        bounded_growth,
-        secondary_split,
-        crease_split,
+        driver: named(curvature, DriverName(base.driver)).or_raise()?.0,
+        histogram: histogram_spec(base.histogram, bins, lo, hi, bandwidth).or_raise()?,
+        window: count("window", window, base.window).or_raise()?,
+        valley_fraction: valley_fraction.unwrap_or(base.valley_fraction),
+        multiple_thresholds: multiple_thresholds.unwrap_or(base.multiple_thresholds),
+        rings: optional_count("rings", rings).or_raise()?.or(base.rings),
+        noise_target: noise_target.unwrap_or(base.noise_target),
+        max_rings: count("max_rings", max_rings, base.max_rings).or_raise()?,
+        normal_weighting: named(normals, base.normal_weighting).or_raise()?,
+        min_region_faces: count("min_region_faces", min_region_faces, base.min_region_faces)
+            .or_raise()?,
+        erosion: optional_count("erosion", erosion).or_raise()?.or(base.erosion),
+        max_depth: count("max_depth", max_depth, base.max_depth).or_raise()?,
+        keep_edges: keep_edges.unwrap_or(base.keep_edges),
+        bounded_growth: bounded_growth.unwrap_or(base.bounded_growth),
+        secondary_split: secondary_split.unwrap_or(base.secondary_split),
+        crease_split: crease_split.unwrap_or(base.crease_split),
     };
     let core = &*mesh;
     let topology = core.topology(py);
-    let result = without_gil(py, || segmentation::segment(&core.mesh, topology, &options))
-        .map_err(to_py_error)?;
+    let result =
+        without_gil(py, || segmentation::segment(&core.mesh, topology, &options)).or_raise()?;
+    let d = result_dict(py, &result)?;
+    d.set_item("options", segmentation_options_dict(py, &options)?)?;
+    Ok(d)
+}
+
+fn result_dict<'py>(
+    py: Python<'py>,
+    result: &segmentation::Segmentation,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let regions = &result.regions;
     let column =
@@ -139,4 +196,9 @@ pub(crate) fn segment<'py>(
         result.tree.iter().map(|n| node_dict(py, n)).collect::<PyResult<_>>()?;
     d.set_item("tree", tree)?;
     Ok(d)
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(segment, m)?)?;
+    Ok(())
 }

@@ -96,6 +96,30 @@ pub enum ToleranceMode {
     Fixed,
 }
 
+impl ToleranceMode {
+    /// The lower-case name (`adaptive`, `fixed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ToleranceMode::Adaptive => "adaptive",
+            ToleranceMode::Fixed => "fixed",
+        }
+    }
+}
+
+impl std::str::FromStr for ToleranceMode {
+    type Err = Error;
+
+    fn from_str(name: &str) -> Result<Self> {
+        match name {
+            "adaptive" => Ok(ToleranceMode::Adaptive),
+            "fixed" => Ok(ToleranceMode::Fixed),
+            other => Err(Error::InvalidParameter(format!(
+                "unknown tolerance mode {other:?}: expected 'adaptive' or 'fixed'"
+            ))),
+        }
+    }
+}
+
 /// Options of [`detect`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PrimitiveOptions {
@@ -160,6 +184,41 @@ impl Default for PrimitiveOptions {
             fixed_curvature_tolerance: 0.02,
             fit: FitOptions::default(),
         }
+    }
+}
+
+impl PrimitiveOptions {
+    /// Errors: [`Error::InvalidParameter`] naming the first option out of its range.
+    pub fn validate(&self) -> Result<()> {
+        let invalid = |m: String| Err(Error::InvalidParameter(m));
+        let positive = |x: f64| x > 0.0 && x.is_finite();
+        if self.max_fit_points == 0 || self.screen_points == 0 {
+            return invalid("max_fit_points and screen_points must be at least 1".into());
+        }
+        if !(0.0..=1.0).contains(&self.min_inlier_share) {
+            return invalid(format!(
+                "min_inlier_share must be in [0, 1], got {}",
+                self.min_inlier_share
+            ));
+        }
+        let positives = [
+            ("model_f_critical", self.model_f_critical),
+            ("inlier_sigmas", self.inlier_sigmas),
+            ("distance_cap", self.distance_cap),
+            ("fixed_distance_tolerance", self.fixed_distance_tolerance),
+            ("fixed_curvature_tolerance", self.fixed_curvature_tolerance),
+        ];
+        if let Some((name, value)) = positives.iter().find(|(_, v)| !positive(*v)) {
+            return invalid(format!("{name} must be a positive number, got {value}"));
+        }
+        if !(self.distance_floor >= 0.0 && self.distance_floor <= self.distance_cap) {
+            return invalid(format!(
+                "distance_floor must be in [0, distance_cap], got {}",
+                self.distance_floor
+            ));
+        }
+        // The histogram checks its own spec.
+        crate::histogram::kde(&[], &self.histogram).map(|_| ())
     }
 }
 
@@ -230,7 +289,8 @@ impl RegionPrimitive {
 /// Primitives of all regions, in ascending label order.
 ///
 /// Errors: [`Error::LengthMismatch`] when labels or curvature arrays do not match the mesh,
-/// [`Error::InvalidParameter`] for `rings = 0` or a mesh whose edges all have zero length.
+/// [`Error::InvalidParameter`] for `rings = 0` or invalid options, [`Error::NoEdgeLength`]
+/// for a mesh whose edges all have zero length.
 pub fn detect(
     mesh: &Mesh,
     topology: &Topology,
@@ -239,9 +299,10 @@ pub fn detect(
     options: &PrimitiveOptions,
 ) -> Result<Vec<RegionPrimitive>> {
     check(mesh, curvature, labels)?;
+    options.validate()?;
     let e = topology.mean_edge_length;
     if !(e > 0.0 && e.is_finite()) {
-        return Err(Error::InvalidParameter("mesh has no edge of positive length".into()));
+        return Err(Error::NoEdgeLength);
     }
     let regions = interior::Regions::build(labels);
     let vertex_region = interior::vertex_regions(mesh, topology, labels);
@@ -285,4 +346,30 @@ fn check(mesh: &Mesh, c: &CurvatureView<'_>, labels: &[i64]) -> Result<()> {
         return Err(Error::InvalidParameter("curvature rings must be at least 1".into()));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_are_validated_with_the_option_named() {
+        assert_eq!(PrimitiveOptions::default().validate(), Ok(()));
+        let cases = [
+            (PrimitiveOptions { min_inlier_share: 1.5, ..Default::default() }, "min_inlier_share"),
+            (PrimitiveOptions { model_f_critical: 0.0, ..Default::default() }, "model_f_critical"),
+            (PrimitiveOptions { distance_floor: 0.9, ..Default::default() }, "distance_floor"),
+            (PrimitiveOptions { screen_points: 0, ..Default::default() }, "screen_points"),
+        ];
+        for (options, name) in cases {
+            match options.validate() {
+                Err(Error::InvalidParameter(message)) => {
+                    assert!(message.contains(name), "{message}")
+                }
+                other => panic!("{name}: {other:?}"),
+            }
+        }
+        assert_eq!("fixed".parse::<ToleranceMode>(), Ok(ToleranceMode::Fixed));
+        assert!("loose".parse::<ToleranceMode>().is_err());
+    }
 }

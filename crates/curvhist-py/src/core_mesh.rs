@@ -1,0 +1,194 @@
+//! The mesh handle (validated mesh and its topology, built once), its per-vertex queries
+//! (normals, curvature) and the repair that makes it.
+
+use std::sync::OnceLock;
+
+use curvhist_core::curvature::{self, Curvature, CurvatureOptions};
+use curvhist_core::normals::{self, NormalWeighting};
+use curvhist_core::repair::{self, RepairOptions, RepairReport};
+use curvhist_core::topology::Topology;
+use curvhist_core::{Error, Mesh};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::arrays::{array_n3, faces_array, rows3};
+use crate::defaults::{count, named};
+use crate::{without_gil, IntoPy};
+
+fn mesh_from_arrays(
+    vertices: &PyReadonlyArray2<'_, f64>,
+    faces: &PyReadonlyArray2<'_, i64>,
+) -> Result<Mesh, Error> {
+    let vertices = rows3(vertices, "vertices")?.to_vec();
+    let faces = rows3(faces, "faces")?;
+    Mesh::from_i64_faces(vertices, faces)
+}
+
+/// A validated mesh held in Rust with its topology, so later stages reuse it.
+#[pyclass(frozen)]
+pub(crate) struct CoreMesh {
+    pub(crate) mesh: Mesh,
+    topology: OnceLock<Topology>,
+}
+
+impl CoreMesh {
+    /// The topology, built on first use (with the GIL released).
+    pub(crate) fn topology(&self, py: Python<'_>) -> &Topology {
+        if let Some(topology) = self.topology.get() {
+            return topology;
+        }
+        let built = without_gil(py, || Topology::build(&self.mesh));
+        self.topology.get_or_init(|| built)
+    }
+}
+
+#[pymethods]
+impl CoreMesh {
+    #[new]
+    fn new(
+        vertices: PyReadonlyArray2<'_, f64>,
+        faces: PyReadonlyArray2<'_, i64>,
+    ) -> PyResult<Self> {
+        let mesh = mesh_from_arrays(&vertices, &faces).or_raise()?;
+        Ok(CoreMesh { mesh, topology: OnceLock::new() })
+    }
+
+    /// Edge and boundary statistics.
+    fn topology_summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let t = self.topology(py);
+        let d = PyDict::new(py);
+        d.set_item("mean_edge_length", t.mean_edge_length)?;
+        d.set_item("edge_count", t.edge_count)?;
+        d.set_item("boundary_edge_count", t.boundary_edge_count)?;
+        d.set_item("non_manifold_edge_count", t.non_manifold_edge_count)?;
+        d.set_item("boundary_vertex_count", t.boundary_vertex.iter().filter(|&&b| b).count())?;
+        Ok(d)
+    }
+
+    fn boundary_vertices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, &self.topology(py).boundary_vertex)
+    }
+
+    fn vertex_neighbors<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>) {
+        let csr = &self.topology(py).vertex_neighbors;
+        let offsets: Vec<u64> = csr.offsets.iter().map(|&o| o as u64).collect();
+        (PyArray1::from_vec(py, offsets), PyArray1::from_slice(py, &csr.indices))
+    }
+
+    fn face_normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let normals = without_gil(py, || normals::face_normals(&self.mesh));
+        array_n3(py, normals)
+    }
+
+    /// Unit vertex normals; `weighting` omitted: the curvature's default.
+    #[pyo3(signature = (weighting=None))]
+    fn vertex_normals<'py>(
+        &self,
+        py: Python<'py>,
+        weighting: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let default = CurvatureOptions::default().normal_weighting;
+        let weighting: NormalWeighting = named(weighting, default).or_raise()?;
+        let topology = self.topology(py);
+        let normals = without_gil(py, || normals::vertex_normals(&self.mesh, topology, weighting));
+        array_n3(py, normals)
+    }
+
+    /// Principal curvatures (Beniere et al.), returned as a dict of arrays; options omitted
+    /// take `CurvatureOptions::default()`.
+    #[pyo3(signature = (rings=None, weighting=None))]
+    fn curvature<'py>(
+        &self,
+        py: Python<'py>,
+        rings: Option<i64>,
+        weighting: Option<&str>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let base = CurvatureOptions::default();
+        let options = CurvatureOptions {
+            rings: count("rings", rings, base.rings).or_raise()?,
+            normal_weighting: named(weighting, base.normal_weighting).or_raise()?,
+        };
+        let topology = self.topology(py);
+        let result =
+            without_gil(py, || curvature::compute(&self.mesh, topology, &options)).or_raise()?;
+        curvature_dict(py, result)
+    }
+}
+
+fn curvature_dict(py: Python<'_>, c: Curvature) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("kmin", PyArray1::from_vec(py, c.kmin))?;
+    d.set_item("kmax", PyArray1::from_vec(py, c.kmax))?;
+    d.set_item("mean", PyArray1::from_vec(py, c.mean))?;
+    d.set_item("gauss", PyArray1::from_vec(py, c.gauss))?;
+    d.set_item("dmin", array_n3(py, c.dmin)?)?;
+    d.set_item("dmax", array_n3(py, c.dmax)?)?;
+    d.set_item("normals", array_n3(py, c.normals)?)?;
+    d.set_item("undefined_count", c.undefined_count)?;
+    Ok(d)
+}
+
+fn report_dict<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("welded_vertices", r.welded_vertices)?;
+    d.set_item("degenerate_faces", r.degenerate_faces)?;
+    d.set_item("duplicate_faces", r.duplicate_faces)?;
+    d.set_item("unreferenced_vertices", r.unreferenced_vertices)?;
+    d.set_item("flipped_faces", r.flipped_faces)?;
+    d.set_item("components", r.components)?;
+    d.set_item("closed_components", r.closed_components)?;
+    d.set_item("non_orientable_components", r.non_orientable_components)?;
+    d.set_item("boundary_edges", r.boundary_edges)?;
+    d.set_item("non_manifold_edges", r.non_manifold_edges)?;
+    Ok(d)
+}
+
+type RepairOutput<'py> = (
+    CoreMesh,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyDict>,
+    Bound<'py, PyArray1<u32>>,
+    Bound<'py, PyArray1<u32>>,
+);
+
+/// Validate and repair; returns (core mesh, vertices, faces, report, vertex_map, face_origin).
+/// The core mesh is the repaired mesh itself, so it is not validated and copied a second time.
+/// Options omitted take `RepairOptions::default()`.
+#[pyfunction]
+#[pyo3(signature = (vertices, faces, weld=None, orient=None))]
+fn repair_mesh<'py>(
+    py: Python<'py>,
+    vertices: PyReadonlyArray2<'py, f64>,
+    faces: PyReadonlyArray2<'py, i64>,
+    weld: Option<bool>,
+    orient: Option<bool>,
+) -> PyResult<RepairOutput<'py>> {
+    let mesh = mesh_from_arrays(&vertices, &faces).or_raise()?;
+    let base = RepairOptions::default();
+    let options =
+        RepairOptions { weld: weld.unwrap_or(base.weld), orient: orient.unwrap_or(base.orient) };
+    let repaired = without_gil(py, || repair::repair(mesh, options)).or_raise()?;
+    let report = report_dict(py, &repaired.report)?;
+    let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
+    let faces_out = faces_array(py, repaired.mesh.faces())?;
+    let core = CoreMesh { mesh: repaired.mesh, topology: OnceLock::new() };
+    Ok((
+        core,
+        vertices_out,
+        faces_out,
+        report,
+        PyArray1::from_vec(py, repaired.vertex_map),
+        PyArray1::from_vec(py, repaired.face_origin),
+    ))
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<CoreMesh>()?;
+    m.add_function(wrap_pyfunction!(repair_mesh, m)?)?;
+    Ok(())
+}

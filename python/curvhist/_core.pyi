@@ -1,0 +1,123 @@
+"""Typed stub of the compiled extension ``curvhist._core`` (crates/curvhist-py).
+
+Private: use the documented wrappers of the ``curvhist`` package. Options are keyword
+arguments; an omitted (None) option takes the core's ``Default`` (see :func:`defaults`).
+``tests/test_core_stub.py`` checks that this stub matches the compiled module.
+"""
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__version__: str
+
+class MeshError(ValueError):
+    """The mesh cannot be processed."""
+
+InternalError: type[RuntimeError]
+
+_Floats = NDArray[np.float64]
+_Ints = NDArray[np.int64]
+_Component = tuple[float, float, float]
+
+def defaults() -> dict[str, dict[str, Any]]: ...
+
+class CoreMesh:
+    def __new__(cls, vertices: _Floats, faces: _Ints) -> CoreMesh: ...
+    def topology_summary(self) -> dict[str, float | int]: ...
+    def boundary_vertices(self) -> NDArray[np.bool_]: ...
+    def vertex_neighbors(self) -> tuple[NDArray[np.uint64], NDArray[np.uint32]]: ...
+    def face_normals(self) -> _Floats: ...
+    def vertex_normals(self, weighting: str | None = None) -> _Floats: ...
+    def curvature(
+        self, rings: int | None = None, weighting: str | None = None
+    ) -> dict[str, Any]: ...
+
+def repair_mesh(
+    vertices: _Floats,
+    faces: _Ints,
+    weld: bool | None = None,
+    orient: bool | None = None,
+) -> tuple[CoreMesh, _Floats, _Ints, dict[str, int], NDArray[np.uint32], NDArray[np.uint32]]: ...
+def kde(
+    values: _Floats,
+    bins: int | None = None,
+    lo: float | None = None,
+    hi: float | None = None,
+    bandwidth: float | None = None,
+) -> tuple[_Floats, _Floats, int, int]: ...
+def kde_brute_force(
+    values: _Floats,
+    bins: int | None = None,
+    lo: float | None = None,
+    hi: float | None = None,
+    bandwidth: float | None = None,
+) -> tuple[_Floats, _Floats, int, int]: ...
+def second_derivative(density: _Floats) -> _Floats: ...
+def analyze_histogram(
+    centers: _Floats,
+    density: _Floats,
+    sample_count: int,
+    *,
+    window: int | None = None,
+    fit_mixture: bool | None = None,
+    max_em_iterations: int | None = None,
+    min_mode_mass: float | None = None,
+) -> dict[str, Any]: ...
+def fit_mixture(
+    centers: _Floats,
+    density: _Floats,
+    initial: list[_Component],
+    max_iterations: int,
+    tolerance: float,
+) -> dict[str, Any]: ...
+def segment(
+    mesh: CoreMesh,
+    *,
+    curvature: str | None = None,
+    rings: int | None = None,
+    keep_edges: bool | None = None,
+    bounded_growth: bool | None = None,
+    secondary_split: bool | None = None,
+    crease_split: bool | None = None,
+    multiple_thresholds: bool | None = None,
+    valley_fraction: float | None = None,
+    noise_target: float | None = None,
+    max_rings: int | None = None,
+    min_region_faces: int | None = None,
+    erosion: int | None = None,
+    max_depth: int | None = None,
+    normals: str | None = None,
+    bins: int | None = None,
+    lo: float | None = None,
+    hi: float | None = None,
+    bandwidth: float | None = None,
+    window: int | None = None,
+) -> dict[str, Any]: ...
+def detect_primitives(
+    mesh: CoreMesh,
+    labels: _Ints,
+    kmin: _Floats,
+    kmax: _Floats,
+    dmin: _Floats,
+    dmax: _Floats,
+    normals: _Floats,
+    rings: int,
+    *,
+    mode: str | None = None,
+    min_faces: int | None = None,
+    max_fit_points: int | None = None,
+    screen_points: int | None = None,
+    early_stop: bool | None = None,
+    min_inlier_share: float | None = None,
+    model_f_critical: float | None = None,
+    inlier_sigmas: float | None = None,
+    distance_floor: float | None = None,
+    distance_cap: float | None = None,
+    fixed_distance_tolerance: float | None = None,
+    fixed_curvature_tolerance: float | None = None,
+) -> tuple[list[dict[str, Any]], dict[str, Any]]: ...
+def mixture_quality(components: list[_Component], sharp_ratio: float) -> dict[str, Any]: ...
+def quality_verdict(sigma: float, bandwidth: float) -> str: ...
+def primitive_types() -> list[str]: ...
