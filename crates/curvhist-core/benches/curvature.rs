@@ -3,8 +3,8 @@
 //!
 //! Run: `cargo bench -p curvhist-core --bench curvature` (set RAYON_NUM_THREADS to vary threads).
 
-#[path = "../tests/common/analytic.rs"]
-mod analytic;
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 use std::time::Instant;
 
@@ -34,8 +34,13 @@ fn cpu_model() -> String {
 }
 
 fn main() {
-    let surface =
-        analytic::torus(10.0, 3.0, 1000, 500, analytic::Tessellation::Irregular { seed: 1 });
+    let surface = common::analytic::torus(
+        10.0,
+        3.0,
+        1000,
+        500,
+        common::analytic::Tessellation::Irregular { seed: 1 },
+    );
     let mesh = &surface.mesh;
     let topology = Topology::build(mesh);
     let normals = vertex_normals(mesh, &topology, NormalWeighting::Max);

@@ -5,52 +5,28 @@
 //! weld = (weld, no orient, on soup) - (no weld, no orient, on welded mesh);
 //! orient = (no weld, orient, on welded mesh) - (no weld, no orient, on welded mesh).
 
-use std::f64::consts::TAU;
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
 use std::time::Instant;
 
 use curvhist_core::repair::{repair, RepairOptions};
 use curvhist_core::{Mesh, Vec3};
 
+use common::repair::torus_parts;
+use common::rng::Rng;
+
 const RINGS: u32 = 708;
 const SEGMENTS: u32 = 708;
 const RUNS: usize = 5;
-
-fn torus(rings: u32, segments: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let (major, minor) = (3.0, 1.0);
-    let mut vertices = Vec::with_capacity((rings * segments) as usize);
-    for i in 0..rings {
-        let u = TAU * i as f64 / rings as f64;
-        for j in 0..segments {
-            let v = TAU * j as f64 / segments as f64;
-            let r = major + minor * v.cos();
-            vertices.push([r * u.cos(), r * u.sin(), minor * v.sin()]);
-        }
-    }
-    let index = |i: u32, j: u32| (i % rings) * segments + (j % segments);
-    let mut faces = Vec::with_capacity(2 * (rings * segments) as usize);
-    for i in 0..rings {
-        for j in 0..segments {
-            let (a, b, c, d) = (index(i, j), index(i + 1, j), index(i + 1, j + 1), index(i, j + 1));
-            faces.push([a, b, c]);
-            faces.push([a, c, d]);
-        }
-    }
-    (vertices, faces)
-}
 
 /// Every face with its own three vertices; every fifth face flipped. With `shuffled`, faces
 /// come in a pseudo-random order (no locality at all: the worst case for welding).
 fn soup(vertices: &[Vec3], faces: &[[u32; 3]], shuffled: bool) -> Mesh {
     let mut order: Vec<usize> = (0..faces.len()).collect();
     if shuffled {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        for i in (1..order.len()).rev() {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            order.swap(i, (state % (i as u64 + 1)) as usize);
-        }
+        Rng::new(0x9e37_79b9_7f4a_7c15).shuffle(&mut order);
     }
     let soup_vertices = order
         .iter()
@@ -79,7 +55,7 @@ fn median_seconds(mesh: &Mesh, options: RepairOptions) -> f64 {
 }
 
 fn main() {
-    let (vertices, faces) = torus(RINGS, SEGMENTS);
+    let (vertices, faces) = torus_parts(RINGS, SEGMENTS);
     let ordered_soup = soup(&vertices, &faces, false);
     let shuffled_soup = soup(&vertices, &faces, true);
     let welded = repair(ordered_soup.clone(), RepairOptions { weld: true, orient: false })

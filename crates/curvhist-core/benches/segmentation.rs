@@ -5,8 +5,8 @@
 //! Run: `cargo bench -p curvhist-core --bench segmentation` (set RAYON_NUM_THREADS to vary
 //! threads).
 
-#[path = "../tests/segmentation_support/mod.rs"]
-mod segmentation_support;
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 use std::time::Instant;
 
@@ -40,7 +40,7 @@ fn cpu_model() -> String {
 fn noisy_box(triangles: usize, noise: f64) -> Mesh {
     // Sides n, 0.8 n, 0.6 n: 2 (0.8 + 0.48 + 0.6) n^2 = 3.76 n^2 quads, 7.52 n^2 triangles.
     let n = ((triangles as f64 / 7.52).sqrt()).round() as usize;
-    let (mesh, _) = segmentation_support::grid_box([n, n * 4 / 5, n * 3 / 5], 1.0);
+    let (mesh, _) = common::segmentation::grid_box([n, n * 4 / 5, n * 3 / 5], 1.0);
     let topology = Topology::build(&mesh);
     let normals = vertex_normals(&mesh, &topology, NormalWeighting::Area);
     let mut state = 7u64;

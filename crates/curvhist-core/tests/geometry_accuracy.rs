@@ -5,10 +5,9 @@
 //! Errors are over kmin and kmax at vertices more than 5 rings from any boundary, in units of
 //! the reference curvature 1 / r (r = the sphere or cylinder radius, the torus tube radius).
 
-#[path = "common/analytic.rs"]
-mod analytic;
+mod common;
 
-use analytic::{
+use common::analytic::{
     curvature_error, cylinder, interior_vertices, sphere, torus, AnalyticMesh, CurvatureError,
     Tessellation,
 };

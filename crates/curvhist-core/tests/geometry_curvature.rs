@@ -2,13 +2,13 @@
 //! under rigid motion, scaling and vertex order, determinism, and NaN or errors where the
 //! estimate is undefined.
 
-#[path = "common/analytic.rs"]
-mod analytic;
+mod common;
 
-use analytic::{
+use common::analytic::{
     cylinder, interior_vertices, line_angle_degrees, plane, rotated_scaled, sphere, torus,
-    AnalyticMesh, Rng, Tessellation,
+    AnalyticMesh, Tessellation,
 };
+use common::rng::Rng;
 use curvhist_core::curvature::{compute, principal_curvatures, Curvature, CurvatureOptions};
 use curvhist_core::normals::NormalWeighting;
 use curvhist_core::topology::Topology;

@@ -1,9 +1,8 @@
 //! Face and vertex normals: orientation, exactness of Max (1999) on spheres, NaN where undefined.
 
-#[path = "common/analytic.rs"]
-mod analytic;
+mod common;
 
-use analytic::{line_angle_degrees, sphere, Tessellation};
+use common::analytic::{line_angle_degrees, sphere, Tessellation};
 use curvhist_core::normals::{face_normals, vertex_normals, NormalWeighting};
 use curvhist_core::topology::Topology;
 use curvhist_core::vec3::dot;

@@ -1,10 +1,9 @@
 //! Topology: exact answers on small meshes, invariants (Euler characteristic, sorted symmetric
 //! rows) on analytic meshes, and no panic on degenerate input.
 
-#[path = "common/analytic.rs"]
-mod analytic;
+mod common;
 
-use analytic::{cylinder, plane, sphere, torus, Tessellation};
+use common::analytic::{cylinder, plane, sphere, torus, Tessellation};
 use curvhist_core::topology::{Csr, RingScratch, Topology};
 use curvhist_core::Mesh;
 

@@ -1,18 +1,17 @@
 //! Second derivative (eq. 6), robust peaks and valleys (Sec. 3.2.1), valley selections, moments
 //! and the full analysis, on histograms whose answer is known.
 
-#[path = "histogram_support.rs"]
-mod support;
+mod common;
 
+use common::histogram::{
+    default_bin_of, default_centers, expected_kde, gaussian, mixture_samples, TrueComponent,
+};
 use curvhist_core::analysis::{
     analyze, mode_boundaries, moments, peaks_and_valleys, second_derivative, significant_valleys,
     AnalysisOptions, Extrema, DEFAULT_VALLEY_FRACTION,
 };
 use curvhist_core::histogram::{kde, Histogram, HistogramSpec};
 use curvhist_core::Error;
-use support::{
-    default_bin_of, default_centers, expected_kde, gaussian, mixture_samples, TrueComponent,
-};
 
 const H: f64 = 0.01;
 const WINDOW: usize = 3;

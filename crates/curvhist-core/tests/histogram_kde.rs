@@ -1,11 +1,11 @@
 //! The fast KDE histogram (eq. 4-5) against the direct double sum, and its invariants.
 
-#[path = "histogram_support.rs"]
-mod support;
+mod common;
 
+use common::histogram::{gaussian, mixture_samples};
+use common::rng::Rng;
 use curvhist_core::histogram::{kde, kde_brute_force, Histogram, HistogramSpec};
 use curvhist_core::Error;
-use support::{gaussian, mixture_samples, SplitMix64};
 
 fn max_abs(values: &[f64]) -> f64 {
     values.iter().fold(0.0, |m, v| m.max(v.abs()))
@@ -45,7 +45,7 @@ fn assert_matches_brute_force(values: &[f64], spec: &HistogramSpec) {
 }
 
 /// Random values over and beyond the range, with NaN and infinities mixed in.
-fn random_values(rng: &mut SplitMix64, n: usize, spec: &HistogramSpec) -> Vec<f64> {
+fn random_values(rng: &mut Rng, n: usize, spec: &HistogramSpec) -> Vec<f64> {
     let margin = 12.0 * spec.bandwidth;
     (0..n)
         .map(|i| match i % 17 {
@@ -73,7 +73,7 @@ fn test_specs() -> Vec<HistogramSpec> {
 
 #[test]
 fn equals_brute_force_on_random_values() {
-    let mut rng = SplitMix64::new(7);
+    let mut rng = Rng::new(7);
     for spec in test_specs() {
         for n in [1, 2, 7, 100, 1000] {
             let values = random_values(&mut rng, n, &spec);
@@ -140,7 +140,7 @@ fn invariant_under_permutation_of_the_values() {
     let mut values = mixture_samples(&components, 100_000, 5);
     let spec = HistogramSpec::default();
     let original = kde(&values, &spec).unwrap();
-    SplitMix64::new(99).shuffle(&mut values);
+    Rng::new(99).shuffle(&mut values);
     let shuffled = kde(&values, &spec).unwrap();
     assert!(relative_difference(&original, &shuffled) < 1e-13);
 }

@@ -1,15 +1,14 @@
 //! The Gaussian mixture of Sec. 3.2.2: starts, EM recovery of constructed mixtures, and the
 //! paper's claim that the valley-pair start converges in fewer iterations than a naive one.
 
-#[path = "histogram_support.rs"]
-mod support;
+mod common;
 
+use common::histogram::{default_centers, expected_kde, gaussian, mixture_samples, TrueComponent};
 use curvhist_core::analysis::{mode_boundaries, peaks_and_valleys};
 use curvhist_core::histogram::{kde, Histogram, HistogramSpec};
 use curvhist_core::mixture::{
     deconvolved_std, fit_em, initial_from_valleys, naive_initial, Component, Mixture,
 };
-use support::{default_centers, expected_kde, gaussian, mixture_samples, TrueComponent};
 
 const H: f64 = 0.01;
 const WINDOW: usize = 3;

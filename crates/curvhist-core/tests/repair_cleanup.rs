@@ -1,10 +1,10 @@
 //! Welding, degenerate and duplicate faces, unreferenced vertices, maps back to the input.
 
-mod repair_support;
+mod common;
 
+use common::repair::*;
 use curvhist_core::repair::{repair, RepairOptions, RepairReport};
 use curvhist_core::{Error, Mesh};
-use repair_support::*;
 
 #[test]
 fn cube_soup_welds_to_eight_vertices_and_twelve_faces() {

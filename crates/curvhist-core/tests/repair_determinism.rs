@@ -1,10 +1,11 @@
 //! The repaired mesh does not depend on the run or on the number of threads.
 
-mod repair_support;
+mod common;
 
+use common::repair::*;
+use common::rng::Rng;
 use curvhist_core::repair::{repair, RepairOptions, RepairReport};
 use curvhist_core::Vec3;
-use repair_support::*;
 
 type Outcome = (Vec<Vec3>, Vec<[u32; 3]>, RepairReport, Vec<u32>, Vec<u32>);
 
@@ -15,7 +16,7 @@ fn messy_soup() -> (Vec<Vec3>, Vec<[u32; 3]>) {
     all_vertices.extend(translate(&vertices, [10.0, 0.0, 0.0]));
     let mut all_faces = faces.clone();
     all_faces.extend(faces.iter().map(|face| face.map(|v| v + vertices.len() as u32)));
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     for f in (1..all_faces.len()).rev() {
         all_faces.swap(f, rng.below(f + 1));
     }

@@ -1,10 +1,11 @@
 //! Orientation: consistent per component, outward on closed components, counted.
 
-mod repair_support;
+mod common;
 
+use common::repair::*;
+use common::rng::Rng;
 use curvhist_core::repair::{repair, RepairOptions, Repaired};
 use curvhist_core::Mesh;
-use repair_support::*;
 
 fn repair_default(mesh: Mesh) -> Repaired {
     repair(mesh, RepairOptions::default()).expect("repairable mesh")
@@ -135,7 +136,7 @@ fn moebius_strip_is_non_orientable() {
 #[test]
 fn torus_soup_with_scattered_flips_is_repaired() {
     let (vertices, faces) = torus_parts(24, 16);
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let scrambled: Vec<[u32; 3]> =
         faces.iter().map(|&face| if rng.below(3) == 0 { flip(face) } else { face }).collect();
     let flipped_in_input = scrambled.iter().zip(&faces).filter(|(a, b)| a != b).count();

@@ -1,14 +1,14 @@
 //! Segmentation of a box built in code: each side must come out as exactly one region.
 
-mod segmentation_support;
+mod common;
 
+use common::segmentation::grid_box;
 use curvhist_core::histogram::{kde, HistogramSpec};
 use curvhist_core::segmentation::{
     dominant_peak_noise, segment, segment_values, NodeOutcome, SegmentationOptions,
 };
 use curvhist_core::topology::Topology;
 use curvhist_core::Error;
-use segmentation_support::grid_box;
 
 fn box_segmentation(options: &SegmentationOptions) -> (Vec<i32>, Vec<u32>, usize) {
     let (mesh, sides) = grid_box([20, 16, 12], 0.5);

@@ -1,12 +1,12 @@
 //! Sparse CAD-style tessellations built in code (every plane a few large triangles, no vertex
 //! off a crease): the crease split must give exactly one region per planar face.
 
-mod segmentation_support;
+mod common;
 
+use common::segmentation::grid_box;
 use curvhist_core::segmentation::{segment, SegmentationOptions};
 use curvhist_core::topology::Topology;
 use curvhist_core::Mesh;
-use segmentation_support::grid_box;
 
 /// A prism: the polygon `rings` (outer counter-clockwise, holes clockwise, in the xy plane)
 /// extruded from z = 0 to `height`, the caps triangulated by `cap` (counter-clockwise

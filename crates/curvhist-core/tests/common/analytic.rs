@@ -1,11 +1,9 @@
 //! Test meshes of surfaces whose curvature is known in closed form: plane, sphere, cylinder,
 //! torus, each near-uniform or irregular (jittered vertices, random quad diagonals), plus the
-//! deterministic random numbers and error measures the geometry tests share.
+//! error measures the geometry tests share.
 //!
 //! Every builder returns the exact outward normal and principal curvatures at each vertex
 //! (convex positive, kmin <= kmax) and, where it is unique, the direction of kmin.
-#![allow(dead_code)]
-
 use std::collections::HashMap;
 use std::f64::consts::TAU;
 
@@ -14,43 +12,7 @@ use curvhist_core::topology::Topology;
 use curvhist_core::vec3::{add, cross, dot, norm, normalized, scale, sub};
 use curvhist_core::{Mesh, Vec3};
 
-/// splitmix64: tiny, deterministic, good enough for test geometry.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in [-half_width, half_width).
-    pub fn symmetric(&mut self, half_width: f64) -> f64 {
-        (2.0 * self.unit() - 1.0) * half_width
-    }
-
-    pub fn coin(&mut self) -> bool {
-        self.next_u64() >> 63 == 1
-    }
-
-    /// Standard normal (Box-Muller).
-    pub fn gaussian(&mut self) -> f64 {
-        let u1 = 1.0 - self.unit();
-        let u2 = self.unit();
-        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
-    }
-}
+use super::rng::Rng;
 
 /// How the surface is triangulated.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,5 +1,4 @@
 //! Meshes with known answers, shared by the repair tests.
-#![allow(dead_code)]
 
 use std::collections::HashSet;
 use std::f64::consts::TAU;
@@ -121,19 +120,4 @@ pub fn signed_volume(mesh: &Mesh) -> f64 {
 pub fn is_consistently_oriented(faces: &[[u32; 3]]) -> bool {
     let mut directed = HashSet::new();
     faces.iter().all(|f| (0..3).all(|side| directed.insert((f[side], f[(side + 1) % 3]))))
-}
-
-/// A small deterministic pseudo-random generator (xorshift64*), for shuffles in tests.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
 }
