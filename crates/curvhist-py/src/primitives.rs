@@ -115,6 +115,8 @@ fn quality_dict<'py>(py: Python<'py>, q: &quality::RegionQuality) -> PyResult<Bo
 }
 
 /// Primitives of every labelled region: (list of region dicts, region-quality dict).
+/// (64 lines, 22 of them the parameter list: one line per keyword option keeps the names, the
+/// Python API, greppable.)
 #[pyfunction]
 #[allow(clippy::too_many_arguments)] // the curvature columns and the keyword options, one each
 #[pyo3(signature = (mesh, labels, kmin, kmax, dmin, dmax, normals, rings, *, mode=None,

@@ -3,7 +3,7 @@
 //!
 //! Input: a mesh, its topology, per-vertex curvature and one label per face (any integers;
 //! negative = unassigned). Every region (faces sharing a label) is processed independently and
-//! in parallel ([`region`] runs the steps), one file a step:
+//! in parallel (`region.rs` runs the steps), one file a step:
 //!
 //! 1. **Interior vertices** ([`interior`]). Curvature near a region's border mixes both sides
 //!    (the estimator reaches `rings` rings), so the histograms use the region's vertices at

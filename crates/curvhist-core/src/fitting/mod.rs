@@ -1,0 +1,274 @@
+//! Robust least-squares fitting of planes, spheres, cylinders, cones and tori to points.
+//!
+//! Each fit starts from a closed-form estimate (PCA, algebraic sphere and circle fits, normal
+//! lines and curvature for axes and radii) and is refined by Levenberg-Marquardt on the
+//! geometric (orthogonal) distances, inside an iteratively reweighted loop with Huber weights
+//! (threshold 1.345 robust standard deviations of the residuals), so that a few outliers or
+//! points of a neighbouring surface do not pull the fit. The Jacobian is taken by forward
+//! differences in a local parameterisation of each shape (axis directions are updated on their
+//! tangent plane, so a unit axis stays unit and no angle singularity appears).
+//!
+//! Parameter conventions are those of the synthetic benchmark (`data/synthetic/README.md`):
+//! plane `normal` (outward), `offset` (normal . x = offset), `point`; cylinder `axis`, `point`
+//! (on the axis), `radius`; cone `apex`, `axis` (from the apex into the cone), `half_angle` in
+//! radians; sphere `center`, `radius`; torus `center`, `axis`, `major_radius`, `minor_radius`.
+//! Lengths are in mesh units.
+//!
+//! This file holds the types and the distances; `initial.rs` the closed-form starts, `refine.rs`
+//! the robust Levenberg-Marquardt.
+
+use crate::vec3::{add, dot, is_finite, norm, normalized, scale, sub, tangent_basis, Vec3};
+
+mod initial;
+mod refine;
+
+pub use initial::{
+    cylinder_with_axis, init_cone, init_cylinder, init_plane, init_sphere, init_torus,
+};
+pub use refine::{fit_best, refine, Fit, FitOptions};
+
+/// The primitive types of the paper (Section 4.2) and "other" (free-form or not fitted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PrimitiveType {
+    Plane,
+    Sphere,
+    Cylinder,
+    Cone,
+    Torus,
+    Other,
+}
+
+impl PrimitiveType {
+    /// The five fitted types, simplest (fewest parameters) first.
+    pub const FITTED: [PrimitiveType; 5] = [
+        PrimitiveType::Plane,
+        PrimitiveType::Sphere,
+        PrimitiveType::Cylinder,
+        PrimitiveType::Cone,
+        PrimitiveType::Torus,
+    ];
+
+    /// Lower-case name as in the synthetic README.
+    pub fn name(self) -> &'static str {
+        match self {
+            PrimitiveType::Plane => "plane",
+            PrimitiveType::Sphere => "sphere",
+            PrimitiveType::Cylinder => "cylinder",
+            PrimitiveType::Cone => "cone",
+            PrimitiveType::Torus => "torus",
+            PrimitiveType::Other => "other",
+        }
+    }
+
+    /// Degrees of freedom of the surface (plane 3, sphere 4, cylinder 5, cone 6, torus 7).
+    pub fn parameter_count(self) -> usize {
+        match self {
+            PrimitiveType::Plane => 3,
+            PrimitiveType::Sphere => 4,
+            PrimitiveType::Cylinder => 5,
+            PrimitiveType::Cone => 6,
+            PrimitiveType::Torus => 7,
+            PrimitiveType::Other => 0,
+        }
+    }
+}
+
+/// A fitted surface. Vectors named `axis` and `normal` are unit length.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    Plane { normal: Vec3, offset: f64 },
+    Sphere { center: Vec3, radius: f64 },
+    Cylinder { axis: Vec3, point: Vec3, radius: f64 },
+    Cone { apex: Vec3, axis: Vec3, half_angle: f64 },
+    Torus { center: Vec3, axis: Vec3, major_radius: f64, minor_radius: f64 },
+}
+
+impl Shape {
+    pub fn kind(&self) -> PrimitiveType {
+        match self {
+            Shape::Plane { .. } => PrimitiveType::Plane,
+            Shape::Sphere { .. } => PrimitiveType::Sphere,
+            Shape::Cylinder { .. } => PrimitiveType::Cylinder,
+            Shape::Cone { .. } => PrimitiveType::Cone,
+            Shape::Torus { .. } => PrimitiveType::Torus,
+        }
+    }
+
+    /// Signed distance of `p` to the surface (positive outside the sphere, cylinder, cone or
+    /// tube, on the normal's side for a plane). Exact for all but the cone, where it is exact
+    /// on the nappe that holds the apex-to-point direction (the one fitted).
+    #[inline]
+    pub fn distance(&self, p: Vec3) -> f64 {
+        self.prepared().distance(p)
+    }
+
+    /// The shape with its trigonometry precomputed, for evaluating many distances.
+    #[inline]
+    pub fn prepared(&self) -> Prepared {
+        match *self {
+            Shape::Cone { apex, axis, half_angle } => {
+                Prepared::Cone { apex, axis, cos: half_angle.cos(), sin: half_angle.sin() }
+            }
+            other => Prepared::Other(other),
+        }
+    }
+
+    fn local_dimension(&self) -> usize {
+        self.kind().parameter_count()
+    }
+
+    /// The shape moved by `delta` in its local parameterisation.
+    fn perturbed(&self, delta: &[f64]) -> Shape {
+        match *self {
+            Shape::Plane { normal, offset } => {
+                let (e1, e2) = tangent_basis(normal);
+                let n = turn(normal, e1, e2, delta[0], delta[1]);
+                Shape::Plane { normal: n, offset: offset + delta[2] }
+            }
+            Shape::Sphere { center, radius } => Shape::Sphere {
+                center: add(center, [delta[0], delta[1], delta[2]]),
+                radius: radius + delta[3],
+            },
+            Shape::Cylinder { axis, point, radius } => {
+                let (e1, e2) = tangent_basis(axis);
+                Shape::Cylinder {
+                    axis: turn(axis, e1, e2, delta[0], delta[1]),
+                    point: add(point, add(scale(e1, delta[2]), scale(e2, delta[3]))),
+                    radius: radius + delta[4],
+                }
+            }
+            Shape::Cone { apex, axis, half_angle } => {
+                let (e1, e2) = tangent_basis(axis);
+                Shape::Cone {
+                    apex: add(apex, [delta[0], delta[1], delta[2]]),
+                    axis: turn(axis, e1, e2, delta[3], delta[4]),
+                    half_angle: half_angle + delta[5],
+                }
+            }
+            Shape::Torus { center, axis, major_radius, minor_radius } => {
+                let (e1, e2) = tangent_basis(axis);
+                Shape::Torus {
+                    center: add(center, [delta[0], delta[1], delta[2]]),
+                    axis: turn(axis, e1, e2, delta[3], delta[4]),
+                    major_radius: major_radius + delta[5],
+                    minor_radius: minor_radius + delta[6],
+                }
+            }
+        }
+    }
+
+    /// Finite-difference steps of the local parameters for a part of size `size`.
+    fn steps(&self, size: f64) -> Vec<f64> {
+        let length = 1e-7 * size;
+        let angle = 1e-7;
+        match self {
+            Shape::Plane { .. } => vec![angle, angle, length],
+            Shape::Sphere { .. } => vec![length; 4],
+            Shape::Cylinder { .. } => vec![angle, angle, length, length, length],
+            Shape::Cone { .. } => vec![length, length, length, angle, angle, angle],
+            Shape::Torus { .. } => vec![length, length, length, angle, angle, length, length],
+        }
+    }
+
+    /// True when every parameter is finite and radii/angles are in range.
+    pub fn is_valid(&self) -> bool {
+        let finite = is_finite;
+        match *self {
+            Shape::Plane { normal, offset } => finite(normal) && offset.is_finite(),
+            Shape::Sphere { center, radius } => {
+                finite(center) && radius.is_finite() && radius > 0.0
+            }
+            Shape::Cylinder { axis, point, radius } => {
+                finite(axis) && finite(point) && radius.is_finite() && radius > 0.0
+            }
+            Shape::Cone { apex, axis, half_angle } => {
+                finite(apex)
+                    && finite(axis)
+                    && half_angle > 0.0
+                    && half_angle < std::f64::consts::FRAC_PI_2
+            }
+            Shape::Torus { center, axis, major_radius, minor_radius } => {
+                finite(center)
+                    && finite(axis)
+                    && major_radius.is_finite()
+                    && minor_radius.is_finite()
+                    && minor_radius > 0.0
+                    && major_radius > 0.0
+            }
+        }
+    }
+
+    /// Puts the parameters in the conventions of the README: outward plane normal (the side of
+    /// `mean_normal`), cylinder axis point nearest `centroid`, cone axis from the apex towards
+    /// `centroid` with a positive half-angle, positive radii.
+    pub fn canonical(&self, centroid: Vec3, mean_normal: Vec3) -> Shape {
+        match *self {
+            Shape::Plane { normal, offset } => {
+                if dot(normal, mean_normal) < 0.0 {
+                    Shape::Plane { normal: scale(normal, -1.0), offset: -offset }
+                } else {
+                    *self
+                }
+            }
+            Shape::Sphere { center, radius } => Shape::Sphere { center, radius: radius.abs() },
+            Shape::Cylinder { axis, point, radius } => {
+                let t = dot(sub(centroid, point), axis);
+                Shape::Cylinder { axis, point: add(point, scale(axis, t)), radius: radius.abs() }
+            }
+            Shape::Cone { apex, axis, half_angle } => {
+                let (mut axis, mut half_angle) = (axis, half_angle);
+                if dot(sub(centroid, apex), axis) < 0.0 {
+                    axis = scale(axis, -1.0);
+                    half_angle = -half_angle;
+                }
+                Shape::Cone { apex, axis, half_angle: half_angle.abs() }
+            }
+            Shape::Torus { center, axis, major_radius, minor_radius } => Shape::Torus {
+                center,
+                axis,
+                major_radius: major_radius.abs(),
+                minor_radius: minor_radius.abs(),
+            },
+        }
+    }
+}
+
+/// A [`Shape`] ready for fast distance evaluation.
+#[derive(Debug, Clone, Copy)]
+pub enum Prepared {
+    Cone { apex: Vec3, axis: Vec3, cos: f64, sin: f64 },
+    Other(Shape),
+}
+
+impl Prepared {
+    #[inline]
+    pub fn distance(&self, p: Vec3) -> f64 {
+        match *self {
+            Prepared::Cone { apex, axis, cos, sin } => {
+                let w = sub(p, apex);
+                let h = dot(w, axis);
+                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
+                rho * cos - h * sin
+            }
+            Prepared::Other(Shape::Plane { normal, offset }) => dot(normal, p) - offset,
+            Prepared::Other(Shape::Sphere { center, radius }) => norm(sub(p, center)) - radius,
+            Prepared::Other(Shape::Cylinder { axis, point, radius }) => {
+                let w = sub(p, point);
+                let h = dot(w, axis);
+                (dot(w, w) - h * h).max(0.0).sqrt() - radius
+            }
+            Prepared::Other(Shape::Torus { center, axis, major_radius, minor_radius }) => {
+                let w = sub(p, center);
+                let h = dot(w, axis);
+                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
+                let radial = rho - major_radius;
+                (radial * radial + h * h).sqrt() - minor_radius
+            }
+            Prepared::Other(cone @ Shape::Cone { .. }) => cone.prepared().distance(p),
+        }
+    }
+}
+
+fn turn(axis: Vec3, e1: Vec3, e2: Vec3, u: f64, v: f64) -> Vec3 {
+    normalized(add(axis, add(scale(e1, u), scale(e2, v)))).unwrap_or(axis)
+}
