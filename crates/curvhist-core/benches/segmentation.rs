@@ -72,8 +72,8 @@ fn main() {
         let curvature_options = CurvatureOptions { rings, ..Default::default() };
         let curv = curvature::compute(&mesh, &topology, &curvature_options).unwrap();
         let mean_edge = topology.mean_edge_length;
-        let values = options.driver.values(&curv, mean_edge);
-        let secondary = options.driver.secondary_values(&curv, mean_edge);
+        let values = options.curvature.values(&curv, mean_edge);
+        let secondary = options.curvature.secondary_values(&curv, mean_edge);
         rows.push(format!(
             "{{\"triangles\": {}, \"vertices\": {}, \"rings_chosen\": {}, \"regions\": {}, \
              \"topology_s\": {:.4}, \"segment_total_s\": {:.4}, \"curvature_one_ring_s\": {:.4}, \

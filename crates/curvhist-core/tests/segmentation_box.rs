@@ -2,10 +2,8 @@
 
 mod segmentation_support;
 
-use curvhist_core::histogram::{kde, HistogramSpec};
-use curvhist_core::segmentation::{
-    dominant_peak_noise, segment, segment_values, NodeOutcome, SegmentationOptions,
-};
+use curvhist_core::histogram::HistogramSpec;
+use curvhist_core::segmentation::{segment, segment_values, NodeOutcome, SegmentationOptions};
 use curvhist_core::topology::Topology;
 use curvhist_core::Error;
 use segmentation_support::grid_box;
@@ -98,24 +96,4 @@ fn invalid_options_and_inputs_are_errors() {
     let short = vec![0.0; mesh.vertex_count() - 1];
     let error = segment_values(&mesh, &topology, &short, None, 1, &Default::default()).unwrap_err();
     assert!(matches!(error, Error::LengthMismatch { .. }));
-}
-
-#[test]
-fn dominant_peak_noise_recovers_a_gaussian_width() {
-    // Deterministic normal samples (Box-Muller on a fixed LCG), sigma = 0.05.
-    let mut state = 12345u64;
-    let mut uniform = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
-    let sigma = 0.05;
-    let values: Vec<f64> = (0..200_000)
-        .map(|_| {
-            let (a, b) = (uniform(), uniform());
-            0.3 + sigma * (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-        })
-        .collect();
-    let spec = HistogramSpec::default();
-    let estimate = dominant_peak_noise(&kde(&values, &spec).unwrap(), spec.bandwidth);
-    assert!((estimate / sigma - 1.0).abs() < 0.05, "estimate {estimate}");
 }

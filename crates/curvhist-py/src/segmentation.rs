@@ -1,7 +1,9 @@
 //! Bindings of the segmentation (Section 4.1): options in, labels and tables out, GIL released.
 
 use curvhist_core::histogram::HistogramSpec;
-use curvhist_core::segmentation::{self, Driver, NodeOutcome, SegmentationOptions, TreeNode};
+use curvhist_core::segmentation::{
+    self, NodeOutcome, SegmentationCurvature, SegmentationOptions, TreeNode,
+};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -9,11 +11,11 @@ use pyo3::types::PyDict;
 
 use crate::{parse_weighting, to_py_error, without_gil, CoreMesh};
 
-fn parse_driver(name: &str) -> PyResult<Driver> {
+fn parse_curvature(name: &str) -> PyResult<SegmentationCurvature> {
     match name {
-        "absmax" => Ok(Driver::AbsMax),
-        "signedmax" => Ok(Driver::SignedMax),
-        "mean" => Ok(Driver::Mean),
+        "absmax" => Ok(SegmentationCurvature::AbsMax),
+        "signedmax" => Ok(SegmentationCurvature::SignedMax),
+        "mean" => Ok(SegmentationCurvature::Mean),
         other => Err(PyValueError::new_err(format!(
             "unknown curvature {other:?}: expected 'absmax', 'signedmax' or 'mean'"
         ))),
@@ -85,7 +87,7 @@ pub(crate) fn segment<'py>(
     crease_split: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let options = SegmentationOptions {
-        driver: parse_driver(driver)?,
+        curvature: parse_curvature(driver)?,
         histogram: HistogramSpec { bins, lo, hi, bandwidth },
         window,
         valley_fraction,

@@ -1,0 +1,230 @@
+//! Edge faces handed back to the regions (the end of Section 4.1.2's region growing: the
+//! paper leaves the edge triangles between regions; a partition needs them assigned), unless
+//! `keep_edges`. Seeded region growing (Adams and Bischof) in steps: (a) bounded: only across
+//! smooth edges and only faces whose value lies in the region's homogeneous interval; (b)
+//! leftover smooth patches that meet the regions mostly across sharp edges become regions
+//! (narrow primitives between creases, [`flat_islands`]); (c) unbounded, cost `|value(face) -
+//! mean value(region)|` plus the angle between the face's normal and that of the face it is
+//! reached from, minimax path key: a tangent boundary ends half-way in curvature, a sharp edge
+//! at the crease; faces no region reaches form regions of their own, so the result is a
+//! partition; (d) coplanar sibling pieces merged ([`super::coplanar`]); (e) regions below a
+//! crease split cut along creases again ([`super::crease_split`]).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use super::coplanar::{merge_coplanar_islands, merge_coplanar_siblings};
+use super::crease_split::{below_crease_split, split_regions_along_creases};
+use super::options::SegmentationOptions;
+use super::recursion::{Interval, Leaves};
+use super::regions::flood_fill;
+use super::result::Partition;
+use super::surface::Surface;
+
+/// Every edge face handed back (steps a-e of the module doc).
+pub(super) fn hand_back(
+    surface: &Surface,
+    leaves: &Leaves,
+    options: &SegmentationOptions,
+    partition: &mut Partition,
+) {
+    if options.bounded_growth {
+        let bounded = Growth::new(surface, &partition.values, Some(&leaves.intervals));
+        grow_back(surface, &bounded, &mut partition.labels);
+        let first = partition.region_count() as u32;
+        let islands = flat_islands(surface, &mut partition.labels, first, options.min_region_faces);
+        for value in island_means(surface, &partition.labels, first, islands) {
+            partition.push_region(value);
+        }
+    }
+    let unbounded = Growth::new(surface, &partition.values, None);
+    grow_back(surface, &unbounded, &mut partition.labels);
+    let first = partition.region_count() as u32;
+    for _ in 0..label_islands(surface, &mut partition.labels, first, 1) {
+        partition.push_region(f64::NAN);
+    }
+    let siblings: Vec<Option<(usize, Interval)>> = partition
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(r, node)| {
+            let parent = leaves.tree[(*node)?].parent?;
+            Some((parent, *leaves.intervals.get(r)?))
+        })
+        .collect();
+    merge_coplanar_siblings(surface, partition, &siblings);
+    if options.crease_split {
+        let below_creases = below_crease_split(&leaves.tree, &partition.nodes);
+        split_regions_along_creases(surface, partition, &below_creases);
+    }
+}
+
+/// Mean finite face value of each of the `count` labels from `first` on (NaN if none).
+fn island_means(surface: &Surface, labels: &[i32], first: u32, count: u32) -> Vec<f64> {
+    let mut sums = vec![(0.0, 0usize); count as usize];
+    for (&label, &value) in labels.iter().zip(&surface.face_values) {
+        if label >= first as i32 && value.is_finite() {
+            let entry = &mut sums[(label - first as i32) as usize];
+            *entry = (entry.0 + value, entry.1 + 1);
+        }
+    }
+    sums.into_iter().map(|(sum, n)| if n > 0 { sum / n as f64 } else { f64::NAN }).collect()
+}
+
+/// Which faces a region may take and at what cost, in a pass of [`grow_back`].
+struct Growth<'a> {
+    surface: &'a Surface<'a>,
+    region_values: &'a [f64],
+    /// Bounded pass: the homogeneous interval of each region.
+    intervals: Option<&'a [Interval]>,
+}
+
+impl<'a> Growth<'a> {
+    fn new(
+        surface: &'a Surface<'a>,
+        region_values: &'a [f64],
+        intervals: Option<&'a [Interval]>,
+    ) -> Self {
+        Growth { surface, region_values, intervals }
+    }
+
+    /// Bounded pass: the value within the region's interval, reached across a smooth edge
+    /// (the tight angle).
+    fn allowed(&self, f: usize, from: usize, label: i32) -> bool {
+        let Some(bounds) = self.intervals else {
+            return true;
+        };
+        let (lo, hi) = bounds[label as usize];
+        let value = self.surface.face_values[f];
+        value > lo && value <= hi && self.surface.normal_cosine(f, from) >= self.surface.tight_cos
+    }
+
+    /// `|face value - region value|` plus the angle (radians) between the normals of `f` and
+    /// `from`: commensurate with normalized curvature, which is about the angle the surface
+    /// turns over one mean edge length. As bits (non-negative finite floats order like their
+    /// bits); NaN last.
+    fn cost(&self, f: usize, from: usize, label: i32) -> u64 {
+        let c = self.surface.normal_cosine(f, from);
+        let dihedral = if c.is_finite() { c.clamp(-1.0, 1.0).acos() } else { std::f64::consts::PI };
+        let cost =
+            (self.surface.face_values[f] - self.region_values[label as usize]).abs() + dihedral;
+        if cost.is_finite() {
+            cost.to_bits()
+        } else {
+            u64::MAX
+        }
+    }
+}
+
+/// Seeded region growing of the unassigned faces (label -1) from the labelled ones, cheapest
+/// first ([`Growth::cost`]; the angle makes a sharp crease the meeting line of the two regions
+/// on either side), and the key of a face is the largest cost on its growth path (minimax, as
+/// a watershed), so a region that has crossed a curvature ridge cannot undercut the region on
+/// the ridge's far side. Ties break on face index then label: deterministic.
+fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
+    let adjacency = &surface.topology.face_neighbors;
+    let mut heap: BinaryHeap<Reverse<(u64, u32, i32)>> = BinaryHeap::new();
+    for (f, &label) in labels.iter().enumerate() {
+        if label >= 0 {
+            continue;
+        }
+        for &g in adjacency.row(f) {
+            let neighbor_label = labels[g as usize];
+            if neighbor_label >= 0 && growth.allowed(f, g as usize, neighbor_label) {
+                let cost = growth.cost(f, g as usize, neighbor_label);
+                heap.push(Reverse((cost, f as u32, neighbor_label)));
+            }
+        }
+    }
+    while let Some(Reverse((key, f, label))) = heap.pop() {
+        let f = f as usize;
+        if labels[f] >= 0 {
+            continue;
+        }
+        labels[f] = label;
+        for &g in adjacency.row(f) {
+            let g = g as usize;
+            if labels[g] < 0 && growth.allowed(g, f, label) {
+                // Minimax path cost: crossing a curvature ridge costs the ridge for good.
+                heap.push(Reverse((key.max(growth.cost(g, f, label)), g as u32, label)));
+            }
+        }
+    }
+}
+
+/// Marks unassigned faces claimed by a fill.
+const PENDING: i32 = -2;
+
+/// Leftover faces (label -1) as new regions where they form a smooth patch of their own:
+/// at least `min_faces` faces connected through smooth edges (the tight angle) that meet the
+/// regions mostly (at least half of the border edges) across sharp edges. Such patches are
+/// narrow primitives between creases whose every vertex lies near an edge (thin planar strips,
+/// chamfers); a band cut off a region along a crease meets its region across smooth edges and
+/// is left for the final growth. Coplanar islands are then merged into a planar neighbour
+/// ([`merge_coplanar_islands`]). Returns how many regions were made (labels `first, ...`).
+fn flat_islands(surface: &Surface, labels: &mut [i32], first: u32, min_faces: usize) -> u32 {
+    let adjacency = &surface.topology.face_neighbors;
+    let smooth = |f: usize, g: usize| surface.normal_cosine(f, g) >= surface.tight_cos;
+    // Edges to region faces: a band cut off a region meets it mostly across smooth edges,
+    // a narrow primitive meets its neighbours mostly across creases.
+    let meets_creases = |members: &[u32], labels: &[i32]| {
+        let (mut border, mut smooth_border) = (0usize, 0usize);
+        for &f in members {
+            for &g in adjacency.row(f as usize) {
+                if labels[g as usize] >= 0 && (labels[g as usize] as u32) < first {
+                    border += 1;
+                    smooth_border += smooth(f as usize, g as usize) as usize;
+                }
+            }
+        }
+        members.len() >= min_faces && 2 * smooth_border <= border
+    };
+    let made = label_unassigned(surface, labels, first, smooth, meets_creases);
+    merge_coplanar_islands(surface, labels, (first, first + made))
+}
+
+/// Connected unassigned faces (label -1) of at least `min_faces` faces become regions
+/// `first, first + 1, ...` (seeds in face order); smaller ones stay unassigned. Returns how many.
+fn label_islands(surface: &Surface, labels: &mut [i32], first: u32, min_faces: usize) -> u32 {
+    let big_enough = |members: &[u32], _: &[i32]| members.len() >= min_faces;
+    label_unassigned(surface, labels, first, |_, _| true, big_enough)
+}
+
+/// Unassigned faces (label -1), connected across the edges where `connected(f, g)`, become
+/// regions `first, first + 1, ...` (seeds in face order) where `keep(members, labels)`; the
+/// others stay unassigned. Returns how many regions were made.
+fn label_unassigned(
+    surface: &Surface,
+    labels: &mut [i32],
+    first: u32,
+    connected: impl Fn(usize, usize) -> bool,
+    keep: impl Fn(&[u32], &[i32]) -> bool,
+) -> u32 {
+    let adjacency = &surface.topology.face_neighbors;
+    let mut next = first;
+    let mut members = Vec::new();
+    for seed in 0..labels.len() {
+        if labels[seed] != -1 {
+            continue;
+        }
+        labels[seed] = PENDING;
+        members.clear();
+        members.push(seed as u32);
+        flood_fill(adjacency, &mut members, |f, g| {
+            let joins = labels[g] == -1 && connected(f, g);
+            if joins {
+                labels[g] = PENDING;
+            }
+            joins
+        });
+        let label = if keep(&members, labels) {
+            next += 1;
+            next as i32 - 1
+        } else {
+            PENDING
+        };
+        members.iter().for_each(|&f| labels[f as usize] = label);
+    }
+    labels.iter_mut().filter(|l| **l == PENDING).for_each(|l| *l = -1);
+    next - first
+}
