@@ -26,6 +26,7 @@ pub mod fitting;
 pub mod histogram;
 pub mod mesh;
 pub mod mixture;
+pub mod normal_filter;
 pub mod normals;
 pub mod primitives;
 pub mod quality;

@@ -53,6 +53,7 @@ pub(crate) fn without_gil<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Se
     })
 }
 
+mod normal_filter;
 mod primitives;
 mod segmentation;
 
@@ -414,5 +415,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(segmentation::segment, m)?)?;
     primitives::register(m)?;
+    normal_filter::register(m)?;
     Ok(())
 }
