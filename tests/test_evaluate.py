@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 
@@ -19,6 +18,7 @@ from conftest import (
     torus_surface,
 )
 from curvhist import evaluate
+from curvhist.cli import main
 from curvhist.evaluate import GroundTruth, load_ground_truth, score_primitives, score_segmentation
 from curvhist.io import write_ply
 
@@ -187,11 +187,11 @@ def test_dense_and_sparse_matching_agree_on_random_segmentations():
             rng.integers(0, 8, faces), face_areas=rng.uniform(0.1, 1.0, faces)
         )
         pred = rng.integers(-1, 20, faces)
-        table = evaluate._contingency(pred, truth, truth.face_areas)
+        table = evaluate.contingency(pred, truth, truth.face_areas)
         union = table.region_areas[table.rows] + table.unit_areas[table.cols] - table.overlap
         iou = table.overlap / union
-        dense = evaluate._hungarian(table, iou)
-        sparse = evaluate._hungarian(table, iou, dense_limit=0)
+        dense = evaluate.hungarian(table, iou)
+        sparse = evaluate.hungarian(table, iou, dense_limit=0)
         assert dense[2].sum() == pytest.approx(sparse[2].sum(), abs=1e-12)
 
 
@@ -466,10 +466,7 @@ def test_the_sample_labelled_mesh_scores_one_with_its_own_labels():
 
 
 def run_evaluate(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser()
-    evaluate.add_arguments(parser)
-    args = parser.parse_args(argv)
-    return args.run(args)
+    return main(["evaluate", *argv])
 
 
 def test_evaluate_files_and_the_command_line(tmp_path, capsys):
@@ -504,7 +501,7 @@ def test_evaluate_files_and_the_command_line(tmp_path, capsys):
     assert "one-primitive 2/2 = 100.0%" in summary and "F1 1.000" in summary
 
 
-def test_a_label_count_mismatch_is_a_one_line_value_error(tmp_path):
+def test_a_label_count_mismatch_is_a_one_line_value_error(tmp_path, capsys):
     write_synthetic(tmp_path)
     np.save(tmp_path / "labels.npy", np.zeros(5, np.int32))
     with pytest.raises(ValueError, match="has 5 labels but the ground-truth mesh part has 72"):
@@ -512,8 +509,9 @@ def test_a_label_count_mismatch_is_a_one_line_value_error(tmp_path):
     with pytest.raises(ValueError, match="not a .npy file"):
         evaluate.evaluate_files(tmp_path / "part.gt.json", tmp_path / "part")
     (tmp_path / "empty").mkdir()
-    with pytest.raises(ValueError, match="no labels.npy"):
-        run_evaluate([str(tmp_path / "empty"), str(tmp_path / "part")])
+    assert run_evaluate([str(tmp_path / "empty"), str(tmp_path / "part")]) == 2
+    error = capsys.readouterr().err
+    assert "no labels.npy" in error and error.count("\n") == 1
 
 
 # ---- the benchmark itself (skipped when ../shared is absent) ---------------------------------

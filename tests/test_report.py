@@ -50,7 +50,7 @@ def sample_analysis():
 
 
 def test_schema_is_shipped_in_the_package():
-    assert SCHEMA_PATH.parent == Path(curvhist.__file__).parent
+    assert SCHEMA_PATH.parent == Path(curvhist.__file__).parent / "report"
     assert load_schema()["title"] == "curvhist report.json"
 
 
@@ -264,7 +264,7 @@ def test_label_regions_counts_and_rejects_bad_labels(sample_analysis):
     pairs = np.unique(truth[inside][:, None] * mesh.vertex_count + mesh.faces[inside])
     brute = np.bincount(pairs // mesh.vertex_count)
     assert [r.vertex_count for r in label_regions(mesh, truth).regions] == list(brute[brute > 0])
-    with pytest.raises(ValueError, match="one value per face"):
+    with pytest.raises(ValueError, match="one integer per face"):
         label_regions(mesh, labels[:-1])
     with pytest.raises(ValueError, match="integers"):
         label_regions(mesh, labels + 0.5)
@@ -395,7 +395,7 @@ def test_analyze_summary_fits_one_screen(tmp_path, capsys):
     "extra,message",
     [
         (["--labels", "missing.npy"], "labels file not found"),
-        (["--labels", "WRONG"], "one value per face"),
+        (["--labels", "WRONG"], "one integer per face"),
         (["--labels", "EMPTY"], "cannot read labels"),
         (["--labels", "TEXT"], "cannot read labels"),
         (["--labels", "FLOATS"], "must be integers"),

@@ -1,30 +1,34 @@
-"""The whole job, stage by stage: load -> topology -> curvature -> histograms -> analysis ->
-segmentation -> primitives -> quality.
+"""The whole job, stage by stage: load -> topology -> curvature -> histograms (and their
+analysis: peaks, valleys, mixture) -> segmentation -> primitives -> quality.
 
 Each stage is one call into its module; :func:`analyze` times them and keeps every result in
-one :class:`Analysis`. Writing results is :mod:`curvhist.report`'s job.
+one :class:`PipelineResult`. Writing results is :mod:`curvhist.report`'s job.
 
-Segmentation, primitives and quality are optional fields of :class:`Analysis`: the report
-renders whatever is there. :func:`label_regions` turns given per-face labels (ground truth, a
-file from another tool) into the shape of a segmentation.
+Segmentation, primitives and quality are optional fields of :class:`PipelineResult`: the
+report renders whatever is there. :func:`label_regions` turns given per-face labels (ground
+truth, a file from another tool) into the shape of a segmentation.
+
+"Analysis" in curvhist means the histogram analysis (Section 3.2: peaks, valleys, mixture);
+the pipeline's result was called ``Analysis`` before 0.2 and that name still imports.
 """
 
 from __future__ import annotations
 
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from .curvature import CURVATURE_NAMES, Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE, Histogram, histogram
+from .labels import as_labels
 from .mesh import Mesh, load
 
 
 @dataclass
-class Analysis:
+class PipelineResult:
     """Results of :func:`analyze`: the mesh, its curvature, one histogram per curvature
     (normalized, Section 3.1) and the wall time of each stage in seconds.
 
@@ -53,6 +57,10 @@ class Analysis:
     segmentation: Any = None
     primitives: list | None = None
     quality: Any = None
+
+
+#: The former name of :class:`PipelineResult` (curvhist 0.1), kept for existing code.
+Analysis = PipelineResult
 
 
 class _Stopwatch:
@@ -87,8 +95,8 @@ def analyze(
     segment_regions: bool = True,
     fit_primitives: bool = True,
     progress=None,
-) -> Analysis:
-    """Run the pipeline on a mesh or a mesh file; see :class:`Analysis`.
+) -> PipelineResult:
+    """Run the pipeline on a mesh or a mesh file; see :class:`PipelineResult`.
 
     Stages: load, topology, curvature (``rings``), the four normalized histograms and their
     analysis, then the regions: ``labels`` (one integer per face, e.g. ground truth) when
@@ -113,46 +121,46 @@ def analyze(
             for name in CURVATURE_NAMES
         },
     )
-    analysis = Analysis(mesh, curv, histograms, watch.timings)
+    result = PipelineResult(mesh, curv, histograms, watch.timings)
     if labels is not None:
-        analysis.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
+        result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
     elif segment_regions:
-        analysis.segmentation = watch.run("segmentation", segment, mesh)
-    if analysis.segmentation is not None and fit_primitives:
+        result.segmentation = watch.run("segmentation", segment, mesh)
+    if result.segmentation is not None and fit_primitives:
         # One wider-scale curvature serves both the type detection and the quality histograms.
         fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)
-        found = watch.run("primitives", primitives, mesh, analysis.segmentation, curv=fit_curv)
-        analysis.primitives = found
-        analysis.quality = watch.run(
-            "quality", quality, mesh, analysis.segmentation, found=found, curv=fit_curv
+        found = watch.run("primitives", primitives, mesh, result.segmentation, curv=fit_curv)
+        result.primitives = found
+        result.quality = watch.run(
+            "quality", quality, mesh, result.segmentation, found=found, curv=fit_curv
         )
-    return analysis
+    return result
 
 
-def add_driver_histogram(analysis: Analysis) -> str | None:
-    """Make sure the curvature the segmentation thresholded has a histogram to draw its
-    thresholds on: when ``analysis.segmentation`` names a curvature (``options["curvature"]``)
-    that is not one of ``analysis.histograms`` (e.g. ``absmax``) and carries its per-vertex
-    normalized ``values``, its histogram is computed with the same bins, range and bandwidth
-    and added under that name (timed into ``histograms``). Returns the name, or None."""
-    seg = analysis.segmentation
+def with_driver_histogram(result: PipelineResult) -> PipelineResult:
+    """``result``, or a copy of it with one more histogram: when ``result.segmentation`` names
+    a curvature (``options["curvature"]``) that is not one of ``result.histograms`` (e.g.
+    ``absmax``) and carries its per-vertex normalized ``values``, the copy has that
+    curvature's histogram too (same bins, range and bandwidth; its time added to
+    ``histograms``), so that the segmentation's thresholds can be drawn on it. ``result``
+    itself is not changed."""
+    seg = result.segmentation
     options = getattr(seg, "options", None) or {}
     driver = options.get("curvature") if isinstance(options, dict) else None
     values = getattr(seg, "values", None)
-    if not driver or driver in analysis.histograms or values is None or not analysis.histograms:
-        return driver if driver in analysis.histograms else None
-    like = next(iter(analysis.histograms.values()))
+    if not driver or driver in result.histograms or values is None or not result.histograms:
+        return result
+    like = next(iter(result.histograms.values()))
     start = time.perf_counter()
-    analysis.histograms[driver] = histogram(
+    added = histogram(
         values,
         len(like.centers),
         (float(like.centers[0]), float(like.centers[-1])),
         like.bandwidth,
     )
-    analysis.timings["histograms"] = (
-        analysis.timings.get("histograms", 0.0) + time.perf_counter() - start
-    )
-    return driver
+    timings = dict(result.timings)
+    timings["histograms"] = timings.get("histograms", 0.0) + time.perf_counter() - start
+    return replace(result, histograms={**result.histograms, driver: added}, timings=timings)
 
 
 def _vertex_counts(mesh: Mesh, labels, inside, size: int) -> np.ndarray:
@@ -198,18 +206,10 @@ def label_regions(mesh: Mesh, labels, source: str = "labels") -> LabelSegmentati
     """Regions from per-face labels: one region per distinct label >= 0 (negative = no region).
 
     Face counts and areas by ``bincount``, vertex counts from the distinct (label, vertex)
-    pairs; linear in the faces apart from one sort. Raises ``ValueError`` when ``labels`` is
-    not one integer per face.
+    pairs; linear in the faces apart from one sort. Raises ``ValueError`` (naming ``source``)
+    when ``labels`` is not one integer per face.
     """
-    labels = np.asarray(labels)
-    if labels.shape != (mesh.face_count,):
-        raise ValueError(
-            f"labels must hold one value per face ({mesh.face_count}), got shape {labels.shape}"
-        )
-    if labels.dtype.kind not in "iu":
-        if labels.dtype.kind != "f" or not np.all(np.isfinite(labels) & (labels == labels // 1)):
-            raise ValueError(f"labels must be integers, got {labels.dtype}")
-    labels = labels.astype(np.int32)
+    labels = as_labels(labels, mesh.face_count, what=source).astype(np.int32)
     inside = labels >= 0
     size = int(labels.max(initial=-1)) + 1
     faces = np.bincount(labels[inside], minlength=size)

@@ -53,7 +53,7 @@ def draw_histogram(axes, histogram: Histogram, title: str, thresholds=()) -> Non
             linestyle=":",
             label=f"mixture ({len(histogram.mixture)} components)",
         )
-    axes.set_xlim(*_visible_range(histogram))
+    axes.set_xlim(*visible_range(histogram))
     # Log scale: the dominant peak is tens of times higher than the features beside it.
     top = max(float(density.max(initial=0.0)), 1e-12)
     axes.set_yscale("log")
@@ -68,7 +68,7 @@ def draw_histogram(axes, histogram: Histogram, title: str, thresholds=()) -> Non
     axes.legend(fontsize=7, loc="upper right")
 
 
-def _visible_range(histogram: Histogram) -> tuple[float, float]:
+def visible_range(histogram: Histogram) -> tuple[float, float]:
     """Zoom to where the density is visible (1e-3 of its maximum), with a margin."""
     significant = np.flatnonzero(histogram.density > 1e-3 * histogram.density.max(initial=0))
     if len(significant) == 0:

@@ -15,14 +15,13 @@ import numpy as np
 
 from . import _core
 from .curvature import Curvature, curvature
+from .jsonsafe import json_safe
+from .labels import as_labels
 from .mesh import Mesh
 
 #: Curvature rings used by default: measured best for type detection on the synthetic set at
 #: noise 0.05-0.3 mean edges (docs/primitives.md, "Which curvature scale").
 DEFAULT_RINGS = 3
-
-#: Type names, simplest first (README names).
-TYPES = ("plane", "sphere", "cylinder", "cone", "torus", "other")
 
 
 @dataclass
@@ -107,7 +106,7 @@ class Primitive:
 
     def to_dict(self) -> dict:
         """The README prediction record (+ the extra fields), JSON-ready (NaN -> None)."""
-        return _json_safe(
+        return json_safe(
             {
                 "label": self.label,
                 "type": self.type,
@@ -159,7 +158,7 @@ class PrimitiveSet:
 
     def to_json(self) -> dict:
         """``primitives.json``: ``{"regions": [...], "noise_sigma": ...}`` (README format)."""
-        return _json_safe(
+        return json_safe(
             {
                 "regions": [p.to_dict() for p in self.primitives],
                 "noise_sigma": self.noise_sigma,
@@ -171,20 +170,6 @@ class PrimitiveSet:
                 "region_quality": self.region_quality,
             }
         )
-
-
-def as_labels(segmentation, face_count: int) -> np.ndarray:
-    """Per-face int64 labels from an object with ``.labels`` or an array-like."""
-    labels = getattr(segmentation, "labels", segmentation)
-    labels = np.asarray(labels)
-    if labels.ndim != 1 or len(labels) != face_count:
-        raise ValueError(f"labels must have one entry per face ({face_count}), got {labels.shape}")
-    if labels.dtype.kind not in "iu":
-        if labels.dtype.kind == "f" and np.all(np.isfinite(labels)) and np.all(labels % 1 == 0):
-            labels = labels.astype(np.int64)
-        else:
-            raise ValueError(f"labels must be integers, got dtype {labels.dtype}")
-    return np.ascontiguousarray(labels, dtype=np.int64)
 
 
 def connected_components(mesh: Mesh) -> np.ndarray:
@@ -328,17 +313,3 @@ def _primitive(r: dict) -> Primitive:
         noise_source=r["noise_source"],
         candidates=dict(r["candidates"]),
     )
-
-
-def _json_safe(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, np.generic):
-        return _json_safe(value.item())
-    if isinstance(value, np.ndarray):
-        return _json_safe(value.tolist())
-    return value

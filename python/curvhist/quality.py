@@ -19,8 +19,9 @@ from dataclasses import dataclass
 from . import _core
 from .curvature import Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, histogram
+from .jsonsafe import json_safe
 from .mesh import Mesh
-from .primitives import DEFAULT_RINGS, PrimitiveSet, _json_safe, primitives
+from .primitives import DEFAULT_RINGS, PrimitiveSet, primitives
 
 #: A mixture component is sharp (an outlier for noise) below this share of the median std.
 SHARP_RATIO = 0.5
@@ -86,7 +87,7 @@ class Quality:
                 }
                 for p in self.primitives
             ]
-        return _json_safe(out)
+        return json_safe(out)
 
     def describe(self) -> str:
         """A human summary, a few lines."""

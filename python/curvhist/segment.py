@@ -24,7 +24,12 @@ import numpy as np
 
 from . import _core
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE
+from .jsonsafe import json_safe
 from .mesh import Mesh
+from .report.style import label_colours
+
+#: American spelling of :func:`~curvhist.report.style.label_colours` (curvhist 0.1).
+label_colors = label_colours
 
 #: Curvatures that can drive the thresholds.
 DRIVERS = ("absmax", "signedmax", "mean")
@@ -110,7 +115,7 @@ class Segmentation:
 
     def to_dict(self) -> dict:
         """JSON-ready summary: options, scale, regions, recursion tree (no per-face arrays)."""
-        return _json_safe(
+        return json_safe(
             {
                 "region_count": self.region_count,
                 "edge_face_count": int(np.count_nonzero(self.labels < 0)),
@@ -299,25 +304,6 @@ def _check_int(name: str, value, low: int) -> None:
         raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
-def label_colors(labels: np.ndarray) -> np.ndarray:
-    """(F, 3) uint8 colours: a fixed, well-spread colour per label (golden-ratio hues), grey
-    for -1. Deterministic, so the same labels always look the same."""
-    labels = np.asarray(labels)
-    hue = (np.maximum(labels, 0) * 0.618033988749895) % 1.0
-    sat = np.where(labels % 2 == 0, 0.65, 0.9)
-    val = np.where(labels % 3 == 0, 0.95, 0.8)
-    i = np.floor(hue * 6).astype(int) % 6
-    f = hue * 6 - np.floor(hue * 6)
-    p, q, t = val * (1 - sat), val * (1 - f * sat), val * (1 - (1 - f) * sat)
-    choices = [(val, t, p), (q, val, p), (p, val, t), (p, q, val), (t, p, val), (val, p, q)]
-    rgb = np.zeros((len(labels), 3))
-    for k, (r, g, b) in enumerate(choices):
-        mask = i == k
-        rgb[mask] = np.stack([r[mask], g[mask], b[mask]], axis=1)
-    rgb[labels < 0] = 0.5
-    return np.round(rgb * 255).astype(np.uint8)
-
-
 def write_segmentation(segmentation: Segmentation, mesh: Mesh, directory) -> dict[str, Path]:
     """Write ``labels.npy``, ``segments.ply`` (per-face ``red green blue`` uchar and ``label``
     int) and ``segments.json`` into ``directory``; each file appears whole or not at all."""
@@ -331,7 +317,7 @@ def write_segmentation(segmentation: Segmentation, mesh: Mesh, directory) -> dic
         "json": directory / "segments.json",
     }
     labels = segmentation.labels.astype(np.int32)
-    colors = label_colors(labels)
+    colours = label_colours(labels)
     with atomic_path(paths["labels"]) as temporary, open(temporary, "wb") as stream:
         np.save(stream, labels)
     write_ply(
@@ -339,9 +325,9 @@ def write_segmentation(segmentation: Segmentation, mesh: Mesh, directory) -> dic
         mesh.vertices,
         mesh.faces,
         face_properties={
-            "red": colors[:, 0],
-            "green": colors[:, 1],
-            "blue": colors[:, 2],
+            "red": colours[:, 0],
+            "green": colours[:, 1],
+            "blue": colours[:, 2],
             "label": labels,
         },
     )
@@ -350,18 +336,3 @@ def write_segmentation(segmentation: Segmentation, mesh: Mesh, directory) -> dic
     with atomic_path(paths["json"]) as temporary:
         temporary.write_text(json.dumps(summary, indent=1) + "\n")
     return paths
-
-
-def _json_safe(value):
-    if isinstance(value, dict):
-        return {str(k): _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        return value if np.isfinite(value) else None
-    if isinstance(value, np.ndarray):
-        return _json_safe(value.tolist())
-    return value

@@ -1,0 +1,53 @@
+"""The ``curvhist`` command line: one entry point, one subcommand per job.
+
+Exit codes: 0 success, 2 bad input (unreadable mesh, invalid option; a one-line message on
+standard error), 1 internal error. Nothing is written to the output on failure.
+
+Modules: :mod:`~curvhist.cli.parser` (one small builder per subcommand; options checked by
+their argparse ``type``), :mod:`~curvhist.cli.commands` (what each subcommand does) and
+:mod:`~curvhist.cli.summaries` (what they print).
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+
+from ..errors import MeshError
+from .parser import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_OK, build_parser
+from .summaries import format_evaluation, format_histogram, format_summary
+
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_OK",
+    "build_parser",
+    "format_evaluation",
+    "format_histogram",
+    "format_summary",
+    "main",
+]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            warnings.showwarning = _one_line_warning
+            return args.run(args)
+    except (MeshError, OSError, ValueError) as error:  # bad input or a bad option
+        print(f"curvhist: error: {error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("curvhist: interrupted", file=sys.stderr)
+        return 130
+    except BaseException as error:  # noqa: BLE001 - a Rust panic arrives as BaseException
+        print(f"curvhist: internal error: {type(error).__name__}: {error}", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"curvhist: warning: {message}", file=sys.stderr)

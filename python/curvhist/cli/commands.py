@@ -1,0 +1,241 @@
+"""What each subcommand does: read the inputs, call the library, write, print a summary.
+
+Options arrive checked by the parser's types; bad input raises :class:`~curvhist.MeshError`
+(input that cannot be processed) or ``ValueError`` (a bad combination of options), which
+:func:`curvhist.cli.main` turns into one line and exit code 2. The library is imported when a
+command runs, so that ``curvhist --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import MeshError
+from .summaries import format_evaluation, format_histogram, format_summary
+
+EXIT_OK = 0
+
+
+# ---- inputs -----------------------------------------------------------------------------------
+
+
+def _read_primitives(path: str) -> list:
+    """The ``regions`` of a ``primitives.json`` file; MeshError when it cannot be used."""
+    try:
+        document = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise MeshError(f"primitives file not found: {path}") from None
+    except (OSError, ValueError) as error:
+        raise MeshError(f"cannot read primitives {path}: {error}") from None
+    regions = document.get("regions") if isinstance(document, dict) else None
+    if not isinstance(regions, list) or not all(
+        isinstance(r, dict) and isinstance(r.get("label"), int) for r in regions
+    ):
+        raise MeshError(f'{path}: expected {{"regions": [{{"label": int, ...}}, ...]}}')
+    return regions
+
+
+def _regions(args):
+    """The mesh and its regions: ``--labels`` when given, else the segmentation."""
+    from ..labels import read_labels
+    from ..mesh import load
+    from ..segment import segment
+
+    mesh = load(args.mesh)
+    if args.labels:
+        return mesh, read_labels(args.labels, mesh.face_count)
+    return mesh, segment(mesh)  # no regions given: find them, as `curvhist segment` does
+
+
+def _histogram_options(args) -> dict:
+    return {"bins": args.bins, "range": tuple(args.range), "bandwidth": args.bandwidth}
+
+
+# ---- subcommands ------------------------------------------------------------------------------
+
+
+class _StageHooks:
+    """A stage listener that forwards to ``progress`` and calls ``hooks[stage]()`` once when
+    that stage starts."""
+
+    def __init__(self, progress, hooks: dict):
+        self.progress, self.hooks = progress, dict(hooks)
+
+    def start(self, stage: str) -> None:
+        self.progress.start(stage)
+        hook = self.hooks.pop(stage, None)
+        if hook is not None:
+            hook()
+
+    def finish(self, stage: str, seconds: float) -> None:
+        self.progress.finish(stage, seconds)
+
+
+def _planned_stages(args) -> list[str]:
+    """The stages ``analyze`` will run, in order, for the progress bar."""
+    stages = ["load", "topology", "curvature", "histograms"]
+    stages += ["regions"] if args.labels else ["segmentation"]
+    stages += [] if args.primitives else ["primitives", "quality"]
+    stages += ["write labels", "write curvature", "write png"]
+    stages += ["write decimate", "write html"] * (not args.no_html)
+    return stages
+
+
+def run_analyze(args) -> int:
+    from ..labels import read_labels
+    from ..pipeline import analyze
+    from ..progress import Progress
+    from ..report import preload, write_analysis
+
+    if args.primitives and not args.labels:
+        raise ValueError("--primitives needs --labels (the regions they belong to)")
+    labels = read_labels(args.labels) if args.labels else None
+    primitives = _read_primitives(args.primitives) if args.primitives else None
+    with Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress:
+        # matplotlib and plotly import during the Rust stages (which release the GIL)
+        result = analyze(
+            args.mesh,
+            rings=args.rings,
+            **_histogram_options(args),
+            labels=labels,
+            labels_source=f"labels file {Path(args.labels).name}" if args.labels else "labels",
+            fit_primitives=not args.primitives,
+            progress=_StageHooks(progress, {"topology": preload}),
+        )
+        if primitives is not None:
+            result.primitives = primitives
+        written = write_analysis(
+            result,
+            args.output,
+            html=not args.no_html,
+            max_display_faces=args.max_display_faces,
+            progress=progress,
+        )
+    if args.json:
+        print(Path(written["report"]).read_text(), end="")
+    elif not args.quiet:
+        print(format_summary(result, written))
+    return EXIT_OK
+
+
+def run_curvature(args) -> int:
+    from ..curvature import curvature
+    from ..mesh import load
+    from ..pipeline import PipelineResult
+    from ..report import write_curvature
+
+    mesh = load(args.mesh)
+    curv = curvature(mesh, rings=args.rings)
+    write_curvature(args.output, PipelineResult(mesh, curv, histograms={}))
+    return EXIT_OK
+
+
+def run_histogram(args) -> int:
+    from ..curvature import curvature
+    from ..histogram import histogram
+    from ..mesh import load
+    from ..plots import save_histogram_figure
+    from ..report import dumps
+
+    curv = curvature(load(args.mesh), rings=args.rings)
+    options = _histogram_options(args)
+    chosen = histogram(
+        curv.normalized(args.curvature), options["bins"], options["range"], options["bandwidth"]
+    )
+    if args.plot:
+        save_histogram_figure({args.curvature: chosen}, args.plot, title=Path(args.mesh).name)
+    if args.json:
+        print(dumps(chosen.summary()))
+    else:
+        print(format_histogram(args.curvature, chosen))
+    return EXIT_OK
+
+
+def run_segment(args) -> int:
+    from ..mesh import load
+    from ..segment import segment, write_segmentation
+
+    mesh = load(args.mesh)
+    result = segment(
+        mesh,
+        rings=args.rings,
+        keep_edges=args.keep_edges,
+        curvature=args.curvature,
+        min_region_faces=args.min_region_faces,
+    )
+    written = write_segmentation(result, mesh, Path(args.output))
+    if args.json:
+        print(written["json"].read_text(), end="")
+    elif not args.quiet:
+        edges = int((result.labels < 0).sum())
+        print(
+            f"{Path(args.mesh).name}: {result.region_count} regions, {edges} edge faces, "
+            f"curvature rings {result.rings}, {result.seconds:.3f} s"
+        )
+        print(f"results: {', '.join(str(p) for p in written.values())}")
+    return EXIT_OK
+
+
+def run_primitives(args) -> int:
+    from ..io import atomic_path
+    from ..primitives import primitives
+    from ..report.files import write_label_array
+
+    mesh, labels = _regions(args)
+    found = primitives(mesh, labels, rings=args.rings, mode=args.tolerances)
+    out = Path(args.output)
+    write_label_array(out / "labels.npy", found.labels.astype("int64"))
+    with atomic_path(out / "primitives.json") as tmp:
+        tmp.write_text(json.dumps(found.to_json(), indent=2) + "\n")
+    if not args.quiet:
+        counts: dict[str, int] = {}
+        for p in found:
+            counts[p.type] = counts.get(p.type, 0) + 1
+        summary = ", ".join(f"{n} {t}" for t, n in sorted(counts.items()))
+        print(
+            f"{len(found)} regions ({summary}); {found.extracted} extracted; "
+            f"noise sigma {found.noise_sigma:.4g}"
+        )
+        print(f"results: {out / 'labels.npy'}, {out / 'primitives.json'}")
+    return EXIT_OK
+
+
+def run_quality(args) -> int:
+    from ..quality import quality
+
+    mesh, labels = _regions(args)
+    result = quality(mesh, labels, rings=args.rings)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(f"mesh      {Path(args.mesh).name}: {mesh.face_count} faces")
+        print(result.describe())
+    return EXIT_OK
+
+
+def _prediction_files(prediction: Path, pred_json):
+    """``(labels.npy, pred.json or None)`` of a prediction folder or labels file."""
+    if prediction.is_dir():
+        labels = prediction / "labels.npy"
+        if not labels.is_file():
+            raise MeshError(f"prediction folder {prediction} has no labels.npy")
+        if pred_json is None and (prediction / "pred.json").is_file():
+            pred_json = prediction / "pred.json"
+        return labels, pred_json
+    if prediction.is_file():
+        return prediction, pred_json
+    raise MeshError(f"prediction not found: {prediction}")
+
+
+def run_evaluate(args) -> int:
+    """``curvhist evaluate``: prints a summary (or JSON) of the scores."""
+    from ..evaluate import evaluate_files
+
+    labels, pred_json = _prediction_files(Path(args.prediction), args.pred_json)
+    result = evaluate_files(labels, args.ground_truth, pred_json, args.variant, unit=args.unit)
+    if args.json:
+        print(json.dumps(result, indent=1, allow_nan=False))
+    else:
+        print(format_evaluation(result))
+    return EXIT_OK

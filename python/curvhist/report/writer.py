@@ -1,0 +1,130 @@
+"""Writing a pipeline result into a folder: every output file, ``report.json`` last.
+
+The writer does not change the result it is given: the histogram it adds for the
+segmentation's curvature and the write timings go into a copy.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from ..pipeline import with_driver_histogram
+from .display import MAX_DISPLAY_FACES, decimate_for_display
+from .document import build_report, region_table, segmentation_driver
+from .files import write_curvature, write_histogram_png, write_json, write_labels
+from .html import write_html
+
+
+def preload() -> threading.Thread:
+    """Import the writers' libraries (matplotlib, plotly: about 0.6 s) in a background thread,
+    so that the import overlaps the analysis (whose Rust stages release the GIL) instead of
+    adding to the report's time. Returns the started thread; joining it is optional."""
+
+    def work():
+        try:
+            import io
+
+            from plotly.offline import get_plotlyjs  # noqa: F401
+
+            from ..plots import new_figure
+
+            figure = new_figure(1, 1)  # loads the fonts and lays out text once
+            figure.subplots().set_title("x")
+            figure.savefig(io.BytesIO(), format="png", dpi=20)
+        except Exception:  # noqa: BLE001 - the writers import again and report any error
+            pass
+
+    thread = threading.Thread(target=work, name="curvhist-preload", daemon=True)
+    thread.start()
+    return thread
+
+
+class WrittenFiles(dict):
+    """The paths written, by kind (a dict: ``report``, ``curvature``, ``histograms``, ``html``,
+    ``labels``, ``segments``), and ``timings``: the stage timings of the result followed by
+    the seconds of each write (``write_<kind>``) and of the whole report (``report``), as in
+    ``report.json``."""
+
+    def __init__(self, paths: dict[str, Path], timings: dict[str, float]):
+        super().__init__(paths)
+        self.timings = timings
+
+
+class _Timer:
+    """Times the writes into ``timings`` as ``write_<kind>`` and tells ``progress``."""
+
+    def __init__(self, progress=None):
+        self.progress = progress
+        self.timings: dict[str, float] = {}
+
+    def run(self, kind: str, function):
+        if self.progress is not None:
+            self.progress.start(f"write {kind}")
+        start = time.perf_counter()
+        result = function()
+        self.timings[f"write_{kind}"] = time.perf_counter() - start
+        if self.progress is not None:
+            self.progress.finish(f"write {kind}", self.timings[f"write_{kind}"])
+        return result
+
+
+def write_analysis(
+    result,
+    out_dir: str | os.PathLike,
+    *,
+    html: bool = True,
+    png: bool = True,
+    curvature_file: bool = True,
+    max_display_faces: int | None = None,
+    progress=None,
+) -> WrittenFiles:
+    """Write a :class:`~curvhist.pipeline.PipelineResult` into ``out_dir``; return the paths
+    by kind (:class:`WrittenFiles`, which also holds the timings).
+
+    Always ``report.json`` (last, so that its presence means the run finished);
+    ``curvature.npz`` unless ``curvature_file`` is False; ``histograms.png`` unless ``png`` is
+    False; ``report.html`` unless ``html`` is False (display decimated to
+    ``max_display_faces``, default :data:`~curvhist.report.display.MAX_DISPLAY_FACES`);
+    ``labels.npy`` and ``segments.ply`` when the result has a segmentation. The time of each
+    write goes into the report's timings as ``write_<kind>`` (``report.json``'s own excepted).
+    ``result`` is not changed.
+    """
+    began = time.perf_counter()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    timer = _Timer(progress)
+    written: dict[str, Path] = {}
+    result = with_driver_histogram(result)
+    regions = region_table(result)
+    if regions is not None:
+        written.update(timer.run("labels", lambda: write_labels(result, regions, out_dir)))
+    if curvature_file:
+        written["curvature"] = out_dir / "curvature.npz"
+        timer.run("curvature", lambda: write_curvature(written["curvature"], result))
+    if png:
+        written["histograms"] = out_dir / "histograms.png"
+        driver, thresholds = segmentation_driver(result)
+        timer.run(
+            "png", lambda: write_histogram_png(written["histograms"], result, driver, thresholds)
+        )
+    written["report"] = out_dir / "report.json"
+    display = view = None
+    if html:
+        written["html"] = out_dir / "report.html"
+        limit = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
+        view = timer.run("decimate", lambda: decimate_for_display(result, regions, limit))
+        display = view.info
+    files = {kind: path.name for kind, path in written.items()}
+    result = replace(result, timings={**result.timings, **timer.timings})
+    report = build_report(result, regions=regions, display=display, files=files)
+    if html:
+        timer.run("html", lambda: write_html(written["html"], report, result, view))
+    # the whole report but its own JSON encoding and write (a few ms)
+    timer.timings["report"] = time.perf_counter() - began
+    report["timings"].update(timer.timings)
+    write_json(written["report"], report)
+    return WrittenFiles(written, {**result.timings, **timer.timings})
