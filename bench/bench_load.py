@@ -19,7 +19,6 @@ Run (JSON to stdout)::
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import statistics
 import sys
@@ -28,8 +27,8 @@ import time
 import warnings
 from pathlib import Path
 
+from _common import add_json_out, emit, machine_info
 from bench_pipeline import (
-    machine_info,
     noisy_torus,
     parse_size,
     write_binary_ply,
@@ -96,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--size", default="1m", help="triangle count (default 1m)")
     parser.add_argument("--repeat", type=int, default=3, help="loads per reader and file")
-    parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
+    add_json_out(parser)
     args = parser.parse_args(argv)
 
     found, missing = readers()
@@ -135,11 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         "unavailable": missing,
         "results": results,
     }
-    text = json.dumps(document, indent=2)
-    print(text)
-    if args.json_out:
-        args.json_out.parent.mkdir(parents=True, exist_ok=True)
-        args.json_out.write_text(text + "\n")
+    emit(document, args.json_out)
     return 0
 
 

@@ -34,24 +34,17 @@ Run (JSON to stdout, a markdown table to stderr)::
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-from bench_pipeline import machine_info, mean_edge_length, noisy_torus, parse_size
+from _common import add_json_out, emit, machine_info, timed
+from bench_pipeline import noisy_torus, parse_size
+from curvhist.geometry import mean_edge_length
 
 MESHLAB_FILTER = "compute_curvature_principal_directions_per_vertex"
 MESHLAB_METHODS = ("Taubin approximation", "Normal Cycles", "Quadric Fitting")
-
-
-def _timed(function):
-    start = time.perf_counter()
-    result = function()
-    return result, time.perf_counter() - start
 
 
 def run_curvhist(vertices, faces, rings):
@@ -62,7 +55,7 @@ def run_curvhist(vertices, faces, rings):
         curv = curvhist.curvature(mesh, rings=rings)
         return curv.kmin, curv.kmax
 
-    (low, high), seconds = _timed(compute)
+    (low, high), seconds = timed(compute)
     return {
         "values": (low, high),
         "seconds": seconds,
@@ -75,7 +68,7 @@ def run_libigl(vertices, faces, radius):
 
     vertices = np.ascontiguousarray(vertices, np.float64)
     faces = np.ascontiguousarray(faces, np.int64)
-    result, seconds = _timed(lambda: igl.principal_curvature(vertices, faces, radius=radius))
+    result, seconds = timed(lambda: igl.principal_curvature(vertices, faces, radius=radius))
     _pd1, _pd2, pv1, pv2 = result[:4]
     bad = len(result[4]) if len(result) > 4 else None
     return {
@@ -101,7 +94,7 @@ def run_meshlab(vertices, faces, method):
                 raise RuntimeError(f"MeshLab changed the vertex count ({mesh.vertex_number()})")
             return mesh.vertex_scalar_array().astype(np.float64)
 
-        values[mode], seconds[mode] = _timed(compute)
+        values[mode], seconds[mode] = timed(compute)
     return {
         "values": (values["Min Curvature"], values["Max Curvature"]),
         "seconds": seconds["Min Curvature"],
@@ -141,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--curvhist-rings", default="1,2,3")
     parser.add_argument("--libigl-radius", default="2,5")
-    parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
+    add_json_out(parser)
     args = parser.parse_args(argv)
 
     methods = [
@@ -236,11 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": machine_info(),
         "results": rows,
     }
-    text = json.dumps(document, indent=2)
-    print(text)
-    if args.json_out:
-        args.json_out.parent.mkdir(parents=True, exist_ok=True)
-        args.json_out.write_text(text + "\n")
+    emit(document, args.json_out)
     print(markdown(rows), file=sys.stderr)
     return 0
 

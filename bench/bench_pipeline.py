@@ -40,8 +40,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import resource
 import shutil
 import subprocess
@@ -51,6 +49,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from _common import add_json_out, emit, machine_info
+from curvhist.geometry import mean_edge_length
 
 TORUS_R = 10.0
 TORUS_r = 3.0
@@ -102,14 +103,6 @@ def torus_grid(
     second = np.where(flip[:, None], np.stack([p10, p11, p01], 1), np.stack([p00, p11, p01], 1))
     faces = np.concatenate([first, second]).astype(np.int64)
     return vertices, faces, normals, kmin, kmax
-
-
-def mean_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """Mean length of the unique (undirected) edges of a triangle mesh."""
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    keys = np.unique(edges[:, 0] * np.int64(len(vertices)) + edges[:, 1])
-    a, b = np.divmod(keys, np.int64(len(vertices)))
-    return float(np.linalg.norm(vertices[a] - vertices[b], axis=1).mean())
 
 
 def noisy_torus(triangles: int, noise: float, *, seed: int = 0):
@@ -165,34 +158,6 @@ def parse_size(text: str) -> int:
     scale = {"k": 1_000, "m": 1_000_000}.get(text[-1:], 1)
     number = text[:-1] if scale != 1 else text
     return round(float(number) * scale)
-
-
-# ---- machine --------------------------------------------------------------------------------
-
-
-def machine_info() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        affinity = len(os.sched_getaffinity(0))
-    except AttributeError:
-        affinity = None
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "cores_available": affinity,
-        "RAYON_NUM_THREADS": os.environ.get("RAYON_NUM_THREADS"),
-        "load_average_at_start": [round(x, 2) for x in os.getloadavg()],
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "platform": platform.platform(),
-    }
 
 
 # ---- child interpreters ---------------------------------------------------------------------
@@ -398,7 +363,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--sizes", default="100k,1m,3.4m", help="comma-separated triangle counts, e.g. 100k,1m,3.4m"
     )
-    parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
+    add_json_out(parser)
     parser.add_argument(
         "--noise", type=float, default=0.05, help="normal noise in mean edge lengths (default 0.05)"
     )
@@ -447,11 +412,7 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if args.workdir is None:
             shutil.rmtree(root, ignore_errors=True)
-    text = json.dumps(document, indent=2)
-    print(text)
-    if args.json_out:
-        args.json_out.parent.mkdir(parents=True, exist_ok=True)
-        args.json_out.write_text(text + "\n")
+    emit(document, args.json_out)
     return 0
 
 

@@ -13,20 +13,19 @@ Curvature (rings 3) is computed once beforehand and timed separately; the budget
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import platform
 import time
 
 import numpy as np
 
 import curvhist
+from _common import add_json_out, emit, machine_info, shared_data
 from curvhist.evaluate import load_ground_truth
 from curvhist.histogram import histogram
 from curvhist.primitives import primitives
 from curvhist.quality import mixture_quality
 
-DATA = os.environ.get("CURVHIST_SYNTHETIC", "/work/shared/data/synthetic")
+DATA = shared_data("synthetic")
 
 
 def build(copies: int):
@@ -48,7 +47,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--copies", type=int, default=20)
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--out")
+    add_json_out(parser, "--json-out", "--out")
     args = parser.parse_args()
     mesh, labels = build(args.copies)
     start = time.perf_counter()
@@ -82,11 +81,7 @@ def main() -> None:
     cpus = os.cpu_count() or 1
     result = {
         "benchmark": "bench_primitives",
-        "machine": {
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "rayon_threads": os.environ.get("RAYON_NUM_THREADS", "default (all cores)"),
-        },
+        "machine": machine_info(),
         "faces": mesh.face_count,
         "vertices": mesh.vertex_count,
         "regions": len(found),
@@ -100,11 +95,7 @@ def main() -> None:
         "within_budget": best["total_s"] <= 1.0,
         "cpu_s_over_cores": min(r["cpu_s"] for r in runs) / cpus,
     }
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        with open(args.out, "w") as handle:
-            handle.write(text + "\n")
+    emit(result, args.json_out)
 
 
 if __name__ == "__main__":

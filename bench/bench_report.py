@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_pipeline import machine_info, noisy_torus, parse_size  # noqa: E402
+from _common import add_json_out, emit, machine_info  # noqa: E402
+from bench_pipeline import noisy_torus, parse_size  # noqa: E402
 
 
 def stand_ins(analysis, regions: int):
@@ -104,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--regions", type=int, default=40)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--max-display-faces", type=int, default=None)
-    parser.add_argument("--json-out", type=Path)
+    add_json_out(parser)
     args = parser.parse_args(argv)
     from curvhist.html_report import MAX_DISPLAY_FACES
 
@@ -127,10 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         "load_average_1_5_15": list(os.getloadavg()),
         "results": results,
     }
-    text = json.dumps(document, indent=2)
-    print(text)
-    if args.json_out:
-        args.json_out.write_text(text + "\n")
+    emit(document, args.json_out)
     return 0
 
 

@@ -13,27 +13,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import statistics
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
 import curvhist
+from _common import emit, machine_info, median_seconds, shared_data
 from curvhist.segment import segment
 
-_REPO = Path(__file__).resolve().parents[1]
-DATA = next(
-    (
-        base / "shared" / "data" / "synthetic"
-        for base in (_REPO.parent, _REPO.parent.parent)
-        if (base / "shared" / "data" / "synthetic").is_dir()
-    ),
-    _REPO.parent / "shared" / "data" / "synthetic",
-)
+DATA = shared_data("synthetic")
 SIZES = (100_000, 1_000_000, 3_400_000)
 
 
@@ -51,16 +40,6 @@ def repeated(mesh: curvhist.Mesh, triangles: int) -> curvhist.Mesh:
     return curvhist.Mesh(np.concatenate(vertices), np.concatenate(faces))
 
 
-def median_seconds(work, runs: int) -> tuple[float, object]:
-    """Median wall time of ``runs`` calls and the last result."""
-    times, result = [], None
-    for _ in range(runs):
-        start = time.perf_counter()
-        result = work()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
-
-
 def cpu_seconds(work) -> float:
     """CPU time of one call, all threads (wall time is at least this over the thread count)."""
     start = time.process_time()
@@ -75,6 +54,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--sizes", type=int, nargs="*", default=list(SIZES))
     args = parser.parse_args()
+    machine = machine_info()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         base = curvhist.load(DATA / f"{args.part}.{args.variant}.ply")
@@ -109,36 +89,18 @@ def main() -> None:
             }
         )
         print(json.dumps(rows[-1]), flush=True)
-    print(
-        json.dumps(
-            {
-                "mesh": f"{args.part}.{args.variant} repeated",
-                "machine": {
-                    "cpu": _cpu(),
-                    "cores": os.cpu_count(),
-                    "rayon_threads": os.environ.get("RAYON_NUM_THREADS", "default (all cores)"),
-                    "python": platform.python_version(),
-                    "load_average_at_start": os.getloadavg(),
-                },
-                "runs_per_figure": args.runs,
-                "note": "segment_* include the curvature (twice when the scale is chosen: one "
-                "ring to measure the noise, then the chosen rings); topology is built once "
-                "before and not included.",
-                "rows": rows,
-            },
-            indent=1,
-        )
+    emit(
+        {
+            "mesh": f"{args.part}.{args.variant} repeated",
+            "machine": machine,
+            "runs_per_figure": args.runs,
+            "note": "segment_* include the curvature (twice when the scale is chosen: one "
+            "ring to measure the noise, then the chosen rings); topology is built once "
+            "before and not included.",
+            "rows": rows,
+        },
+        indent=1,
     )
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 if __name__ == "__main__":

@@ -51,10 +51,13 @@ from pathlib import Path
 
 import numpy as np
 
-DEFAULT_DATA = Path("/work/shared/data/synthetic")
+from _common import add_json_out, emit, shared_data
+from curvhist.primitive_types import PRIMITIVE_TYPES
+
+DEFAULT_DATA = shared_data("synthetic")
 VARIANTS = ("noise0.0", "noise0.05", "noise0.15", "noise0.3", "noise0.15s")
 WEIGHTINGS = ("max", "angle", "area")
-TYPES = ("plane", "cylinder", "cone", "sphere", "torus")
+TYPES = PRIMITIVE_TYPES[:-1]  # every type but "other"
 H = 0.01  # histogram kernel width, normalized curvature units
 INTERIOR_RINGS = 5
 
@@ -352,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
         choices=WEIGHTINGS,
         help="weighting for rings 2-4 (default: the best at rings 1)",
     )
-    parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
+    add_json_out(parser)
     args = parser.parse_args(argv)
 
     if not args.data.is_dir():
@@ -459,11 +462,7 @@ def main(argv: list[str] | None = None) -> int:
         "results": results,
         "seconds": round(time.perf_counter() - started, 1),
     }
-    text = json.dumps(document, indent=2, default=_json_default)
-    print(text)
-    if args.json_out:
-        args.json_out.parent.mkdir(parents=True, exist_ok=True)
-        args.json_out.write_text(text + "\n")
+    emit(document, args.json_out, default=_json_default)
     print(markdown(results, chosen), file=sys.stderr)
     return 0
 

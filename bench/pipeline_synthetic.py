@@ -13,23 +13,17 @@ injected sigma. Prints JSON; a markdown table goes to stderr.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 import curvhist
+from _common import add_json_out, emit, machine_info, shared_data
 from curvhist.evaluate import load_ground_truth, score_primitives, score_segmentation
 
-DATA = Path(
-    os.environ.get(
-        "CURVHIST_SYNTHETIC", Path(__file__).resolve().parents[2] / "shared" / "data" / "synthetic"
-    )
-)
+DATA = shared_data("synthetic")
 PARTS = ("bracket", "flange", "pocket_block", "stepped_shaft")
 VARIANTS = ("noise0.0", "noise0.05", "noise0.15", "noise0.3", "noise0.15s")
 RADIUS_KEYS = ("radius_rel_error", "major_radius_rel_error", "minor_radius_rel_error")
@@ -152,7 +146,7 @@ def markdown(rows: list[dict], summary: list[dict]) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--json-out", help="also write the JSON here")
+    add_json_out(parser)
     args = parser.parse_args(argv)
     if not DATA.is_dir():
         print(f"synthetic data not found at {DATA} (set CURVHIST_SYNTHETIC)", file=sys.stderr)
@@ -162,14 +156,11 @@ def main(argv=None) -> int:
     document = {
         "benchmark": "pipeline_synthetic",
         "data": str(DATA),
-        "threads": os.environ.get("RAYON_NUM_THREADS"),
+        "machine": machine_info(),
         "rows": rows,
         "summary": summary,
     }
-    text = json.dumps(document, indent=1)
-    if args.json_out:
-        Path(args.json_out).write_text(text + "\n")
-    print(text)
+    emit(document, args.json_out, indent=1)
     print(markdown(rows, summary), file=sys.stderr)
     return 0
 

@@ -9,16 +9,14 @@ accuracy on matched regions. Prints JSON; ``--markdown`` writes a table.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 from pathlib import Path
 
 import curvhist
+from _common import add_json_out, emit, machine_info, shared_data
 from curvhist.evaluate import load_ground_truth, score_primitives
 from curvhist.primitives import primitives
 
-DATA = Path(os.environ.get("CURVHIST_REAL", "/work/shared/data/real")) / "labelled_mesh"
+DATA = shared_data("real") / "labelled_mesh"
 MESHES = (
     "occ_FlatTargetv3",
     "abc_FlatTargetv3",
@@ -31,7 +29,7 @@ MESHES = (
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out")
+    add_json_out(parser, "--json-out", "--out")
     parser.add_argument("--markdown")
     args = parser.parse_args()
     rows = []
@@ -55,14 +53,11 @@ def main() -> None:
     result = {
         "benchmark": "primitives_real",
         "labels": "oracle (B-rep faces)",
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "machine": machine_info(),
         "rings": 3,
         "meshes": rows,
     }
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        Path(args.out).write_text(text + "\n")
+    emit(result, args.json_out)
     if args.markdown:
         lines = [
             "| mesh | faces | B-rep faces | extracted fixed | extracted adaptive | "

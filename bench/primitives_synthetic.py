@@ -13,20 +13,18 @@ curvature scale (rings 1-4). Prints JSON; ``--markdown`` also writes a table.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
 import curvhist
+from _common import add_json_out, emit, machine_info, shared_data
 from curvhist.evaluate import load_ground_truth, score_primitives
 from curvhist.primitives import primitives
 
-DATA = Path(os.environ.get("CURVHIST_SYNTHETIC", "/work/shared/data/synthetic"))
+DATA = shared_data("synthetic")
 PARTS = ("bracket", "flange", "pocket_block", "stepped_shaft")
 VARIANTS = ("noise0.0", "noise0.05", "noise0.15", "noise0.3", "noise0.15s")
 RADIUS_KEYS = ("radius_rel_error", "major_radius_rel_error", "minor_radius_rel_error")
@@ -96,7 +94,7 @@ def run_one(part: str, variant: str, rings: int, mode: str, curv=None):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", help="write the JSON here too")
+    add_json_out(parser, "--json-out", "--out")
     parser.add_argument("--markdown", help="write a markdown table here")
     parser.add_argument("--rings", type=int, default=3, help="rings of the main runs")
     parser.add_argument("--scan-rings", default="1,2,3,4", help="rings of the type-accuracy scan")
@@ -151,16 +149,13 @@ def main() -> None:
         "benchmark": "primitives_synthetic",
         "data": str(DATA),
         "labels": "oracle (ground-truth groups)",
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "machine": machine_info(),
         "rings": args.rings,
         "summary": summary,
         "runs": rows,
         "rings_scan": scan,
     }
-    text = json.dumps(result, indent=2)
-    print(text)
-    if args.out:
-        Path(args.out).write_text(text + "\n")
+    emit(result, args.json_out)
     if args.markdown:
         Path(args.markdown).write_text(markdown(result) + "\n")
 

@@ -15,18 +15,12 @@ import warnings
 from pathlib import Path
 
 import curvhist
+from _common import shared_data
 from curvhist.evaluate import load_ground_truth, score_segmentation
-from curvhist.segment import label_colors, segment
+from curvhist.report.style import label_colours
+from curvhist.segment import segment
 
-_REPO = Path(__file__).resolve().parents[1]
-REAL = next(
-    (
-        base / "shared" / "data" / "real"
-        for base in (_REPO.parent, _REPO.parent.parent)
-        if (base / "shared" / "data" / "real").is_dir()
-    ),
-    _REPO.parent / "shared" / "data" / "real",
-)
+REAL = shared_data("real")
 FOLDERS = ("cad", "labelled_mesh", "scan")
 
 
@@ -37,7 +31,7 @@ def render(mesh, labels, path: Path, title: str) -> None:
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    colors = label_colors(labels) / 255.0
+    colors = label_colours(labels) / 255.0
     triangles = mesh.vertices[mesh.faces]
     lo, hi = mesh.vertices.min(0), mesh.vertices.max(0)
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 import warnings
 from pathlib import Path
@@ -20,19 +18,12 @@ from pathlib import Path
 import numpy as np
 
 import curvhist
+from _common import machine_info, shared_data
 from curvhist.evaluate import load_ground_truth, score_segmentation
 from curvhist.segment import segment
 
-_REPO = Path(__file__).resolve().parents[1]
 #: ../shared/data/synthetic beside the repository (or beside its worktree folder).
-DATA = next(
-    (
-        base / "shared" / "data" / "synthetic"
-        for base in (_REPO.parent, _REPO.parent.parent)
-        if (base / "shared" / "data" / "synthetic").is_dir()
-    ),
-    _REPO.parent / "shared" / "data" / "synthetic",
-)
+DATA = shared_data("synthetic")
 PARTS = ("bracket", "flange", "pocket_block", "stepped_shaft")
 VARIANTS = ("noise0.0", "noise0.05", "noise0.15", "noise0.3", "noise0.15s")
 
@@ -89,26 +80,11 @@ def run(data: Path, options: dict, parts=PARTS, variants=VARIANTS) -> dict:
             for key in ("one_primitive", "f1", "mean_iou", "seconds")
         }
     return {
-        "machine": {
-            "cpu": _cpu(),
-            "threads": os.cpu_count(),
-            "python": platform.python_version(),
-            "rayon_threads": os.environ.get("RAYON_NUM_THREADS", "default"),
-        },
+        "machine": machine_info(),
         "options": options,
         "rows": rows,
         "means": means,
     }
-
-
-def _cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def markdown(result: dict) -> str:

@@ -25,15 +25,9 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-_REPO = Path(__file__).resolve().parents[1]
-SHARED = next(
-    (
-        base / "shared" / "data"
-        for base in (_REPO.parent, _REPO.parent.parent)
-        if (base / "shared" / "data").is_dir()
-    ),
-    _REPO.parent / "shared" / "data",
-)
+from _common import shared_data
+
+SHARED = shared_data("")
 REAL_FOLDERS = ("cad", "labelled_mesh", "scan")
 CURVHIST = str(Path(sys.executable).with_name("curvhist"))
 

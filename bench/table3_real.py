@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import curvhist
+from _common import shared_data
 
-REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+REAL = shared_data("real")
 
 
 def main() -> int:

@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
+import pty
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+import curvhist
 from curvhist.cli import main
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "curvhist.cli", *args], capture_output=True, text=True, timeout=300
-    )
+from support import SAMPLE, SIDECAR, primitives_from_sidecar, run_cli, strict_json, validate_report
 
 
 @pytest.mark.parametrize("command", ["analyze", "curvature", "histogram"])
@@ -109,3 +107,115 @@ def test_truncated_file_exits_2(tmp_path, sample_mesh_path):
 def test_unknown_option_exits_2():
     result = run_cli("analyze", "--no-such-option")
     assert result.returncode == 2
+
+
+# ---- analyze: output modes, bad inputs, progress ----------------------------------------------
+
+
+def test_internal_error_exits_1(tmp_path, monkeypatch, capsys):
+    import curvhist.report
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(curvhist.report, "write_analysis", broken)
+    assert main(["analyze", str(SAMPLE), "-o", str(tmp_path), "-q"]) == 1
+    assert "internal error: RuntimeError: boom" in capsys.readouterr().err
+
+
+def test_analyze_json_goes_to_stdout_and_nothing_to_stderr(tmp_path):
+    result = run_cli("analyze", str(SAMPLE), "-o", str(tmp_path), "--json")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""  # not a terminal: no progress
+    printed = json.loads(result.stdout)
+    assert printed == strict_json(tmp_path / "report.json")
+    validate_report(printed)
+
+
+def test_analyze_quiet_prints_nothing(tmp_path, capsys):
+    assert main(["analyze", str(SAMPLE), "-o", str(tmp_path), "-q"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == ""
+    assert (tmp_path / "report.html").exists()
+
+
+def test_analyze_summary_fits_one_screen(tmp_path, capsys):
+    labels = tmp_path / "labels_in.npy"
+    np.save(labels, curvhist.load(SAMPLE).face_attributes["segment"])
+    primitives = tmp_path / "primitives.json"
+    primitives.write_text(
+        json.dumps({"regions": primitives_from_sidecar(SIDECAR)}).replace("NaN", "null")
+    )
+    out = tmp_path / "out"
+    argv = ["analyze", str(SAMPLE), "-o", str(out), "--labels", str(labels)]
+    assert main([*argv, "--primitives", str(primitives)]) == 0
+    summary = capsys.readouterr().out
+    lines = summary.splitlines()
+    assert len(lines) <= 24
+    assert max(len(line) for line in lines if str(tmp_path) not in line) <= 120
+    assert "regions    38 (" in summary and "plane" in summary
+    assert "report.html" in summary
+    report = strict_json(out / "report.json")
+    assert len(report["regions"]) == 38 and report["regions"][1]["type"] == "plane"
+    assert report["segmentation"]["source"] == "labels file labels_in.npy"
+
+
+@pytest.mark.parametrize(
+    "extra,message",
+    [
+        (["--labels", "missing.npy"], "labels file not found"),
+        (["--labels", "WRONG"], "one integer per face"),
+        (["--labels", "EMPTY"], "cannot read labels"),
+        (["--labels", "TEXT"], "cannot read labels"),
+        (["--labels", "FLOATS"], "must be integers"),
+        (["--labels", "SAMPLE_LABELS", "--primitives", "BADJSON"], "cannot read primitives"),
+        (["--labels", "SAMPLE_LABELS", "--primitives", "NOREGIONS"], "expected"),
+        (["--primitives", "x.json"], "needs --labels"),
+        (["--max-display-faces", "0"], "must be positive"),
+    ],
+)
+def test_analyze_bad_inputs_exit_2(tmp_path, extra, message):
+    files = {name: tmp_path / f"{name.lower()}.npy" for name in ("WRONG", "FLOATS", "EMPTY")}
+    np.save(files["WRONG"], np.zeros(7, np.int32))
+    np.save(files["FLOATS"], np.full(32112, 0.5))
+    files["EMPTY"].write_bytes(b"")
+    files["TEXT"] = tmp_path / "text.npy"
+    files["TEXT"].write_text("not numpy")
+    files["SAMPLE_LABELS"] = tmp_path / "labels.npy"
+    np.save(files["SAMPLE_LABELS"], np.zeros(32112, np.int32))
+    files["BADJSON"] = tmp_path / "bad.json"
+    files["BADJSON"].write_text("{")
+    files["NOREGIONS"] = tmp_path / "noregions.json"
+    files["NOREGIONS"].write_text('{"regions": [{"type": "plane"}]}')
+    extra = [str(files[e]) if e in files else e for e in extra]
+    result = run_cli("analyze", str(SAMPLE), "-o", str(tmp_path / "out"), *extra, cwd=tmp_path)
+    assert result.returncode == 2
+    assert message in result.stderr and result.stderr.count("\n") == 1
+    assert not (tmp_path / "out" / "report.json").exists()
+
+
+def test_analyze_shows_progress_on_a_terminal(tmp_path):
+    """stderr on a pseudo-terminal: a bar per stage; stdout still gets the summary."""
+    leader, follower = pty.openpty()
+    process = subprocess.Popen(
+        [sys.executable, "-m", "curvhist.cli", "analyze", str(SAMPLE), "-o", str(tmp_path)],
+        stdout=subprocess.PIPE,
+        stderr=follower,
+        text=True,
+    )
+    os.close(follower)
+    screen = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        screen += chunk
+    out, _ = process.communicate(timeout=300)
+    os.close(leader)
+    assert process.returncode == 0
+    text = screen.decode()
+    assert "curvature" in text and "write html" in text and "[" in text and " s" in text
+    assert "mesh       flat_target.ply" in out

@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 
 import curvhist
-from conftest import (
+from support import (
     cylinder_surface,
     icosphere,
     parametric_grid,
     plane_surface,
+    random_rotation,
+    rng,
     sphere_surface,
     torus_surface,
 )
@@ -114,18 +116,13 @@ def test_plane_has_zero_curvature_even_when_irregular():
     assert np.nanmax(np.abs(curv.kmax)) < 1e-9
 
 
-def _rotation(seed: int) -> np.ndarray:
-    q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
-    return q * np.sign(np.linalg.det(q))
-
-
 def test_normalized_histograms_are_invariant_under_scale_rotation_and_vertex_order():
     mesh = torus_mesh(True)
     reference = curvhist.histogram(curvhist.curvature(mesh).normalized("mean"))
 
     scaled = curvhist.Mesh(mesh.vertices * 37.5, mesh.faces)
-    rotated = curvhist.Mesh(mesh.vertices @ _rotation(3).T + [5.0, -2.0, 1.0], mesh.faces)
-    order = np.random.default_rng(4).permutation(mesh.vertex_count)
+    rotated = curvhist.Mesh(mesh.vertices @ random_rotation(3).T + [5.0, -2.0, 1.0], mesh.faces)
+    order = rng(4).permutation(mesh.vertex_count)
     inverse = np.argsort(order)
     reordered = curvhist.Mesh(mesh.vertices[order], inverse[mesh.faces])
     for variant in (scaled, rotated, reordered):
@@ -142,11 +139,11 @@ def test_curvature_scales_inversely_with_the_mesh():
 
 def test_wider_rings_reduce_noise_on_a_noisy_cylinder():
     mesh = cylinder_mesh(False)
-    rng = np.random.default_rng(7)
+    generator = rng(7)
     normals = mesh.vertex_normals()
     noisy = curvhist.Mesh(
         mesh.vertices
-        + normals * rng.normal(0, 0.15 * mesh.mean_edge_length, (mesh.vertex_count, 1)),
+        + normals * generator.normal(0, 0.15 * mesh.mean_edge_length, (mesh.vertex_count, 1)),
         mesh.faces,
     )
     inside = interior(noisy)

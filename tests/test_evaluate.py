@@ -8,19 +8,20 @@ import math
 import numpy as np
 import pytest
 
-from conftest import (
-    REPO,
-    cylinder_surface,
-    parametric_grid,
-    plane_surface,
-    shared_path,
-    sphere_surface,
-    torus_surface,
-)
 from curvhist import evaluate
 from curvhist.cli import main
 from curvhist.evaluate import GroundTruth, load_ground_truth, score_primitives, score_segmentation
 from curvhist.io import write_ply
+from support import (
+    REPO,
+    cylinder_surface,
+    parametric_grid,
+    plane_surface,
+    rng,
+    shared_path,
+    sphere_surface,
+    torus_surface,
+)
 
 # Four GT units of 1000, 1000, 600 and 400 faces of area 1 (3000 in all: one face = 0.033 %).
 SIZES = (1000, 1000, 600, 400)
@@ -33,7 +34,7 @@ def unit_faces(gt: GroundTruth, unit: int) -> np.ndarray:
 @pytest.fixture
 def gt() -> GroundTruth:
     labels = np.repeat(np.arange(len(SIZES)), SIZES)
-    labels = labels[np.random.default_rng(0).permutation(len(labels))]  # face order is free
+    labels = labels[rng(0).permutation(len(labels))]  # face order is free
     return GroundTruth.from_arrays(labels, face_areas=np.ones(len(labels)))
 
 
@@ -180,13 +181,13 @@ def test_one_region_per_face_uses_the_sparse_matching():
 
 
 def test_dense_and_sparse_matching_agree_on_random_segmentations():
-    rng = np.random.default_rng(5)
+    generator = rng(5)
     for _ in range(50):
-        faces = int(rng.integers(50, 400))
+        faces = int(generator.integers(50, 400))
         truth = GroundTruth.from_arrays(
-            rng.integers(0, 8, faces), face_areas=rng.uniform(0.1, 1.0, faces)
+            generator.integers(0, 8, faces), face_areas=generator.uniform(0.1, 1.0, faces)
         )
-        pred = rng.integers(-1, 20, faces)
+        pred = generator.integers(-1, 20, faces)
         table = evaluate.contingency(pred, truth, truth.face_areas)
         union = table.region_areas[table.rows] + table.unit_areas[table.cols] - table.overlap
         iou = table.overlap / union

@@ -7,11 +7,14 @@ import pytest
 
 import curvhist
 from curvhist import _core
+from support import rng
 
 
 def test_kde_equals_the_brute_force_sum_of_eq4():
-    rng = np.random.default_rng(0)
-    values = np.concatenate([rng.normal(0.1, 0.05, 3000), rng.uniform(-2.2, 2.2, 500), [np.nan]])
+    generator = rng(0)
+    values = np.concatenate(
+        [generator.normal(0.1, 0.05, 3000), generator.uniform(-2.2, 2.2, 500), [np.nan]]
+    )
     fast = curvhist.histogram(values)
     _, brute, count, nonfinite = _core.kde_brute_force(values, 1001, -2.0, 2.0, 0.01)
     assert count == len(values) - 1 and nonfinite == 1
@@ -27,7 +30,7 @@ def test_kde_of_a_single_value_is_the_gaussian_kernel():
 
 
 def test_density_integrates_to_one_inside_the_range():
-    values = np.random.default_rng(1).normal(0.0, 0.2, 20000)
+    values = rng(1).normal(0.0, 0.2, 20000)
     hist = curvhist.histogram(values)
     assert np.trapezoid(hist.density, hist.centers) == pytest.approx(1.0, abs=1e-6)
     assert hist.mean == pytest.approx(values.mean(), abs=2e-3)
@@ -35,12 +38,12 @@ def test_density_integrates_to_one_inside_the_range():
 
 
 def test_peaks_and_valleys_of_a_three_mode_histogram():
-    rng = np.random.default_rng(2)
+    generator = rng(2)
     values = np.concatenate(
         [
-            rng.normal(-0.5, 0.03, 30000),
-            rng.normal(0.0, 0.02, 50000),
-            rng.normal(0.4, 0.04, 20000),
+            generator.normal(-0.5, 0.03, 30000),
+            generator.normal(0.0, 0.02, 50000),
+            generator.normal(0.4, 0.04, 20000),
         ]
     )
     hist = curvhist.histogram(values)
@@ -55,7 +58,7 @@ def test_peaks_and_valleys_of_a_three_mode_histogram():
 
 
 def test_single_gaussian_has_one_peak():
-    values = np.random.default_rng(3).normal(0.2, 0.05, 50000)
+    values = rng(3).normal(0.2, 0.05, 50000)
     hist = curvhist.histogram(values)
     assert len(hist.peaks) == 1 and abs(hist.peaks[0] - 0.2) < 0.01
 

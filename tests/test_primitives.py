@@ -9,16 +9,18 @@ import numpy as np
 import pytest
 
 import curvhist
-from conftest import (
+from curvhist.cli import main
+from curvhist.primitives import primitives
+from support import (
     cylinder_surface,
     icosphere,
     parametric_grid,
     plane_surface,
+    random_rotation,
+    rng,
     shared_path,
     torus_surface,
 )
-from curvhist.cli import main
-from curvhist.primitives import primitives
 
 
 def cone_surface(half_angle: float, h0: float, h1: float):
@@ -31,21 +33,20 @@ def cone_surface(half_angle: float, h0: float, h1: float):
     return surface
 
 
-def rotation(seed: int) -> np.ndarray:
-    q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
-    return q * np.sign(np.linalg.det(q))
-
-
 def moved(vertices, seed: int, shift=(3.0, -2.0, 5.0)):
-    return vertices @ rotation(seed).T + np.asarray(shift), rotation(seed), np.asarray(shift)
+    return (
+        vertices @ random_rotation(seed).T + np.asarray(shift),
+        random_rotation(seed),
+        np.asarray(shift),
+    )
 
 
 def with_noise(vertices, faces, sigma_edges: float, seed: int):
     mesh = curvhist.Mesh(vertices, faces)
     normals = mesh.vertex_normals("area")
-    rng = np.random.default_rng(seed)
+    generator = rng(seed)
     sigma = sigma_edges * mesh.mean_edge_length
-    return vertices + normals * rng.normal(0, sigma, len(vertices))[:, None], sigma
+    return vertices + normals * generator.normal(0, sigma, len(vertices))[:, None], sigma
 
 
 def one_region(vertices, faces, **options):

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 import curvhist
-from conftest import icosphere, parametric_grid, plane_surface
 from curvhist.cli import main
 from curvhist.histogram import Mixture
 from curvhist.io import write_ply
 from curvhist.quality import mixture_quality, quality, verdict
+from support import icosphere, parametric_grid, plane_surface, rng
 
 
 @pytest.mark.parametrize(
@@ -52,7 +52,7 @@ def _noisy(vertices, faces, sigma_edges, seed):
     mesh = curvhist.Mesh(vertices, faces)
     sigma = sigma_edges * mesh.mean_edge_length
     normals = mesh.vertex_normals("area")
-    noise = np.random.default_rng(seed).normal(0, sigma, len(vertices))
+    noise = rng(seed).normal(0, sigma, len(vertices))
     return curvhist.Mesh(vertices + normals * noise[:, None], faces), sigma
 
 

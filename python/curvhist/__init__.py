@@ -1,8 +1,12 @@
 """curvhist: curvature histograms of digitized triangle meshes, for reverse engineering.
 
-The pipeline, one module a stage (data flows one way)::
+The pipeline, one module a stage (data flows one way; ``docs/architecture.md``)::
 
-    load (io, mesh) -> topology (mesh) -> curvature -> histogram (+ analysis) -> report
+    load (io, mesh) -> topology (mesh) -> curvature -> histogram (+ its analysis: peaks,
+    valleys, mixture) -> segmentation (segment) -> primitives -> quality -> report
+
+:func:`analyze` (:mod:`curvhist.pipeline`) runs them all and returns a
+:class:`PipelineResult`; :func:`curvhist.report.write_analysis` writes it.
 
 Quick start::
 
@@ -11,6 +15,9 @@ Quick start::
     curv = curvhist.curvature(mesh)
     hist = curvhist.histogram(curv.normalized("mean"))
     print(hist.peaks, hist.valleys, hist.mixture)
+
+    result = curvhist.analyze("part.stl")   # every stage
+    result.segmentation.regions, result.primitives, result.quality.verdict
 """
 
 from ._core import __version__
@@ -18,7 +25,7 @@ from .curvature import Curvature, curvature
 from .errors import MeshError
 from .histogram import Histogram, Mixture, histogram
 from .mesh import Mesh, RepairReport, load
-from .pipeline import Analysis, analyze
+from .pipeline import Analysis, PipelineResult, analyze
 from .primitives import Primitive, PrimitiveSet, primitives
 from .quality import Quality, quality
 from .segment import Region, Segmentation, segment
@@ -30,6 +37,7 @@ __all__ = [
     "Mesh",
     "MeshError",
     "Mixture",
+    "PipelineResult",
     "Region",
     "Primitive",
     "PrimitiveSet",

@@ -3,7 +3,8 @@
 Every region of a segmentation (faces sharing a label) gets a type from its principal curvature
 histograms, the tolerances of eq. 7-9, a fitted primitive (robust Levenberg-Marquardt on the
 orthogonal distances, started from curvature and normals), its RMS distance, inlier share and a
-noise estimate. Parameters follow ``data/synthetic/README.md``; see ``docs/primitives.md``.
+noise estimate. Parameters follow the synthetic benchmark's README
+(``../shared/data/synthetic/README.md``); see ``docs/primitives.md``.
 """
 
 from __future__ import annotations

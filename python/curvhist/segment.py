@@ -1,8 +1,9 @@
 """Segmentation by curvature histogram analysis (paper Section 4.1), computed in Rust.
 
 Edge extraction from histogram valleys (every valley pair as thresholds, Fig. 13), region
-growing on triangles, recursion until each submesh is one region, then the edge faces handed
-back to the regions by curvature similarity. See ``docs/segmentation.md`` for the rules, the
+growing on triangles, recursion until each submesh is one region (a node the histogram cannot
+split is split along its sharp creases, and a curved region by its second curvature), then the
+edge faces handed back to the regions by curvature similarity. See ``docs/segmentation.md`` for the rules, the
 measurements behind every default and the known weaknesses.
 
 Example::

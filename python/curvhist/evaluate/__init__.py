@@ -1,7 +1,8 @@
 """Score a predicted segmentation (and its primitives and noise) against ground truth.
 
 The metrics and the prediction format are those of the synthetic benchmark's README
-(``data/synthetic/README.md``, "Prediction format and metrics"); the first metric is the paper's
+(``../shared/data/synthetic/README.md`` beside the repository, "Prediction format and
+metrics"); the first metric is the paper's
 (Section 5.2, Table 2: the share of submeshes that contain only one primitive).
 
 A prediction is one integer label per face (equal value = same region, negative = unassigned)

@@ -15,9 +15,8 @@ import numpy as np
 import pytest
 
 import curvhist
-from conftest import SAMPLE
 from curvhist.report import write_analysis
-from report_standins import attach_ground_truth
+from support import SAMPLE, attach_ground_truth
 
 WIDTH, HEIGHT = 1400, 2600
 
@@ -213,9 +212,10 @@ def test_3d_view_and_histograms_are_drawn(rendered, mode):
 
 def test_decimated_view_renders(tmp_path):
     """A mesh above the display limit: the page draws the decimated copy and says so."""
-    from conftest import parametric_grid, torus_surface
+    from support import sector_labels
+
     from curvhist.pipeline import label_regions
-    from report_standins import sector_labels
+    from support import parametric_grid, torus_surface
 
     vertices, faces = parametric_grid(
         torus_surface(10.0, 3.0), 300, 100, periodic_u=True, periodic_v=True, jitter=0.1
