@@ -31,7 +31,7 @@ def render(mesh, labels, path: Path, title: str) -> None:
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    colors = label_colours(labels) / 255.0
+    colours = label_colours(labels) / 255.0
     triangles = mesh.vertices[mesh.faces]
     lo, hi = mesh.vertices.min(0), mesh.vertices.max(0)
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2
@@ -39,7 +39,7 @@ def render(mesh, labels, path: Path, title: str) -> None:
     for k, (elevation, azimuth) in enumerate(((25, 35), (-30, 215))):
         axes = figure.add_subplot(1, 2, k + 1, projection="3d")
         axes.add_collection3d(
-            Poly3DCollection(triangles, facecolors=colors, edgecolors="none", linewidths=0)
+            Poly3DCollection(triangles, facecolors=colours, edgecolors="none", linewidths=0)
         )
         for setter, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre):
             setter(c - half, c + half)

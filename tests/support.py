@@ -213,3 +213,19 @@ def sector_labels(vertices: np.ndarray, faces: np.ndarray, count: int) -> np.nda
     centroid = vertices[faces].mean(axis=1)
     angle = np.arctan2(centroid[:, 1], centroid[:, 0])
     return np.minimum(((angle + np.pi) / (2 * np.pi) * count).astype(np.int32), count - 1)
+
+
+def absmax_segmentation(result: PipelineResult, thresholds: list[float]):
+    """A segmentation of the sample's ground-truth regions that says it thresholded the absmax
+    curvature (not one of the report's four histograms) at ``thresholds``."""
+    curv = result.curvature
+    labels = result.mesh.face_attributes["segment"]
+
+    class AbsmaxSegmentation:
+        regions = label_regions(result.mesh, labels).regions
+        options = {"curvature": "absmax"}
+        tree = [{"id": 0, "depth": 0, "thresholds": list(thresholds)}]
+        values = np.maximum(np.abs(curv.normalized("kmin")), np.abs(curv.normalized("kmax")))
+
+    AbsmaxSegmentation.labels = labels
+    return AbsmaxSegmentation()

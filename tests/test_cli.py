@@ -219,3 +219,35 @@ def test_analyze_shows_progress_on_a_terminal(tmp_path):
     text = screen.decode()
     assert "curvature" in text and "write html" in text and "[" in text and " s" in text
     assert "mesh       flat_target.ply" in out
+
+
+# ---- the parser: option types and defaults ------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["analyze", "m.ply", "-o", "out", "--rings", "0"], "--rings: must be at least 1, got 0"),
+        (["segment", "m.ply", "-o", "out", "--min-region-faces", "x"], "expected an integer"),
+        (["curvature", "m.ply", "-o", "out.txt"], "must end in .npz or .ply"),
+        (["analyze", "m.ply", "-o", "out", "--max-display-faces", "0"], "must be positive"),
+    ],
+)
+def test_bad_options_stop_in_the_parser_with_one_line(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err
+    assert error.startswith("curvhist: error:") and message in error and error.count("\n") == 1
+
+
+def test_defaults_are_the_librarys():
+    from curvhist.cli import build_parser
+    from curvhist.primitives import DEFAULT_RINGS
+    from curvhist.report import MAX_DISPLAY_FACES
+
+    parser = build_parser()
+    assert parser.parse_args(["analyze", "m", "-o", "o"]).max_display_faces == MAX_DISPLAY_FACES
+    assert parser.parse_args(["primitives", "m", "-o", "o"]).rings == DEFAULT_RINGS
+    assert parser.parse_args(["quality", "m"]).rings == DEFAULT_RINGS
+    assert parser.parse_args(["segment", "m", "-o", "o"]).rings is None

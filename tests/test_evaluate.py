@@ -534,3 +534,17 @@ def test_benchmark_labels_score_one(name):
     raw = score_segmentation(cad, groups)
     split = sum(len(u["face_ids"]) > 1 for u in groups.units)
     assert raw.one_primitive_fraction == 1.0 and raw.over_segmented == split
+
+
+def test_the_summary_prints_the_thresholds_the_scores_used(tmp_path):
+    from curvhist.cli.summaries import format_evaluation
+
+    cad = write_synthetic(tmp_path)
+    np.save(tmp_path / "labels.npy", np.minimum(cad, 1))
+    result = evaluate.evaluate_files(tmp_path / "labels.npy", tmp_path / "part")
+    result["segmentation"]["settings"].update(
+        min_region_fraction=0.02, purity=0.9, iou_threshold=0.7, hoover_threshold=0.85
+    )
+    summary = format_evaluation(result)
+    assert ">= 2.0% of the area" in summary and ">= 90% of the area in one GT unit" in summary
+    assert "IoU >= 0.7" in summary and "Hoover T=0.85" in summary

@@ -11,6 +11,7 @@ from curvhist.pipeline import label_regions
 from curvhist.report import write_analysis
 from support import (
     SAMPLE,
+    absmax_segmentation,
     strict_json,
     validate_report,
 )
@@ -62,17 +63,7 @@ def test_the_whole_pipeline_fills_regions_primitives_and_quality(tmp_path):
 def test_writing_leaves_the_result_as_it_was(tmp_path):
     """The writer adds the driving curvature's histogram and its timings to a copy only."""
     result = curvhist.analyze(SAMPLE, segment_regions=False)
-    curv = result.curvature
-    values = np.maximum(np.abs(curv.normalized("kmin")), np.abs(curv.normalized("kmax")))
-
-    class AbsmaxSegmentation:
-        labels = result.mesh.face_attributes["segment"]
-        regions = label_regions(result.mesh, labels).regions
-        options = {"curvature": "absmax"}
-        tree = [{"id": 0, "depth": 0, "thresholds": [0.1]}]
-
-    AbsmaxSegmentation.values = values
-    result.segmentation = AbsmaxSegmentation()
+    result.segmentation = absmax_segmentation(result, [0.1])
     histograms, timings = dict(result.histograms), dict(result.timings)
     written = write_analysis(result, tmp_path, html=False)
     assert result.histograms == histograms and result.timings == timings

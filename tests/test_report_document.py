@@ -15,6 +15,7 @@ from curvhist.report import SCHEMA_PATH, build_report, load_schema, write_analys
 from support import (
     SAMPLE,
     SIDECAR,
+    absmax_segmentation,
     attach_ground_truth,
     shared_path,
     strict_json,
@@ -121,17 +122,7 @@ def test_thresholds_on_another_curvature_get_its_histogram(tmp_path):
     """A segmentation driven by e.g. absmax: its histogram is added (same bins) with the
     thresholds, in the report, the PNG (five panels) and the HTML."""
     analysis = curvhist.analyze(SAMPLE, segment_regions=False)
-    curv = analysis.curvature
-    values = np.maximum(np.abs(curv.normalized("kmin")), np.abs(curv.normalized("kmax")))
-
-    class AbsmaxSegmentation:
-        labels = analysis.mesh.face_attributes["segment"]
-        regions = label_regions(analysis.mesh, labels).regions
-        options = {"curvature": "absmax"}
-        tree = [{"id": 0, "depth": 0, "thresholds": [0.1]}]
-
-    AbsmaxSegmentation.values = values
-    analysis.segmentation = AbsmaxSegmentation()
+    analysis.segmentation = absmax_segmentation(analysis, [0.1])
     written = write_analysis(analysis, tmp_path)
     report = strict_json(written["report"])
     validate_report(report)

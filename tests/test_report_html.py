@@ -212,10 +212,8 @@ def test_3d_view_and_histograms_are_drawn(rendered, mode):
 
 def test_decimated_view_renders(tmp_path):
     """A mesh above the display limit: the page draws the decimated copy and says so."""
-    from support import sector_labels
-
     from curvhist.pipeline import label_regions
-    from support import parametric_grid, torus_surface
+    from support import parametric_grid, sector_labels, torus_surface
 
     vertices, faces = parametric_grid(
         torus_surface(10.0, 3.0), 300, 100, periodic_u=True, periodic_v=True, jitter=0.1

@@ -340,9 +340,9 @@ def test_cli_writes_labels_ply_and_json(plate, tmp_path, capsys):
     assert labels.dtype == np.int32 and len(labels) == mesh.face_count
     loaded = trimesh.load(out / "segments.ply", process=False)
     assert len(loaded.faces) == mesh.face_count
-    colors = loaded.visual.face_colors[:, :3]
+    colours = loaded.visual.face_colors[:, :3]
     for label in np.unique(labels):
-        assert len(np.unique(colors[labels == label], axis=0)) == 1
+        assert len(np.unique(colours[labels == label], axis=0)) == 1
     own = curvhist.load(out / "segments.ply")
     assert np.array_equal(own.face_attributes["label"], labels)
     summary = json.loads((out / "segments.json").read_text())

@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _core
 from .errors import MeshError
+from .geometry import triangle_areas
 from .io import read_mesh_file
 
 
@@ -155,14 +156,7 @@ class Mesh:
 
     @cached_property
     def _face_areas(self) -> np.ndarray:
-        # The cross product written out: 3x faster than np.cross (0.12 s for 1M faces).
-        v, f = self.vertices, self.faces
-        p0 = v[f[:, 0]]
-        e1, e2 = v[f[:, 1]] - p0, v[f[:, 2]] - p0
-        cx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-        cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-        cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-        areas = 0.5 * np.sqrt(cx * cx + cy * cy + cz * cz)
+        areas = triangle_areas(self.vertices, self.faces)
         areas.flags.writeable = False
         return areas
 

@@ -1,8 +1,8 @@
 """The primitive types, defined once, in the one order every file uses.
 
 The order is that of the synthetic benchmark's README (``../shared/data/synthetic/README.md``
-beside the repository): the per-face ``type`` codes of ``segments.ply``, the confusion-matrix rows of
-:mod:`curvhist.evaluate` and the report's type colours follow it. To add a type, append it
+beside the repository): the per-face ``type`` codes of ``segments.ply``, the confusion-matrix
+rows of :mod:`curvhist.evaluate` and the report's type colours follow it. To add a type, append it
 before ``other`` here and give it a colour in :data:`curvhist.report.style.TYPE_COLOURS`
 (``docs/architecture.md``, "Adding a primitive type").
 """

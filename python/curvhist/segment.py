@@ -3,8 +3,8 @@
 Edge extraction from histogram valleys (every valley pair as thresholds, Fig. 13), region
 growing on triangles, recursion until each submesh is one region (a node the histogram cannot
 split is split along its sharp creases, and a curved region by its second curvature), then the
-edge faces handed back to the regions by curvature similarity. See ``docs/segmentation.md`` for the rules, the
-measurements behind every default and the known weaknesses.
+edge faces handed back to the regions by curvature similarity. See ``docs/segmentation.md`` for
+the rules, the measurements behind every default and the known weaknesses.
 
 Example::
 

@@ -12,7 +12,13 @@ import json
 from pathlib import Path
 
 from ..errors import MeshError
-from .summaries import format_evaluation, format_histogram, format_summary
+from .summaries import (
+    format_evaluation,
+    format_histogram,
+    format_primitives,
+    format_segmentation,
+    format_summary,
+)
 
 EXIT_OK = 0
 
@@ -168,12 +174,7 @@ def run_segment(args) -> int:
     if args.json:
         print(written["json"].read_text(), end="")
     elif not args.quiet:
-        edges = int((result.labels < 0).sum())
-        print(
-            f"{Path(args.mesh).name}: {result.region_count} regions, {edges} edge faces, "
-            f"curvature rings {result.rings}, {result.seconds:.3f} s"
-        )
-        print(f"results: {', '.join(str(p) for p in written.values())}")
+        print(format_segmentation(Path(args.mesh).name, result, written))
     return EXIT_OK
 
 
@@ -189,15 +190,7 @@ def run_primitives(args) -> int:
     with atomic_path(out / "primitives.json") as tmp:
         tmp.write_text(json.dumps(found.to_json(), indent=2) + "\n")
     if not args.quiet:
-        counts: dict[str, int] = {}
-        for p in found:
-            counts[p.type] = counts.get(p.type, 0) + 1
-        summary = ", ".join(f"{n} {t}" for t, n in sorted(counts.items()))
-        print(
-            f"{len(found)} regions ({summary}); {found.extracted} extracted; "
-            f"noise sigma {found.noise_sigma:.4g}"
-        )
-        print(f"results: {out / 'labels.npy'}, {out / 'primitives.json'}")
+        print(format_primitives(found, [out / "labels.npy", out / "primitives.json"]))
     return EXIT_OK
 
 

@@ -136,9 +136,18 @@ def _add_output(parser: argparse.ArgumentParser, **kwargs) -> None:
 # ---- one builder per subcommand ---------------------------------------------------------------
 
 
+def _new(subcommands, name: str, run, **texts) -> argparse.ArgumentParser:
+    """A subcommand's parser (``help``, ``description`` in ``texts``) that runs ``run(args)``."""
+    parser = subcommands.add_parser(name, **texts)
+    parser.set_defaults(run=run)
+    return parser
+
+
 def _analyze(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "analyze",
+        commands.run_analyze,
         help="the whole job on one mesh, results into a folder",
         description="Load, repair, compute curvature, histograms and their analysis, "
         "segmentation, primitives and quality; write report.json, report.html, curvature.npz "
@@ -176,12 +185,13 @@ def _analyze(commands_: argparse._SubParsersAction) -> None:
         f"display only (default {MAX_DISPLAY_FACES})",
     )
     parser.add_argument("--no-html", action="store_true", help="do not write report.html")
-    parser.set_defaults(run=commands.run_analyze)
 
 
 def _curvature(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "curvature",
+        commands.run_curvature,
         help="per-vertex principal curvatures to .npz or .ply",
         description="Write kmin, kmax, mean, gauss (and directions, normals in .npz) per vertex.",
     )
@@ -192,12 +202,13 @@ def _curvature(commands_: argparse._SubParsersAction) -> None:
         metavar="OUT",
         help="output file: .npz (all fields) or .ply (scalar vertex properties)",
     )
-    parser.set_defaults(run=commands.run_curvature)
 
 
 def _histogram(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "histogram",
+        commands.run_histogram,
         help="one normalized curvature histogram, its peaks, valleys and mixture",
         description="Print a summary (or JSON) of one normalized KDE curvature histogram.",
     )
@@ -211,12 +222,13 @@ def _histogram(commands_: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--plot", metavar="PNG", help="also save a plot with peaks and valleys")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.set_defaults(run=commands.run_histogram)
 
 
 def _segment(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "segment",
+        commands.run_segment,
         help="segment a mesh into one-primitive regions (curvature histogram valleys)",
         description="Recursive segmentation by curvature histogram analysis (paper Sec. 4.1); "
         "write labels.npy (int32 per face), segments.ply (per-face colour and label) and "
@@ -251,12 +263,13 @@ def _segment(commands_: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print segments.json to stdout")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-    parser.set_defaults(run=commands.run_segment)
 
 
 def _primitives(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "primitives",
+        commands.run_primitives,
         help="primitive type, fitted parameters and noise per region",
         description="Detect and fit one primitive per region; write labels.npy and "
         "primitives.json (the synthetic README's prediction format) into DIR. Regions: "
@@ -271,24 +284,26 @@ def _primitives(commands_: argparse._SubParsersAction) -> None:
         help="adaptive (curvature histograms, eq. 7-9; default) or fixed (mesh analysis)",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-    parser.set_defaults(run=commands.run_primitives)
 
 
 def _quality(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "quality",
+        commands.run_quality,
         help="mesh quality (paper Tables 4a/4b, eq. 10) and noise sigma",
         description="Print the mixture and region curvature deviations, the eq. 10 verdict "
         "and the noise sigma (mesh units).",
     )
     _add_region_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON")
-    parser.set_defaults(run=commands.run_quality)
 
 
 def _evaluate(commands_: argparse._SubParsersAction) -> None:
-    parser = commands_.add_parser(
+    parser = _new(
+        commands_,
         "evaluate",
+        commands.run_evaluate,
         help="score a predicted segmentation against ground truth",
         description="Compare per-face labels with a ground-truth part (synthetic set format or "
         "a labelled mesh): one-primitive share, Hungarian IoU matching, F1, over- "
@@ -320,7 +335,6 @@ def _evaluate(commands_: argparse._SubParsersAction) -> None:
         help="synthetic scoring unit (default group, the README's)",
     )
     parser.add_argument("--json", action="store_true", help="print the scores as JSON")
-    parser.set_defaults(run=commands.run_evaluate)
 
 
 SUBCOMMANDS = (_analyze, _curvature, _histogram, _segment, _primitives, _quality, _evaluate)

@@ -29,6 +29,29 @@ def format_histogram(name: str, histogram) -> str:
     return "\n".join(lines)
 
 
+def format_segmentation(name: str, result, written: dict) -> str:
+    """Two lines after ``segment``: regions, edge faces, the rings used, time; the files."""
+    edges = int((result.labels < 0).sum())
+    return (
+        f"{name}: {result.region_count} regions, {edges} edge faces, "
+        f"curvature rings {result.rings}, {result.seconds:.3f} s\n"
+        f"results: {', '.join(str(p) for p in written.values())}"
+    )
+
+
+def format_primitives(found, paths: list) -> str:
+    """Two lines after ``primitives``: regions by type, extracted, noise; the files."""
+    counts: dict[str, int] = {}
+    for p in found:
+        counts[p.type] = counts.get(p.type, 0) + 1
+    summary = ", ".join(f"{n} {t}" for t, n in sorted(counts.items()))
+    return (
+        f"{len(found)} regions ({summary}); {found.extracted} extracted; "
+        f"noise sigma {found.noise_sigma:.4g}\n"
+        f"results: {', '.join(str(p) for p in paths)}"
+    )
+
+
 def _short_histogram(name: str, histogram) -> str:
     peaks = " ".join(f"{p:+.3f}" for p in histogram.peaks[:6]) or "none"
     more = f" (+{len(histogram.peaks) - 6})" if len(histogram.peaks) > 6 else ""

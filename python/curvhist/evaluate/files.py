@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..errors import MeshError
 from .ground_truth import load_ground_truth, read_json, read_npy_labels
 from .primitive_scores import score_primitives, sigma_mm
 from .segmentation import score_segmentation
@@ -25,13 +26,14 @@ def evaluate_files(
     variant the prediction was made on (``noise0.15``, ``0.15s``, a file name), default the one
     named by ``gt_prefix``. Returns a JSON-ready dict with ``ground_truth``, ``segmentation``
     (:meth:`SegmentationScore.to_dict`), and, with ``pred_json``, ``primitives``
-    (:func:`score_primitives`) and ``noise``. Raises ValueError on bad input, e.g. a label
-    count that differs from the face count.
+    (:func:`score_primitives`) and ``noise``. Raises :class:`curvhist.MeshError` (a
+    ValueError) for files that cannot be scored, e.g. a label count that differs from the face
+    count.
     """
     gt = load_ground_truth(gt_prefix, unit=unit)
     labels = read_npy_labels(Path(labels_npy), "predicted labels")
     if len(labels) != gt.face_count:
-        raise ValueError(
+        raise MeshError(
             f"{Path(labels_npy).name} has {len(labels)} labels but the ground-truth mesh "
             f"{gt.name} has {gt.face_count} faces"
         )
@@ -53,11 +55,11 @@ def evaluate_files(
         return result
     pred = read_json(Path(pred_json))
     if not isinstance(pred, dict):
-        raise ValueError(f"{Path(pred_json).name}: expected a JSON object with 'regions'")
+        raise MeshError(f"{Path(pred_json).name}: expected a JSON object with 'regions'")
     result["prediction"]["pred_json"] = str(pred_json)
     regions = pred.get("regions", [])
     if not isinstance(regions, list) or not all(isinstance(r, dict) for r in regions):
-        raise ValueError(f"{Path(pred_json).name}: 'regions' must be a list of objects")
+        raise MeshError(f"{Path(pred_json).name}: 'regions' must be a list of objects")
     units = pred.get("noise_sigma_units", "mm")
     primitives = score_primitives(
         regions,

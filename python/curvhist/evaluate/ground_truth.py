@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import MeshError
 from ..geometry import mean_edge_length, triangle_areas
 from ..io import read_mesh_file
 from ..labels import read_labels
@@ -172,8 +173,8 @@ def load_ground_truth(path: str | os.PathLike, *, unit: str = "group") -> Ground
     same surface merged) or ``"cad_face"``. Real meshes are always scored per segment.
 
     Areas are those of the clean mesh ``NAME.ply`` for every variant (README). Raises
-    ValueError (or :class:`curvhist.MeshError`, a ValueError) for missing or inconsistent
-    files.
+    :class:`curvhist.MeshError` (a ValueError) for missing, unreadable or inconsistent files,
+    ValueError for a bad ``unit``.
     """
     if unit not in ("group", "cad_face"):
         raise ValueError(f"unit must be 'group' or 'cad_face', got {unit!r}")
@@ -198,7 +199,7 @@ def load_ground_truth(path: str | os.PathLike, *, unit: str = "group") -> Ground
         return truth
     if Path(f"{prefix}.segments.json").is_file():
         return _load_labelled_mesh(prefix)
-    raise ValueError(
+    raise MeshError(
         f"no ground truth at {path}: expected {prefix.name}.gt.json (synthetic) or "
         f"{prefix.name}.segments.json + {prefix.name}.ply (labelled mesh)"
     )
@@ -208,7 +209,7 @@ def read_json(path: Path) -> Any:
     try:
         return json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"cannot read {path.name}: {error}".splitlines()[0]) from None
+        raise MeshError(f"cannot read {path.name}: {error}".splitlines()[0]) from None
 
 
 def _load_synthetic(prefix: Path, unit: str) -> GroundTruth:
@@ -220,13 +221,13 @@ def _load_synthetic(prefix: Path, unit: str) -> GroundTruth:
     labels_path = folder / info.get("labels_file", f"{prefix.name}.labels.npy")
     cad_labels = read_npy_labels(labels_path, "ground-truth labels")
     if len(cad_labels) != len(mesh.faces):
-        raise ValueError(
+        raise MeshError(
             f"{labels_path.name} has {len(cad_labels)} labels but {mesh_path.name} has "
             f"{len(mesh.faces)} faces"
         )
     primitives = info.get("primitives", [])
     if cad_labels.size and (cad_labels.max() >= len(primitives)):
-        raise ValueError(
+        raise MeshError(
             f"{labels_path.name}: label {int(cad_labels.max())} but only {len(primitives)} "
             "primitives in the json"
         )
@@ -260,11 +261,11 @@ def _load_labelled_mesh(prefix: Path) -> GroundTruth:
     mesh_path = Path(f"{prefix}.ply")
     mesh = read_mesh_file(mesh_path)
     if "segment" not in mesh.face_attributes:
-        raise ValueError(f"{mesh_path.name} has no per-face property 'segment'")
+        raise MeshError(f"{mesh_path.name} has no per-face property 'segment'")
     segments = sidecar.get("segments", []) if isinstance(sidecar, dict) else list(sidecar)
     labels = np.asarray(mesh.face_attributes["segment"]).astype(np.int64)
     if labels.size and labels.max() >= len(segments):
-        raise ValueError(
+        raise MeshError(
             f"{mesh_path.name}: segment {int(labels.max())} but {len(segments)} segments "
             "in the sidecar"
         )
@@ -350,5 +351,5 @@ def read_npy_labels(path: Path, what: str = "labels") -> np.ndarray:
     """One integer label per face from a ``.npy`` file (:func:`curvhist.labels.read_labels`),
     refusing any other file type."""
     if path.suffix.lower() != ".npy":
-        raise ValueError(f"{what} {path} is not a .npy file")
+        raise MeshError(f"{what} {path} is not a .npy file")
     return read_labels(path, what=what)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .._core import __version__
 from ..jsonsafe import field_of, json_safe, public_fields
 from .style import face_mean_curvature
 
