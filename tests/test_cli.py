@@ -234,9 +234,7 @@ def test_analyze_shows_progress_on_a_terminal(tmp_path):
     ],
 )
 def test_bad_options_stop_in_the_parser_with_one_line(argv, message, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    assert exit_info.value.code == 2
+    assert main(argv) == 2
     error = capsys.readouterr().err
     assert error.startswith("curvhist: error:") and message in error and error.count("\n") == 1
 

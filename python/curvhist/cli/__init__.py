@@ -30,9 +30,14 @@ __all__ = [
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code (``--help`` exits, as argparse does)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # a refused option: one line printed, code 2 (--help: 0)
+        if not stop.code:
+            raise
+        return int(stop.code)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always")
