@@ -107,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-display-faces", type=int, default=None)
     add_json_out(parser)
     args = parser.parse_args(argv)
-    from curvhist.html_report import MAX_DISPLAY_FACES
+    from curvhist.report import MAX_DISPLAY_FACES
 
     max_faces = args.max_display_faces or MAX_DISPLAY_FACES
     results = []
