@@ -2,25 +2,26 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 
 import numpy as np
 import pytest
 
-from conftest import (
+from curvhist import evaluate
+from curvhist.cli import main
+from curvhist.evaluate import GroundTruth, load_ground_truth, score_primitives, score_segmentation
+from curvhist.io import write_ply
+from support import (
     REPO,
     cylinder_surface,
     parametric_grid,
     plane_surface,
+    rng,
     shared_path,
     sphere_surface,
     torus_surface,
 )
-from curvhist import evaluate
-from curvhist.evaluate import GroundTruth, load_ground_truth, score_primitives, score_segmentation
-from curvhist.io import write_ply
 
 # Four GT units of 1000, 1000, 600 and 400 faces of area 1 (3000 in all: one face = 0.033 %).
 SIZES = (1000, 1000, 600, 400)
@@ -33,7 +34,7 @@ def unit_faces(gt: GroundTruth, unit: int) -> np.ndarray:
 @pytest.fixture
 def gt() -> GroundTruth:
     labels = np.repeat(np.arange(len(SIZES)), SIZES)
-    labels = labels[np.random.default_rng(0).permutation(len(labels))]  # face order is free
+    labels = labels[rng(0).permutation(len(labels))]  # face order is free
     return GroundTruth.from_arrays(labels, face_areas=np.ones(len(labels)))
 
 
@@ -180,18 +181,18 @@ def test_one_region_per_face_uses_the_sparse_matching():
 
 
 def test_dense_and_sparse_matching_agree_on_random_segmentations():
-    rng = np.random.default_rng(5)
+    generator = rng(5)
     for _ in range(50):
-        faces = int(rng.integers(50, 400))
+        faces = int(generator.integers(50, 400))
         truth = GroundTruth.from_arrays(
-            rng.integers(0, 8, faces), face_areas=rng.uniform(0.1, 1.0, faces)
+            generator.integers(0, 8, faces), face_areas=generator.uniform(0.1, 1.0, faces)
         )
-        pred = rng.integers(-1, 20, faces)
-        table = evaluate._contingency(pred, truth, truth.face_areas)
+        pred = generator.integers(-1, 20, faces)
+        table = evaluate.contingency(pred, truth, truth.face_areas)
         union = table.region_areas[table.rows] + table.unit_areas[table.cols] - table.overlap
         iou = table.overlap / union
-        dense = evaluate._hungarian(table, iou)
-        sparse = evaluate._hungarian(table, iou, dense_limit=0)
+        dense = evaluate.hungarian(table, iou)
+        sparse = evaluate.hungarian(table, iou, dense_limit=0)
         assert dense[2].sum() == pytest.approx(sparse[2].sum(), abs=1e-12)
 
 
@@ -466,10 +467,7 @@ def test_the_sample_labelled_mesh_scores_one_with_its_own_labels():
 
 
 def run_evaluate(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser()
-    evaluate.add_arguments(parser)
-    args = parser.parse_args(argv)
-    return args.run(args)
+    return main(["evaluate", *argv])
 
 
 def test_evaluate_files_and_the_command_line(tmp_path, capsys):
@@ -504,7 +502,7 @@ def test_evaluate_files_and_the_command_line(tmp_path, capsys):
     assert "one-primitive 2/2 = 100.0%" in summary and "F1 1.000" in summary
 
 
-def test_a_label_count_mismatch_is_a_one_line_value_error(tmp_path):
+def test_a_label_count_mismatch_is_a_one_line_value_error(tmp_path, capsys):
     write_synthetic(tmp_path)
     np.save(tmp_path / "labels.npy", np.zeros(5, np.int32))
     with pytest.raises(ValueError, match="has 5 labels but the ground-truth mesh part has 72"):
@@ -512,8 +510,9 @@ def test_a_label_count_mismatch_is_a_one_line_value_error(tmp_path):
     with pytest.raises(ValueError, match="not a .npy file"):
         evaluate.evaluate_files(tmp_path / "part.gt.json", tmp_path / "part")
     (tmp_path / "empty").mkdir()
-    with pytest.raises(ValueError, match="no labels.npy"):
-        run_evaluate([str(tmp_path / "empty"), str(tmp_path / "part")])
+    assert run_evaluate([str(tmp_path / "empty"), str(tmp_path / "part")]) == 2
+    error = capsys.readouterr().err
+    assert "no labels.npy" in error and error.count("\n") == 1
 
 
 # ---- the benchmark itself (skipped when ../shared is absent) ---------------------------------
@@ -535,3 +534,17 @@ def test_benchmark_labels_score_one(name):
     raw = score_segmentation(cad, groups)
     split = sum(len(u["face_ids"]) > 1 for u in groups.units)
     assert raw.one_primitive_fraction == 1.0 and raw.over_segmented == split
+
+
+def test_the_summary_prints_the_thresholds_the_scores_used(tmp_path):
+    from curvhist.cli.summaries import format_evaluation
+
+    cad = write_synthetic(tmp_path)
+    np.save(tmp_path / "labels.npy", np.minimum(cad, 1))
+    result = evaluate.evaluate_files(tmp_path / "labels.npy", tmp_path / "part")
+    result["segmentation"]["settings"].update(
+        min_region_fraction=0.02, purity=0.9, iou_threshold=0.7, hoover_threshold=0.85
+    )
+    summary = format_evaluation(result)
+    assert ">= 2.0% of the area" in summary and ">= 90% of the area in one GT unit" in summary
+    assert "IoU >= 0.7" in summary and "Hoover T=0.85" in summary
