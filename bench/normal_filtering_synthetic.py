@@ -47,16 +47,13 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+import curvature_accuracy_synthetic as accuracy
+import curvhist
+from _common import add_json_out, emit, machine_info, shared_data
+from curvhist import _core
+from curvhist.evaluate import load_ground_truth, score_segmentation
 
-import curvature_accuracy_synthetic as accuracy  # noqa: E402
-import curvhist  # noqa: E402
-from curvhist import _core  # noqa: E402
-from curvhist.evaluate import load_ground_truth, score_segmentation  # noqa: E402
-
-SYNTHETIC = Path(__file__).resolve().parents[2] / "shared" / "data" / "synthetic"
-if not SYNTHETIC.is_dir():
-    SYNTHETIC = Path("/work/shared/data/synthetic")
+SYNTHETIC = shared_data("synthetic")
 DEVPARTS = Path("/work/devparts")
 NOISES = ("noise0.15", "noise0.3")
 SIGMA_RANGE = (0.2, 0.35, 0.5)
@@ -253,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     global NOISES, SIGMA_RANGE, NORMAL_PASSES
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--no-devparts", action="store_true", help="synthetic set only")
-    parser.add_argument("--json-out", type=Path, help="also write the JSON to this file")
+    add_json_out(parser)
     parser.add_argument(
         "--summarize", type=Path, help="recompute the summaries of a JSON this script wrote"
     )
@@ -278,11 +275,9 @@ def main(argv: list[str] | None = None) -> int:
         document["summary"] = summarize(results, parts)
         document["segmentation"] = segmentation_summary(results, parts)
         document["segmentation_loo"] = segmentation_loo(results, parts)
-        print(json.dumps({k: document[k] for k in ("summary", "segmentation_loo")}, indent=1))
+        emit(document, args.json_out, indent=1)
         loo = document["segmentation_loo"]
         print(markdown(document["summary"], document["segmentation"], loo), file=sys.stderr)
-        if args.json_out:
-            args.json_out.write_text(json.dumps(document, indent=1) + "\n")
         return 0
     sources = parts_in(SYNTHETIC) + ([] if args.no_devparts else parts_in(DEVPARTS))
     if not sources:
@@ -307,6 +302,7 @@ def main(argv: list[str] | None = None) -> int:
     loo = segmentation_loo(results, parts)
     document = {
         "benchmark": "normal_filtering_synthetic",
+        "machine": machine_info(),
         "parts": parts,
         "noises": list(NOISES),
         "units": "|k_est - k_true| x e / h, h = 0.01, kmin and kmax pooled; means over parts",
@@ -322,11 +318,7 @@ def main(argv: list[str] | None = None) -> int:
         "per_mesh": {f"{p} {n}": r for (p, n), r in results.items()},
         "seconds": round(time.perf_counter() - started, 1),
     }
-    text = json.dumps(document, indent=1, default=accuracy._json_default)
-    print(text)
-    if args.json_out:
-        args.json_out.parent.mkdir(parents=True, exist_ok=True)
-        args.json_out.write_text(text + "\n")
+    emit(document, args.json_out, indent=1, default=accuracy._json_default)
     print(markdown(summary, segmentation, loo), file=sys.stderr)
     return 0
 
