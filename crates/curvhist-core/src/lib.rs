@@ -27,6 +27,7 @@ pub mod histogram;
 pub mod linalg;
 pub mod mesh;
 pub mod mixture;
+pub mod normal_filter;
 pub mod normals;
 pub mod primitives;
 pub mod quality;

@@ -65,8 +65,3 @@ impl Mesh {
         (self.vertices, self.faces)
     }
 }
-
-/// The vector helpers' old path, kept while `segmentation.rs` still names
-/// `crate::mesh::vec3::...` in its body (its folder split will use [`crate::vec3`]).
-#[doc(hidden)]
-pub use crate::vec3;

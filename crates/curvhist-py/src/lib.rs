@@ -19,6 +19,7 @@ mod arrays;
 mod core_mesh;
 mod defaults;
 mod histogram;
+mod normal_filter;
 mod primitives;
 mod segmentation;
 
@@ -87,5 +88,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     histogram::register(m)?;
     segmentation::register(m)?;
     primitives::register(m)?;
+    normal_filter::register(m)?;
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! Bindings of the segmentation (Section 4.1): keyword options in (omitted ones take
 //! `SegmentationOptions::default()`), labels, tables and the options used out, GIL released.
 
-use curvhist_core::segmentation::{self, Driver, NodeOutcome, SegmentationOptions, TreeNode};
+use curvhist_core::segmentation::{
+    self, NodeOutcome, SegmentationCurvature, SegmentationOptions, TreeNode,
+};
 use curvhist_core::Error;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -12,16 +14,16 @@ use crate::defaults::{count, histogram_spec, named, optional_count};
 use crate::{without_gil, IntoPy};
 
 /// The curvature that drives the thresholds, by its Python name.
-struct DriverName(Driver);
+struct CurvatureName(SegmentationCurvature);
 
-impl std::str::FromStr for DriverName {
+impl std::str::FromStr for CurvatureName {
     type Err = Error;
 
     fn from_str(name: &str) -> Result<Self, Error> {
         match name {
-            "absmax" => Ok(DriverName(Driver::AbsMax)),
-            "signedmax" => Ok(DriverName(Driver::SignedMax)),
-            "mean" => Ok(DriverName(Driver::Mean)),
+            "absmax" => Ok(CurvatureName(SegmentationCurvature::AbsMax)),
+            "signedmax" => Ok(CurvatureName(SegmentationCurvature::SignedMax)),
+            "mean" => Ok(CurvatureName(SegmentationCurvature::Mean)),
             other => Err(Error::InvalidParameter(format!(
                 "unknown curvature {other:?}: expected 'absmax', 'signedmax' or 'mean'"
             ))),
@@ -29,11 +31,11 @@ impl std::str::FromStr for DriverName {
     }
 }
 
-fn driver_name(driver: Driver) -> &'static str {
-    match driver {
-        Driver::AbsMax => "absmax",
-        Driver::SignedMax => "signedmax",
-        Driver::Mean => "mean",
+fn curvature_name(curvature: SegmentationCurvature) -> &'static str {
+    match curvature {
+        SegmentationCurvature::AbsMax => "absmax",
+        SegmentationCurvature::SignedMax => "signedmax",
+        SegmentationCurvature::Mean => "mean",
     }
 }
 
@@ -53,7 +55,7 @@ pub(crate) fn segmentation_options_dict<'py>(
     o: &SegmentationOptions,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("curvature", driver_name(o.driver))?;
+    d.set_item("curvature", curvature_name(o.curvature))?;
     d.set_item("rings", o.rings)?;
     d.set_item("keep_edges", o.keep_edges)?;
     d.set_item("bounded_growth", o.bounded_growth)?;
@@ -132,7 +134,7 @@ fn segment<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = SegmentationOptions::default();
     let options = SegmentationOptions {
-        driver: named(curvature, DriverName(base.driver)).or_raise()?.0,
+        curvature: named(curvature, CurvatureName(base.curvature)).or_raise()?.0,
         histogram: histogram_spec(base.histogram, bins, lo, hi, bandwidth).or_raise()?,
         window: count("window", window, base.window).or_raise()?,
         valley_fraction: valley_fraction.unwrap_or(base.valley_fraction),
