@@ -64,9 +64,10 @@ from segmentation_synthetic import DATA, VARIANTS, _cpu
 REPO = Path(__file__).resolve().parents[1]
 DEVPARTS = Path("/work/devparts")
 CACHE = REPO / "out" / "peers-cache"
-METHODS = ("curvhist", "cgal_ransac", "dihedral", "dihedral_adaptive")
+METHODS = ("curvhist", "cgal_ransac", "cgal_ransac_defaults", "dihedral", "dihedral_adaptive")
+RANSAC_METHODS = ("cgal_ransac", "cgal_ransac_defaults")
 #: Bumped when a method's code here changes its labels (part of the cache key).
-CODE_VERSION = {"curvhist": 1, "cgal_ransac": 1, "dihedral": 1, "dihedral_adaptive": 1}
+CODE_VERSION = {method: 1 for method in METHODS}
 
 # --- parameter rules (stated in the docs; never set per mesh from the ground truth) ---------
 MIN_REGION_SHARE = 0.001  # of the faces (dihedral) or vertices (RANSAC): the scorer's floor
@@ -201,20 +202,47 @@ def face_pairs(faces: np.ndarray) -> np.ndarray:
     return np.stack([owner[:-1][same], owner[1:][same]], axis=1)
 
 
+def cgal_default_parameters(vertices: np.ndarray) -> dict:
+    """CGAL's documented defaults (Efficient_RANSAC::Parameters), which the Python wrapper does
+    not apply by itself (its own defaults are min_points 1 and probability 0.01)."""
+    diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    return {
+        "epsilon": 0.01 * diagonal,
+        "cluster_epsilon": 0.01 * diagonal,
+        "normal_threshold": 0.9,
+        "min_points": math.ceil(0.01 * len(vertices)),
+        "probability": 0.05,
+    }
+
+
 def run_cgal_ransac(_mesh, vertices, faces, _options) -> tuple[np.ndarray, dict]:
+    """Efficient RANSAC with the parameters of the rules above."""
+    normals = vertex_normals(vertices, faces)
+    scale = mesh_scale(vertices, faces, normals)
+    parameters = ransac_parameters(scale, len(vertices))
+    return efficient_ransac(vertices, faces, normals, parameters, {"scale": scale})
+
+
+def run_cgal_ransac_defaults(_mesh, vertices, faces, _options) -> tuple[np.ndarray, dict]:
+    """Efficient RANSAC with CGAL's own default parameters (a user who sets nothing)."""
+    normals = vertex_normals(vertices, faces)
+    scale = mesh_scale(vertices, faces, normals)
+    parameters = cgal_default_parameters(vertices)
+    return efficient_ransac(vertices, faces, normals, parameters, {"scale": scale})
+
+
+def efficient_ransac(vertices, faces, normals, parameters, extra) -> tuple[np.ndarray, dict]:
+    """Detect the five shape types on the vertices; per-face labels from the vertex labels."""
     from CGAL.CGAL_Kernel import Point_3, Vector_3
     from CGAL.CGAL_Point_set_3 import Point_set_3
     from CGAL.CGAL_Shape_detection import efficient_RANSAC
 
-    normals = vertex_normals(vertices, faces)
-    scale = mesh_scale(vertices, faces, normals)
-    parameters = ransac_parameters(scale, len(vertices))
     points = Point_set_3()
     points.add_normal_map()
     for p, n in zip(vertices.tolist(), normals.tolist()):
         points.insert(Point_3(*p), Vector_3(*n))
-    # Detection reorders the point set (its octree sorts the points), so each point carries its
-    # vertex number through it.
+    # Detection reorders the point set (nearly every point changes place), so each point carries
+    # its vertex number through it.
     vertex_map = points.add_int_map("vertex")
     for number, index in enumerate(points.indices()):
         vertex_map.set(index, number)
@@ -236,7 +264,7 @@ def run_cgal_ransac(_mesh, vertices, faces, _options) -> tuple[np.ndarray, dict]
         vertex_labels[vertex_map.get(index)] = shape_map.get(index)
     types = [text.split()[1] for text in shapes]  # "Type: plane (...) #Pts: N"
     extra = {
-        "scale": scale,
+        **extra,
         "parameters": parameters,
         "shapes": len(shapes),
         "shape_types": {t: types.count(t) for t in sorted(set(types))},
@@ -263,6 +291,7 @@ def faces_from_vertices(vertex_labels: np.ndarray, faces: np.ndarray) -> np.ndar
 RUNNERS = {
     "curvhist": run_curvhist,
     "cgal_ransac": run_cgal_ransac,
+    "cgal_ransac_defaults": run_cgal_ransac_defaults,
     "dihedral": run_dihedral,
     "dihedral_adaptive": run_dihedral_adaptive,
 }
@@ -287,6 +316,8 @@ def method_token(method: str, options: dict) -> dict:
 
         token["core"] = _sha1_file(Path(_core.__file__))[:16]
         token["segment_py"] = _sha1_file(Path(curvhist.segment.__code__.co_filename))[:16]
+    elif method == "cgal_ransac_defaults":
+        token["cgal"] = _library_version("cgal")
     elif method == "cgal_ransac":
         token["cgal"] = _library_version("cgal")
         token["rules"] = [
@@ -491,7 +522,7 @@ def ransac_table(rows: list[dict]) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
-        if r["method"] != "cgal_ransac" or r["run"] != 0:
+        if r["method"] not in RANSAC_METHODS or r["run"] != 0:
             continue  # the parameters are the same for every run
         x, p = r["extra"], r["extra"]["parameters"]
         e = x["scale"]["mean_edge"]
@@ -561,7 +592,7 @@ def _git_commit() -> str:
 
 def runs_of(method: str, args) -> int:
     """CGAL's RANSAC draws differently on every run (its seed is not exposed): several runs."""
-    return args.ransac_runs if method == "cgal_ransac" else 1
+    return args.ransac_runs if method in RANSAC_METHODS else 1
 
 
 def parse_args(argv):
@@ -594,9 +625,11 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     unavailable = {}
     methods = list(args.methods)
-    if "cgal_ransac" in methods and (reason := cgal_available()):
-        unavailable["cgal_ransac"] = reason
-        methods.remove("cgal_ransac")
+    reason = cgal_available() if set(RANSAC_METHODS) & set(methods) else None
+    for method in RANSAC_METHODS if reason else ():
+        if method in methods:
+            unavailable[method] = reason
+            methods.remove(method)
     options = {"dihedral_deg": args.dihedral_deg}
     cache = None if args.no_cache else args.cache
     load_average = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
