@@ -337,18 +337,22 @@ def method_token(method: str, options: dict) -> dict:
     return token
 
 
-def cache_path(cache: Path, mesh_file: Path, method: str, options: dict, run: int) -> Path:
-    key = json.dumps([_sha1_file(mesh_file), method_token(method, options), run], sort_keys=True)
+def cache_path(cache: Path, mesh: tuple, method: str, options: dict, run: int) -> Path:
+    """``mesh`` = (file, SHA-1 of its bytes): the name for reading, the hash for the key."""
+    mesh_file, mesh_sha1 = mesh
+    key = json.dumps([mesh_sha1, method_token(method, options), run], sort_keys=True)
     digest = hashlib.sha1(key.encode()).hexdigest()[:16]
     return cache / method / f"{mesh_file.stem}.{digest}.npz"
 
 
-def segment_cached(method, mesh, mesh_file: Path, options: dict, cache: Path | None, run: int):
-    """(labels, extra, seconds, cached) for one mesh, method and run, from the cache if there."""
-    path = cache_path(cache, mesh_file, method, options, run) if cache else None
+def segment_cached(method, mesh, mesh_id: tuple, options: dict, cache: Path | None, run: int):
+    """(labels, extra, seconds, cached) for one mesh, method and run, from the cache if there;
+    ``mesh_id`` = (file, SHA-1 of its bytes)."""
+    path = cache_path(cache, mesh_id, method, options, run) if cache else None
     if path is not None and path.is_file():
         stored = np.load(path, allow_pickle=False)
-        return stored["labels"], json.loads(str(stored["extra"])), float(stored["seconds"]), True
+        labels = stored["labels"].astype(np.int64)
+        return labels, json.loads(str(stored["extra"])), float(stored["seconds"]), True
     vertices = np.asarray(mesh.vertices, np.float64)
     faces = np.asarray(mesh.faces, np.int64)
     start = time.perf_counter()
@@ -359,7 +363,9 @@ def segment_cached(method, mesh, mesh_file: Path, options: dict, cache: Path | N
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         temporary = path.with_name(path.name + ".part.npz")
-        np.savez(temporary, labels=labels, extra=json.dumps(extra), seconds=seconds)
+        np.savez_compressed(
+            temporary, labels=labels.astype(np.int32), extra=json.dumps(extra), seconds=seconds
+        )
         os.replace(temporary, path)  # never a half-written cache entry
     return labels, extra, seconds, False
 
@@ -616,6 +622,57 @@ def parse_args(argv):
     return parser.parse_args(argv)
 
 
+class DataError(Exception):
+    """A mesh or its ground truth cannot be read (one line for the user)."""
+
+
+def load_mesh(mesh_file: Path):
+    """(mesh, ground truth, SHA-1 of the file); DataError when unreadable or misaligned."""
+    try:
+        truth = load_ground_truth(mesh_file)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            mesh = curvhist.load(mesh_file)
+        digest = _sha1_file(mesh_file)
+    except (OSError, ValueError) as error:
+        raise DataError(f"{mesh_file}: {error}".splitlines()[0]) from None
+    if mesh.face_origin is not None or mesh.face_count != len(truth.labels):
+        raise DataError(f"{mesh_file.name}: loading changed the faces; labels misalign")
+    return mesh, truth, digest
+
+
+def measure_mesh(where: tuple, methods: list[str], args, options: dict, cache) -> list[dict]:
+    """Rows (scores, time, parameters) of every method and run on one mesh."""
+    set_name, part, variant, mesh_file = where
+    mesh, truth, digest = load_mesh(mesh_file)
+    rows = []
+    for method, run in ((m, k) for m in methods for k in range(runs_of(m, args))):
+        labels, extra, seconds, cached = segment_cached(
+            method, mesh, (mesh_file, digest), options, cache, run
+        )
+        row = {"set": set_name, "part": part, "variant": variant, "method": method, "run": run}
+        row.update(faces=mesh.face_count, mesh_sha1=digest, seconds=seconds, cached=cached)
+        row.update(true_sigma=(truth.variant or {}).get("sigma"), **score_row(labels, truth))
+        row["extra"] = extra
+        rows.append(row)
+        print(
+            f"{part:16s} {variant:11s} {method:20s} {run} "
+            f"regions {row['regions']:4d}/{row['primitives']:3d}  "
+            f"one-prim {row['one_primitive']:.3f}  F1 {row['f1']:.3f}  {seconds:6.1f}s"
+            + ("  (cached)" if cached else ""),
+            file=sys.stderr,
+            flush=True,
+        )
+    return rows
+
+
+def available_methods(requested: list[str]) -> tuple[list[str], dict]:
+    """The requested methods that can run here, and why the others cannot."""
+    reason = cgal_available() if set(RANSAC_METHODS) & set(requested) else None
+    unavailable = {m: reason for m in requested if reason and m in RANSAC_METHODS}
+    return [m for m in requested if m not in unavailable], unavailable
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     folders = args.data or [DATA] + ([DEVPARTS] if DEVPARTS.is_dir() else [])
@@ -623,48 +680,19 @@ def main(argv: list[str] | None = None) -> int:
         if not folder.is_dir():
             print(f"error: no data folder {folder}", file=sys.stderr)
             return 2
-    unavailable = {}
-    methods = list(args.methods)
-    reason = cgal_available() if set(RANSAC_METHODS) & set(methods) else None
-    for method in RANSAC_METHODS if reason else ():
-        if method in methods:
-            unavailable[method] = reason
-            methods.remove(method)
+    methods, unavailable = available_methods(list(args.methods))
     options = {"dihedral_deg": args.dihedral_deg}
     cache = None if args.no_cache else args.cache
     load_average = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     rows = []
-    for set_name, part, variant, mesh_file in development_meshes(folders, args.variants):
-        if args.parts and part not in args.parts:
+    for where in development_meshes(folders, args.variants):
+        if args.parts and where[1] not in args.parts:
             continue
-        truth = load_ground_truth(mesh_file)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            mesh = curvhist.load(mesh_file)
-        if mesh.face_origin is not None or mesh.face_count != len(truth.labels):
-            print(
-                f"error: {mesh_file.name}: loading changed the faces; labels misalign",
-                file=sys.stderr,
-            )
+        try:
+            rows += measure_mesh(where, methods, args, options, cache)
+        except DataError as error:
+            print(f"error: {error}", file=sys.stderr)
             return 1
-        true_sigma = (truth.variant or {}).get("sigma")
-        for method, run in ((m, k) for m in methods for k in range(runs_of(m, args))):
-            labels, extra, seconds, cached = segment_cached(
-                method, mesh, mesh_file, options, cache, run
-            )
-            row = {"set": set_name, "part": part, "variant": variant, "method": method, "run": run}
-            row.update(faces=mesh.face_count, seconds=seconds, cached=cached, true_sigma=true_sigma)
-            row.update(score_row(labels, truth))
-            row["extra"] = extra
-            rows.append(row)
-            print(
-                f"{part:16s} {variant:11s} {method:17s} {run} "
-                f"regions {row['regions']:4d}/{row['primitives']:3d}  "
-                f"one-prim {row['one_primitive']:.3f}  F1 {row['f1']:.3f}  {seconds:6.1f}s"
-                + ("  (cached)" if cached else ""),
-                file=sys.stderr,
-                flush=True,
-            )
     document = {
         "benchmark": "compare_segmentation_peers",
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
