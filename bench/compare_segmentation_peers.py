@@ -47,10 +47,13 @@ import argparse
 import hashlib
 import json
 import math
+import multiprocessing
 import os
 import sys
 import time
 import warnings
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +81,7 @@ CLUSTER_EDGES = 3.0  # cluster_epsilon: 3 mean edges (connects a sampled patch, 
 NORMAL_SPREADS = 3.0  # normal tolerance: 3 x the median angle between adjacent vertex normals ...
 NORMAL_FLOOR_DEG = math.degrees(math.acos(0.9))  # ... and at least CGAL's default (25.8 deg)
 PROBABILITY = 0.01  # CGAL's default probability of missing the largest candidate
+ISOLATED_ATTEMPTS = 3  # runs of a crashing RANSAC detection before giving up
 DIHEDRAL_SPREADS = 3.0  # adaptive region growing: threshold >= 3 x the median dihedral angle
 
 
@@ -355,11 +359,10 @@ def segment_cached(method, mesh, mesh_id: tuple, options: dict, cache: Path | No
         return labels, json.loads(str(stored["extra"])), float(stored["seconds"]), True
     vertices = np.asarray(mesh.vertices, np.float64)
     faces = np.asarray(mesh.faces, np.int64)
-    start = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        labels, extra = RUNNERS[method](mesh, vertices, faces, options)
-    seconds = time.perf_counter() - start
+    if method in RANSAC_METHODS:
+        labels, extra, seconds = run_isolated(method, vertices, faces, options)
+    else:
+        labels, extra, seconds = timed_run(method, mesh, vertices, faces, options)
     if path is not None:
         path.parent.mkdir(parents=True, exist_ok=True)
         temporary = path.with_name(path.name + ".part.npz")
@@ -368,6 +371,33 @@ def segment_cached(method, mesh, mesh_id: tuple, options: dict, cache: Path | No
         )
         os.replace(temporary, path)  # never a half-written cache entry
     return labels, extra, seconds, False
+
+
+def timed_run(method, mesh, vertices, faces, options) -> tuple[np.ndarray, dict, float]:
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        labels, extra = RUNNERS[method](mesh, vertices, faces, options)
+    return labels, extra, time.perf_counter() - start
+
+
+def run_isolated(method, vertices, faces, options) -> tuple[np.ndarray, dict, float]:
+    """Run in a child process, again after a crash: the CGAL bindings segfault now and then
+    (a null write in _CGAL_Shape_detection.so, about once in 300 detections here; the same
+    mesh then runs fine)."""
+    context = multiprocessing.get_context("fork")
+    for attempt in range(1, ISOLATED_ATTEMPTS + 1):
+        with ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
+            try:
+                labels, extra, seconds = pool.submit(
+                    timed_run, method, None, vertices, faces, options
+                ).result()
+            except BrokenProcessPool:
+                print(f"  {method}: the child process crashed (attempt {attempt})", file=sys.stderr)
+                continue
+        extra["attempts"] = attempt
+        return labels, extra, seconds
+    raise DataError(f"{method} crashed {ISOLATED_ATTEMPTS} times on the same mesh")
 
 
 # --- data, scoring, summaries --------------------------------------------------------------------
@@ -619,6 +649,7 @@ def parse_args(argv):
     parser.add_argument(
         "--doc", type=Path, help="rewrite the generated block of this markdown file"
     )
+    parser.add_argument("--render", type=Path, metavar="DIR", help="a PNG per mesh (run 0)")
     return parser.parse_args(argv)
 
 
@@ -645,7 +676,7 @@ def measure_mesh(where: tuple, methods: list[str], args, options: dict, cache) -
     """Rows (scores, time, parameters) of every method and run on one mesh."""
     set_name, part, variant, mesh_file = where
     mesh, truth, digest = load_mesh(mesh_file)
-    rows = []
+    rows, first_labels = [], {"ground truth": truth.labels}
     for method, run in ((m, k) for m in methods for k in range(runs_of(m, args))):
         labels, extra, seconds, cached = segment_cached(
             method, mesh, (mesh_file, digest), options, cache, run
@@ -655,6 +686,7 @@ def measure_mesh(where: tuple, methods: list[str], args, options: dict, cache) -
         row.update(true_sigma=(truth.variant or {}).get("sigma"), **score_row(labels, truth))
         row["extra"] = extra
         rows.append(row)
+        first_labels.setdefault(method, labels)
         print(
             f"{part:16s} {variant:11s} {method:20s} {run} "
             f"regions {row['regions']:4d}/{row['primitives']:3d}  "
@@ -663,7 +695,42 @@ def measure_mesh(where: tuple, methods: list[str], args, options: dict, cache) -
             file=sys.stderr,
             flush=True,
         )
+    if args.render:
+        render(mesh, first_labels, args.render / f"{part}.{variant}.png", f"{part} {variant}")
     return rows
+
+
+def render(mesh, labelled: dict, path: Path, title: str) -> None:
+    """One panel per labelling (faces coloured by label, unassigned grey), same view."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from curvhist.segment import label_colors
+
+    triangles = mesh.vertices[mesh.faces]
+    low, high = mesh.vertices.min(0), mesh.vertices.max(0)
+    centre, half = (low + high) / 2, (high - low).max() / 2
+    columns = min(3, len(labelled))
+    rows = math.ceil(len(labelled) / columns)
+    figure = plt.figure(figsize=(4.5 * columns, 4.2 * rows), dpi=100)
+    for k, (name, labels) in enumerate(labelled.items()):
+        axes = figure.add_subplot(rows, columns, k + 1, projection="3d")
+        colours = label_colors(np.asarray(labels)) / 255.0
+        axes.add_collection3d(Poly3DCollection(triangles, facecolors=colours, linewidths=0))
+        for setter, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), centre):
+            setter(c - half, c + half)
+        axes.view_init(25, 35)
+        axes.set_axis_off()
+        axes.set_box_aspect(None, zoom=1.4)
+        axes.set_title(name, fontsize=10)
+    figure.suptitle(title, fontsize=10)
+    figure.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path)
+    plt.close(figure)
 
 
 def available_methods(requested: list[str]) -> tuple[list[str], dict]:
