@@ -383,8 +383,8 @@ def timed_run(method, mesh, vertices, faces, options) -> tuple[np.ndarray, dict,
 
 def run_isolated(method, vertices, faces, options) -> tuple[np.ndarray, dict, float]:
     """Run in a child process, again after a crash: the CGAL bindings segfault now and then
-    (a null write in _CGAL_Shape_detection.so, about once in 300 detections here; the same
-    mesh then runs fine)."""
+    (a null write in _CGAL_Shape_detection.so, seen once in about 400 detections; the same
+    mesh then ran fine)."""
     context = multiprocessing.get_context("fork")
     for attempt in range(1, ISOLATED_ATTEMPTS + 1):
         with ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
@@ -504,7 +504,26 @@ def means_table(summary: list[dict], methods: list[str]) -> str:
 
 
 def _summary_rank(s: dict, order: dict) -> tuple:
-    return (s["set"] == "all", s["set"], _variant_rank(s["variant"]), order[s["method"]])
+    return (s["set"] != "all", s["set"], _variant_rank(s["variant"]), order[s["method"]])
+
+
+def headline_table(summary: list[dict], methods: list[str]) -> str:
+    """Method x noise level, over all meshes: one-primitive share / F1@0.5."""
+    chosen = [s for s in summary if s["set"] == "all"]
+    variants = sorted({s["variant"] for s in chosen}, key=_variant_rank)
+    lines = [
+        "| method | " + " | ".join(f"noise {_noise(v)}" for v in variants) + " |",
+        "|---|" + "---|" * len(variants),
+    ]
+    for method in methods:
+        cells = []
+        for variant in variants:
+            found = [s for s in chosen if s["method"] == method and s["variant"] == variant]
+            cells.append(
+                "—" if not found else f"{found[0]['one_primitive']:.3f} / {found[0]['f1']:.3f}"
+            )
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _with_runs(s: dict, key: str) -> str:
@@ -552,10 +571,10 @@ def ransac_table(rows: list[dict]) -> str:
     """The RANSAC parameters each mesh got from the rules, and the noise estimate behind them
     (shapes, unassigned vertices and detection time of the first run)."""
     lines = [
-        "| part | noise | mean edge e (this mesh) | sigma est. / e | (true sigma / e) "
+        "| method | part | noise | mean edge e (this mesh) | sigma est. / e | (true sigma / e) "
         "| normal spread "
         "| epsilon / e | normal threshold | min_points | shapes | unassigned vertices | detect s |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if r["method"] not in RANSAC_METHODS or r["run"] != 0:
@@ -567,7 +586,7 @@ def ransac_table(rows: list[dict]) -> str:
         angle = math.degrees(math.acos(p["normal_threshold"]))
         sigma = x["scale"]["noise_sigma"] / e
         lines.append(
-            f"| {r['part']} | {_noise(r['variant'])} | {e:.3f} | {sigma:.3f} "
+            f"| {r['method']} | {r['part']} | {_noise(r['variant'])} | {e:.3f} | {sigma:.3f} "
             f"| {true_text} | {x['scale']['normal_spread_deg']:.1f} deg | {p['epsilon'] / e:.2f} "
             f"| {p['normal_threshold']:.3f} ({angle:.1f} deg) "
             f"| {p['min_points']} | {x['shapes']} | {x['unassigned_vertices']:.3f} "
@@ -589,11 +608,14 @@ def write_doc(path: Path, document: dict, methods: list[str]) -> None:
         [
             BEGIN,
             f"Measured {document['date']} on {machine['cpu']} ({machine['threads']} threads, "
-            f"load average {machine['load_average']} at the start); cgal {versions['cgal']}, "
+            f"load average {machine['load_average']:.1f} at the start); cgal {versions['cgal']}, "
             f"curvhist commit {versions['curvhist_commit']}. Meshes: "
             + ", ".join(f"`{folder}`" for folder in document["data"])
             + ".",
-            "### Means per noise level\n\n" + means_table(document["summary"], methods),
+            "### One-primitive share / F1@0.5, all meshes\n\n"
+            + headline_table(document["summary"], methods),
+            "### Means per noise level (all meshes, then per set)\n\n"
+            + means_table(document["summary"], methods),
             "### Per mesh\n\n" + per_part_table(document["rows"], methods),
             "### RANSAC parameters per mesh (from the rules)\n\n" + ransac_table(document["rows"]),
             END,
