@@ -617,7 +617,8 @@ def write_doc(path: Path, document: dict, methods: list[str]) -> None:
             "### Means per noise level (all meshes, then per set)\n\n"
             + means_table(document["summary"], methods),
             "### Per mesh\n\n" + per_part_table(document["rows"], methods),
-            "### RANSAC parameters per mesh (from the rules)\n\n" + ransac_table(document["rows"]),
+            "### RANSAC parameters per mesh (the rules, and CGAL's defaults)\n\n"
+            + ransac_table(document["rows"]),
             END,
         ]
     )
