@@ -1,0 +1,1 @@
+"""Generated development parts for the segmentation benchmark (gmsh / OpenCASCADE, bench-only)."""
