@@ -52,6 +52,14 @@ def _edges_where(volume: int, predicate) -> list[int]:
     return sorted(c for c in _all_curves(volume) if predicate(*gmsh.model.getBoundingBox(1, c)))
 
 
+def _circles_at(volume: int, z: float, radius: float) -> list[int]:
+    """Circles of ``volume`` in the plane ``z`` (axis z) with the given radius."""
+    def wanted(x0, y0, z0, x1, y1, z1):
+        return abs(z0 - z) < 1e-6 and abs(z1 - z) < 1e-6 and abs((x1 - x0) - 2 * radius) < 1e-3
+
+    return [c for c in _edges_where(volume, wanted) if gmsh.model.getType(1, c) == "Circle"]
+
+
 def _cut(a, b) -> int:
     out, _ = occ.cut([(3, a)], [(3, t) for t in (b if isinstance(b, list) else [b])])
     return out[0][1]
@@ -187,9 +195,154 @@ def turned_part() -> Design:
     )
 
 
+def curved_boss() -> Design:
+    """Drum (cylinder along x) with bosses and pockets on its curved face: a radial
+    cylindrical boss, a flat-bottomed radial blind hole, a spherical dimple, a flat notch,
+    and 45 deg chamfers (cones) on both end rims."""
+    h = 0.85
+    drum = occ.addCylinder(0, 0, 0, 60, 0, 0, 25)
+    occ.synchronize()
+    rims = _edges_where(drum, lambda x0, y0, z0, x1, y1, z1: True)
+    ends = [t for _, t in gmsh.model.getEntitiesInBoundingBox(-0.1, -26, -26, 0.1, 26, 26, 2)]
+    ends += [t for _, t in gmsh.model.getEntitiesInBoundingBox(59.9, -26, -26, 60.1, 26, 26, 2)]
+    rim_faces = []
+    for rim in rims:
+        x = gmsh.model.getBoundingBox(1, rim)[0]
+        rim_faces.append(ends[0] if x < 30 else ends[1])
+    drum = occ.chamfer([drum], rims, rim_faces, [1.5])[0][1]
+    boss = occ.addCylinder(20, 0, 0, 0, 0, 32, 6)
+    drum = _fuse(drum, boss)
+    hole = occ.addCylinder(40, -30, 0, 0, 13, 0, 5)
+    dimple = occ.addSphere(40, 0, -29, 8)
+    notch = occ.addBox(5, 19, -4, 10, 10, 8)
+    drum = _cut(drum, [hole, dimple, notch])
+    occ.synchronize()
+    return Design(
+        [(3, drum)], h, curved_boss.__doc__,
+        covers=["boss on a curved face", "pockets on a curved face (hole, dimple, notch)",
+                "cylinder-cylinder intersection", "chamfer cones"],
+    )
+
+
+def sliver_prism() -> Design:
+    """STL-like tessellation: a block with a vertical through hole, a horizontal through
+    hole and a cylindrical boss; curved faces meshed at edge length h, every plane only
+    from its boundary nodes (fans of long thin triangles, as CAD exporters write)."""
+    h = 0.45
+    block = occ.addBox(0, 0, 0, 70, 40, 20)
+    vertical = occ.addCylinder(20, 20, -1, 0, 0, 22, 8)
+    horizontal = occ.addCylinder(-1, 28, 10, 72, 0, 0, 5)
+    block = _cut(block, [vertical, horizontal])
+    boss = occ.addCylinder(50, 15, 20, 0, 0, 8, 6)
+    block = _fuse(block, boss)
+    occ.synchronize()
+    return Design(
+        [(3, block)], h, sliver_prism.__doc__, sliver_planes=True,
+        covers=["long sliver triangles on planes (STL-like)", "planes with holes", "cylinders"],
+    )
+
+
+def _section(x: float, width: float, height) -> int:
+    """Closed planar wire at abscissa ``x``: bottom line, two verticals, a spline top."""
+    ys = [width * i / 8 for i in range(9)]
+    top = [occ.addPoint(x, y, height(x, y)) for y in ys]
+    low = [occ.addPoint(x, 0, 0), occ.addPoint(x, width, 0)]
+    curves = [
+        occ.addLine(low[0], low[1]),
+        occ.addLine(low[1], top[-1]),
+        occ.addSpline(top[::-1]),
+        occ.addLine(top[0], low[0]),
+    ]
+    return occ.addWire(curves)
+
+
+def freeform_patch() -> Design:
+    """Block lofted through four sections whose top is a smooth wavy B-spline face (free
+    form, typed "other"), planar sides (kernel B-splines, identified by exact refit),
+    with a vertical cylindrical hole through the free-form face."""
+    h = 0.7
+    length, width = 60.0, 40.0
+
+    def height(x, y):
+        return 14 + 3 * math.sin(x / 12) + 2.5 * math.cos(y / 9) + 0.02 * x * y / 10
+
+    wires = [_section(length * i / 3, width, height) for i in range(4)]
+    out = occ.addThruSections(wires, makeSolid=True, makeRuled=False)
+    block = [t for d, t in out if d == 3][0]
+    hole = occ.addCylinder(38, 22, -1, 0, 0, 30, 5)
+    block = _cut(block, hole)
+    occ.synchronize()
+    return Design(
+        [(3, block)], h, freeform_patch.__doc__, allowed_other=1,
+        covers=["free-form B-spline face ('other')", "hole through a free-form face",
+                "planes from exact refit"],
+    )
+
+
+def pulley() -> Design:
+    """V-belt pulley: disc with a V-groove (two cones), hub with a concave torus fillet,
+    bore with chamfers (cones), rounded rims (convex tori), four lightening holes."""
+    h = 1.0
+    disc = occ.addCylinder(0, 0, 0, 0, 0, 16, 40)
+    ring = occ.addCylinder(0, 0, 4, 0, 0, 8, 45)
+    flanks = _fuse(occ.addCone(0, 0, 4, 0, 0, 4, 40, 33), occ.addCone(0, 0, 8, 0, 0, 4, 33, 40))
+    disc = _cut(disc, _cut(ring, flanks))
+    occ.synchronize()
+    rims = _circles_at(disc, 0.0, 40.0) + _circles_at(disc, 16.0, 40.0)
+    disc = occ.fillet([disc], rims, [1.5])[0][1]
+    hub = occ.addCylinder(0, 0, 16, 0, 0, 12, 14)
+    disc = _fuse(disc, hub)
+    occ.synchronize()
+    foot = _circles_at(disc, 16.0, 14.0)
+    disc = occ.fillet([disc], foot, [3.0])[0][1]
+    bore = occ.addCylinder(0, 0, -1, 0, 0, 30, 6)
+    chamfers = [occ.addCone(0, 0, -1, 0, 0, 2.2, 8.2, 6.0), occ.addCone(0, 0, 29, 0, 0, -2.2, 8.2, 6.0)]
+    holes = [occ.addCylinder(24 * math.cos(a), 24 * math.sin(a), -1, 0, 0, 18, 5)
+             for a in (math.pi / 4 + k * math.pi / 2 for k in range(4))]
+    disc = _cut(disc, [bore, *chamfers, *holes])
+    occ.synchronize()
+    return Design(
+        [(3, disc)], h, pulley.__doc__,
+        covers=["cones (V-groove, bore chamfers)", "convex and concave tori", "cylinders", "planes"],
+    )
+
+
+def ball_socket() -> Design:
+    """Plate with a ball on a neck: the cylindrical neck blended into the plate by a concave
+    torus fillet, a blind hole and a flat spot on the ball, a spherical socket pocket and a
+    spherical dome boss on the plate."""
+    h = 0.8
+    plate = occ.addBox(-30, -30, 0, 60, 60, 10)
+    neck = occ.addCylinder(0, 0, 5, 0, 0, 25, 7)
+    ball = occ.addSphere(0, 0, 40, 14)
+    part = _fuse(plate, [neck, ball])
+    occ.synchronize()
+    neck_foot = _circles_at(part, 10.0, 7.0)
+    # (A fillet between the ball and the neck would be a kernel B-spline approximation, not
+    # an exact torus, so that junction stays a crease.)
+    part = occ.fillet([part], neck_foot, [3.0])[0][1]
+    flat = occ.addBox(-20, -20, 51, 40, 40, 10)
+    blind = occ.addCylinder(8, 0, 40, 10, 0, 0, 3)
+    socket = occ.addSphere(-16, -16, 15, 7)
+    part = _cut(part, [flat, blind, socket])
+    dome = occ.addSphere(16, 16, 9, 8)
+    part = _fuse(part, dome)
+    occ.synchronize()
+    return Design(
+        [(3, part)], h, ball_socket.__doc__,
+        covers=["spheres (ball, socket, dome)", "torus fillet cylinder-plane",
+                "pocket and flat on a sphere"],
+    )
+
+
 DESIGNS: dict[str, Callable[[], Design]] = {
     "chamfer_plate": chamfer_plate,
     "fillet_block": fillet_block,
     "tangent_blend": tangent_blend,
     "turned_part": turned_part,
+    "curved_boss": curved_boss,
+    "sliver_prism": sliver_prism,
+    "freeform_patch": freeform_patch,
+    "pulley": pulley,
+    "ball_socket": ball_socket,
 }
