@@ -54,6 +54,7 @@ def _edges_where(volume: int, predicate) -> list[int]:
 
 def _circles_at(volume: int, z: float, radius: float) -> list[int]:
     """Circles of ``volume`` in the plane ``z`` (axis z) with the given radius."""
+
     def wanted(x0, y0, z0, x1, y1, z1):
         return abs(z0 - z) < 1e-6 and abs(z1 - z) < 1e-6 and abs((x1 - x0) - 2 * radius) < 1e-3
 
@@ -92,7 +93,9 @@ def chamfer_plate() -> Design:
     plate = out[0][1]
     bottom_edges = _edges_where(plate, lambda x0, y0, z0, x1, y1, z1: z1 < 0.1)
     bottom_face = [t for _, t in gmsh.model.getEntitiesInBoundingBox(-1, -1, -0.1, 81, 51, 0.1, 2)]
-    out = occ.chamfer([plate], bottom_edges, bottom_face * len(bottom_edges), [2.0 * h / math.sqrt(2)])
+    out = occ.chamfer(
+        [plate], bottom_edges, bottom_face * len(bottom_edges), [2.0 * h / math.sqrt(2)]
+    )
     plate = out[0][1]
     cutters = []
     for i, width_faces in enumerate((2, 3, 5)):
@@ -107,7 +110,9 @@ def chamfer_plate() -> Design:
     plate = _cut(plate, cutters)
     occ.synchronize()
     return Design(
-        [(3, plate)], h, chamfer_plate.__doc__,
+        [(3, plate)],
+        h,
+        chamfer_plate.__doc__,
         covers=["narrow chamfers", "countersinks 2-5 faces wide", "cones", "planes"],
     )
 
@@ -131,7 +136,9 @@ def fillet_block() -> Design:
     block = _cut(block, pocket)
     occ.synchronize()
     return Design(
-        [(3, block)], h, fillet_block.__doc__,
+        [(3, block)],
+        h,
+        fillet_block.__doc__,
         covers=["small fillets (2h)", "large fillets (10h)", "tori at fillet corners", "planes"],
     )
 
@@ -161,15 +168,25 @@ def tangent_blend() -> Design:
     occ.synchronize()
     foot_edge = _edges_where(
         part,
-        lambda x0_, y0, z0, x1, y1, z1: abs(z0 - thickness) < 1e-6 and abs(z1 - thickness) < 1e-6
-        and x0_ > x0 - r - 0.1 and x1 < x0 + r + 0.1,
+        lambda x0_, y0, z0, x1, y1, z1: (
+            abs(z0 - thickness) < 1e-6
+            and abs(z1 - thickness) < 1e-6
+            and x0_ > x0 - r - 0.1
+            and x1 < x0 + r + 0.1
+        ),
     )
     part = occ.fillet([part], foot_edge, [2.0])[0][1]
     occ.synchronize()
     return Design(
-        [(3, part)], h, tangent_blend.__doc__,
-        covers=["tangent plane-cylinder blends", "tangent cylinder-torus blends",
-                "tangent cylinder-sphere", "concave torus fillet"],
+        [(3, part)],
+        h,
+        tangent_blend.__doc__,
+        covers=[
+            "tangent plane-cylinder blends",
+            "tangent cylinder-torus blends",
+            "tangent cylinder-sphere",
+            "concave torus fillet",
+        ],
     )
 
 
@@ -190,7 +207,9 @@ def turned_part() -> Design:
     part = _cut(part, [groove, drill])
     occ.synchronize()
     return Design(
-        [(3, part)], h, turned_part.__doc__,
+        [(3, part)],
+        h,
+        turned_part.__doc__,
         covers=["cones", "sphere", "tori (groove, fillet)", "cylinder-cone creases"],
     )
 
@@ -218,9 +237,15 @@ def curved_boss() -> Design:
     drum = _cut(drum, [hole, dimple, notch])
     occ.synchronize()
     return Design(
-        [(3, drum)], h, curved_boss.__doc__,
-        covers=["boss on a curved face", "pockets on a curved face (hole, dimple, notch)",
-                "cylinder-cylinder intersection", "chamfer cones"],
+        [(3, drum)],
+        h,
+        curved_boss.__doc__,
+        covers=[
+            "boss on a curved face",
+            "pockets on a curved face (hole, dimple, notch)",
+            "cylinder-cylinder intersection",
+            "chamfer cones",
+        ],
     )
 
 
@@ -237,7 +262,10 @@ def sliver_prism() -> Design:
     block = _fuse(block, boss)
     occ.synchronize()
     return Design(
-        [(3, block)], h, sliver_prism.__doc__, sliver_planes=True,
+        [(3, block)],
+        h,
+        sliver_prism.__doc__,
+        sliver_planes=True,
         covers=["long sliver triangles on planes (STL-like)", "planes with holes", "cylinders"],
     )
 
@@ -273,9 +301,15 @@ def freeform_patch() -> Design:
     block = _cut(block, hole)
     occ.synchronize()
     return Design(
-        [(3, block)], h, freeform_patch.__doc__, allowed_other=1,
-        covers=["free-form B-spline face ('other')", "hole through a free-form face",
-                "planes from exact refit"],
+        [(3, block)],
+        h,
+        freeform_patch.__doc__,
+        allowed_other=1,
+        covers=[
+            "free-form B-spline face ('other')",
+            "hole through a free-form face",
+            "planes from exact refit",
+        ],
     )
 
 
@@ -296,14 +330,26 @@ def pulley() -> Design:
     foot = _circles_at(disc, 16.0, 14.0)
     disc = occ.fillet([disc], foot, [3.0])[0][1]
     bore = occ.addCylinder(0, 0, -1, 0, 0, 30, 6)
-    chamfers = [occ.addCone(0, 0, -1, 0, 0, 2.2, 8.2, 6.0), occ.addCone(0, 0, 29, 0, 0, -2.2, 8.2, 6.0)]
-    holes = [occ.addCylinder(24 * math.cos(a), 24 * math.sin(a), -1, 0, 0, 18, 5)
-             for a in (math.pi / 4 + k * math.pi / 2 for k in range(4))]
+    chamfers = [
+        occ.addCone(0, 0, -1, 0, 0, 2.2, 8.2, 6.0),
+        occ.addCone(0, 0, 29, 0, 0, -2.2, 8.2, 6.0),
+    ]
+    holes = [
+        occ.addCylinder(24 * math.cos(a), 24 * math.sin(a), -1, 0, 0, 18, 5)
+        for a in (math.pi / 4 + k * math.pi / 2 for k in range(4))
+    ]
     disc = _cut(disc, [bore, *chamfers, *holes])
     occ.synchronize()
     return Design(
-        [(3, disc)], h, pulley.__doc__,
-        covers=["cones (V-groove, bore chamfers)", "convex and concave tori", "cylinders", "planes"],
+        [(3, disc)],
+        h,
+        pulley.__doc__,
+        covers=[
+            "cones (V-groove, bore chamfers)",
+            "convex and concave tori",
+            "cylinders",
+            "planes",
+        ],
     )
 
 
@@ -329,9 +375,14 @@ def ball_socket() -> Design:
     part = _fuse(part, dome)
     occ.synchronize()
     return Design(
-        [(3, part)], h, ball_socket.__doc__,
-        covers=["spheres (ball, socket, dome)", "torus fillet cylinder-plane",
-                "pocket and flat on a sphere"],
+        [(3, part)],
+        h,
+        ball_socket.__doc__,
+        covers=[
+            "spheres (ball, socket, dome)",
+            "torus fillet cylinder-plane",
+            "pocket and flat on a sphere",
+        ],
     )
 
 

@@ -187,10 +187,14 @@ def same_surface(kind: str, a: dict, b: dict, tolerance: float) -> bool:
     """True when two parameter sets of one type describe the very same surface."""
     if kind == "plane":
         return (
-            np.dot(a["normal"], b["normal"]) > 1 - 1e-9 and abs(a["offset"] - b["offset"]) < tolerance
+            np.dot(a["normal"], b["normal"]) > 1 - 1e-9
+            and abs(a["offset"] - b["offset"]) < tolerance
         )
     if kind == "sphere":
-        return _close(a["center"], b["center"], tolerance) and abs(a["radius"] - b["radius"]) < tolerance
+        return (
+            _close(a["center"], b["center"], tolerance)
+            and abs(a["radius"] - b["radius"]) < tolerance
+        )
     if kind == "cylinder":
         return (
             _parallel(a["axis"], b["axis"])

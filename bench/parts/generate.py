@@ -1,8 +1,9 @@
 """Build, mesh and write the generated development parts (format of
 ``shared/data/synthetic/README.md``).
 
-Run from the repository: ``.venv/bin/python -m bench.parts.generate [--out DIR] [--parts NAME ...]``
-(default output ``data/generated/parts``; needs ``.venv/bin/pip install -r bench/requirements.txt``).
+Run from the repository: ``.venv/bin/python -m bench.parts.generate [--out DIR] [--parts NAME..]``
+(default output ``data/generated/parts``; needs ``.venv/bin/pip install -r bench/requirements.txt``
+once).
 Prints one JSON line per part (faces, CAD faces per type, seconds) and writes README.md in DIR.
 """
 
@@ -75,7 +76,8 @@ def readme(rows: list[dict]) -> str:
         "variants noise0.0, noise0.05, noise0.15, noise0.3, noise0.15s). Built by",
         "`.venv/bin/python -m bench.parts.generate` (gmsh + OpenCASCADE, deterministic).",
         "",
-        "| part | faces | vertices | mean edge | CAD faces | groups | CAD faces per type | covers |",
+        "| part | faces | vertices | mean edge | CAD faces | groups | CAD faces per type "
+        "| covers |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for t in rows:
@@ -104,14 +106,19 @@ def main() -> None:
             print(json.dumps({"part": name, "rejected": str(error)}), flush=True)
             continue
         rows.append(truth)
-        print(json.dumps({
-            "part": name,
-            "faces": truth["mesh"]["faces"],
-            "cad_faces": truth["cad_face_type_counts"],
-            "groups": truth["num_groups"],
-            "residual_max": max(p["fit_residual_max"] for p in truth["primitives"]),
-            "seconds": round(time.perf_counter() - start, 1),
-        }), flush=True)
+        print(
+            json.dumps(
+                {
+                    "part": name,
+                    "faces": truth["mesh"]["faces"],
+                    "cad_faces": truth["cad_face_type_counts"],
+                    "groups": truth["num_groups"],
+                    "residual_max": max(p["fit_residual_max"] for p in truth["primitives"]),
+                    "seconds": round(time.perf_counter() - start, 1),
+                }
+            ),
+            flush=True,
+        )
     existing = {t["name"]: t for t in rows}
     for path in sorted(args.out.glob("*.gt.json")):
         name = path.name[: -len(".gt.json")]

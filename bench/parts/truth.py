@@ -45,7 +45,9 @@ def unique_edges(faces: np.ndarray) -> np.ndarray:
     return np.unique(edges, axis=0)
 
 
-def classify(surface: int, kind_hint: str | None, points, size: float) -> tuple[str, dict, str, float]:
+def classify(
+    surface: int, kind_hint: str | None, points, size: float
+) -> tuple[str, dict, str, float]:
     """(type, raw params, type_source, max residual of ``points``) of one CAD face."""
     samples = surface_samples(surface)
     args = (samples["points"], samples["normals"], samples["curvatures"])
@@ -62,8 +64,10 @@ def classify(surface: int, kind_hint: str | None, points, size: float) -> tuple[
         try:
             params = fit.FITS[kind](*args)
             residual = float(
-                max(fit.residuals(kind, params, points).max(),
-                    fit.residuals(kind, params, samples["points"]).max())
+                max(
+                    fit.residuals(kind, params, points).max(),
+                    fit.residuals(kind, params, samples["points"]).max(),
+                )
             )
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
             continue
@@ -100,7 +104,9 @@ def build_primitives(mesh: WeldedMesh, size: float, allowed_other: int) -> list[
         if kind not in ("plane", "other"):
             centroids = mesh.vertices[mesh.faces[mine]].mean(axis=1)
             radial = fit.radial_directions(kind, entry["params"], centroids)
-            entry["convex"] = bool(np.sum(np.einsum("ij,ij->i", radial, normals[mine]) * areas[mine]) > 0)
+            entry["convex"] = bool(
+                np.sum(np.einsum("ij,ij->i", radial, normals[mine]) * areas[mine]) > 0
+            )
         neighbours = np.unique(cross[(cross == index).any(axis=1)])
         entry["neighbors"] = [int(n) for n in neighbours if n != index]
         primitives.append(entry)
@@ -108,7 +114,9 @@ def build_primitives(mesh: WeldedMesh, size: float, allowed_other: int) -> list[
     if others > allowed_other:
         raise PartRejected(
             f"{others} free-form faces but the design allows {allowed_other}: "
-            + ", ".join(f"{p['occ_tag']}:{p['occ_type']}" for p in primitives if p["type"] == "other")
+            + ", ".join(
+                f"{p['occ_tag']}:{p['occ_type']}" for p in primitives if p["type"] == "other"
+            )
         )
     return primitives
 
@@ -126,7 +134,9 @@ def build_groups(primitives: list[dict], size: float) -> list[dict]:
     for p in primitives:
         for n in p["neighbors"]:
             q = primitives[n]
-            if p["type"] == q["type"] and fit.same_surface(p["type"], p["params"], q["params"], 1e-7 * size):
+            if p["type"] == q["type"] and fit.same_surface(
+                p["type"], p["params"], q["params"], 1e-7 * size
+            ):
                 parent[root(n)] = root(p["id"])
     roots = sorted({root(i) for i in range(len(primitives))})
     number = {r: g for g, r in enumerate(roots)}
@@ -203,8 +213,16 @@ def _type_counts(items: list[dict]) -> dict[str, int]:
     return counts
 
 
-def write_part(out: Path, name: str, description: str, mesh: WeldedMesh, h: float,
-               part_seed: int, allowed_other: int, covers: list[str]) -> dict:
+def write_part(
+    out: Path,
+    name: str,
+    description: str,
+    mesh: WeldedMesh,
+    h: float,
+    part_seed: int,
+    allowed_other: int,
+    covers: list[str],
+) -> dict:
     """Compute the ground truth, write NAME.ply, NAME.labels.npy, the noise variants and
     NAME.gt.json into ``out``; return the json dict."""
     stats = mesh_stats(mesh, h)
@@ -232,7 +250,7 @@ def write_part(out: Path, name: str, description: str, mesh: WeldedMesh, h: floa
         "units": "mm",
         "description": description,
         "covers": covers,
-        "generator": "bench/parts (gmsh %s, OpenCASCADE)" % gmsh.__version__,
+        "generator": f"bench/parts (gmsh {gmsh.__version__}, OpenCASCADE)",
         "mesh_file": f"{name}.ply",
         "labels_file": f"{name}.labels.npy",
         "mesh": stats,
