@@ -50,13 +50,14 @@ def _sliver_callback(design: Design, surfaces: list[int]):
     return size
 
 
-def build_part(name: str, out: Path, seed: int) -> dict:
-    """Build one design in a fresh gmsh model and write its files; returns its gt json."""
+def build_part(name: str, out: Path, seed: int, builder=None) -> dict:
+    """Build one design (``DESIGNS[name]`` or ``builder()``) in a fresh gmsh model and write
+    its files; returns its gt json."""
     gmsh.initialize(interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.model.add(name)
-        design = DESIGNS[name]()
+        design = (builder or DESIGNS[name])()
         surfaces = boundary_surfaces(design.volumes)
         callback = _sliver_callback(design, surfaces) if design.sliver_planes else None
         mesh = mesh_surfaces(surfaces, design.h, callback)
