@@ -206,6 +206,9 @@ def leave_one_part_out(parts, variants, settings, scores, pool_levels: bool = Fa
                         "variant": v,
                         "chosen": chosen,
                         **scores[p, v, chosen],
+                        "first_setting": {
+                            k: scores[p, v, names[0]][k] for k in ("f1", "one_primitive")
+                        },
                     }
                 )
         best_all = _best(names, part_names, level, scores)
@@ -233,13 +236,15 @@ def markdown(result: dict) -> str:
         f"{'part (all levels pooled)' if result['pool_levels'] else 'part and noise level'} "
         "on the other parts.",
         "",
-        "| part | set | noise | LOO-chosen setting | regions / primitives | one-primitive | F1 |",
-        "|---|---|---|---|---|---|---|",
+        "| part | set | noise | LOO-chosen setting | regions / primitives | one-primitive | F1 "
+        "| first setting: one-prim | F1 |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in result["rows"]:
         lines.append(
             f"| {r['part']} | {r['set']} | {r['variant'][5:]} | {r['chosen']} "
-            f"| {r['regions']} / {r['primitives']} | {r['one_primitive']:.3f} | {r['f1']:.3f} |"
+            f"| {r['regions']} / {r['primitives']} | {r['one_primitive']:.3f} | {r['f1']:.3f} "
+            f"| {r['first_setting']['one_primitive']:.3f} | {r['first_setting']['f1']:.3f} |"
         )
     lines += [
         "",
