@@ -14,6 +14,9 @@ means, each over all parts, the shared set and the generated parts) and a markdo
 Scores of every (mesh, setting) are cached in ``bench/results/cache/loo`` (gitignored),
 keyed by mesh file, setting and the segmenter's build, so reruns are cheap.
 
+From Python, any candidates: ``run({"default": {}, "mine": lambda mesh: my_labels(mesh)})``
+(a callable's cache key is its source text).
+
 Run: ``.venv/bin/python bench/segmentation_loo.py [--candidates today] [--generated DIR]
 [--variants noise0.0 ...] [--table-only]``
 """
@@ -275,6 +278,13 @@ def run(
     cache: Path | None = CACHE,
     pool_levels: bool = False,
 ) -> dict:
+    for folder in generated:
+        if not Path(folder).is_dir():
+            print(
+                f"note: no generated parts at {folder} (build them with "
+                "`.venv/bin/python -m bench.parts.generate`); using the others",
+                file=sys.stderr,
+            )
     parts = discover_parts(Path(shared), [Path(g) for g in generated if Path(g).is_dir()])
     if len(parts) < 2:
         raise SystemExit(f"need at least 2 parts for leave-one-part-out, found {len(parts)}")

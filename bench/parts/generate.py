@@ -75,7 +75,10 @@ def readme(rows: list[dict]) -> str:
         "",
         "Same format as `shared/data/synthetic/README.md` (PLY float64, labels.npy, gt.json,",
         "variants noise0.0, noise0.05, noise0.15, noise0.3, noise0.15s). Built by",
-        "`.venv/bin/python -m bench.parts.generate` (gmsh + OpenCASCADE, deterministic).",
+        "`.venv/bin/python -m bench.parts.generate` (gmsh + OpenCASCADE, deterministic);",
+        "scored with the shared set by `bench/segmentation_loo.py` (leave-one-part-out).",
+        "Free-form faces are typed `other`; planes of `sliver_prism` are fans of long thin",
+        "triangles, so its mean edge length (and noise sigma) is above its size parameter h.",
         "",
         "| part | faces | vertices | mean edge | CAD faces | groups | CAD faces per type "
         "| covers |",
