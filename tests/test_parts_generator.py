@@ -127,3 +127,10 @@ def test_noise_sigma_is_as_requested(part):
             assert rms == 0
         else:
             assert abs(rms / requested - 1) < 0.1, (variant["file"], rms / requested)
+
+
+def test_generation_is_deterministic(part, tmp_path):
+    out, _ = part
+    build_part("tiny", tmp_path, seed=7, builder=_tiny_part)
+    for path in sorted(out.glob("tiny.*")):
+        assert (tmp_path / path.name).read_bytes() == path.read_bytes(), path.name

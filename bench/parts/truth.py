@@ -10,6 +10,8 @@ from pathlib import Path
 import gmsh
 import numpy as np
 
+from curvhist.io import write_ply
+
 from . import fit
 from .noise import variants as noise_variants
 from .occ_mesh import WeldedMesh, closest_point_distances, edge_pairs, surface_samples
@@ -185,25 +187,6 @@ def mesh_stats(mesh: WeldedMesh, h: float) -> dict:
         "orientation": "outward (counter-clockwise seen from outside)",
         "vertex_dtype": "float64",
     }
-
-
-def write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
-    """Binary little-endian PLY: double x y z, list uchar int vertex_indices."""
-    header = (
-        "ply\nformat binary_little_endian 1.0\n"
-        f"element vertex {len(vertices)}\nproperty double x\nproperty double y\nproperty double z\n"
-        f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
-    )
-    record = np.dtype([("n", "u1"), ("v", "<i4", (3,))])
-    face_data = np.empty(len(faces), dtype=record)
-    face_data["n"] = 3
-    face_data["v"] = faces
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as handle:
-        handle.write(header.encode("ascii"))
-        handle.write(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
-        handle.write(face_data.tobytes())
-    tmp.replace(path)
 
 
 def _type_counts(items: list[dict]) -> dict[str, int]:
