@@ -163,7 +163,7 @@ def test_empty_and_all_degenerate_meshes_raise_mesh_error(tmp_path):
     with pytest.raises(curvhist.MeshError, match="empty"):
         curvhist.Mesh(np.zeros((0, 3)), np.zeros((0, 3), int))
     write_ply(tmp_path / "flat.ply", np.zeros((3, 3)), np.array([[0, 1, 2]]))
-    with pytest.raises(curvhist.MeshError, match="empty"):
+    with pytest.raises(curvhist.MeshError, match="flat.ply: its only face is degenerate"):
         curvhist.load(tmp_path / "flat.ply")
 
 

@@ -1,11 +1,13 @@
 """Mesh files in and out: STL, PLY, OBJ, OFF.
 
-Binary PLY and binary STL, the formats of scanners and CAD exports, are parsed here with numpy
-(one ``frombuffer`` call, no Python loop over elements). Measured by ``bench/bench_load.py``
-for 1M triangles on 2 cores: binary STL read + weld + repair 0.41 s against 2.19 s for
-``trimesh.load`` with its default processing; binary PLY 0.26 s against 0.36 s. ASCII PLY, ASCII
-STL, OBJ and OFF go through trimesh with ``process=False`` so that the file's vertex order is
-kept. Welding and the other repairs run in the Rust core (:func:`curvhist._core.repair_mesh`).
+Every reader is strict: what a header or a count declares must be what the file holds, or
+:class:`MeshError` names the file, what the header says and what was found. Binary PLY and
+binary STL, the formats of scanners and CAD exports, are parsed with numpy (one ``frombuffer``
+call, no Python loop over elements); measured by ``bench/bench_load.py`` for 1M triangles on 2
+cores: binary STL read + weld + repair 0.41 s against 2.19 s for ``trimesh.load`` with its
+default processing. The text formats (ASCII PLY, ASCII STL, OBJ, OFF) are read by
+:mod:`curvhist.text_formats`, also vectorized. Welding and the other repairs run in the Rust
+core (:func:`curvhist._core.repair_mesh`).
 
 Outputs are written to a temporary name in the target folder and renamed, so a failure never
 leaves a half-written file.
@@ -13,16 +15,30 @@ leaves a half-written file.
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .errors import MeshError
+from .text_formats import (
+    PlyElement,
+    RawMesh,
+    check_index_range,
+    check_vertices,
+    declared_elements,
+    plural,
+    read_ascii_ply,
+    read_ascii_stl,
+    read_obj,
+    read_off,
+)
+
+__all__ = ["RawMesh", "read_mesh_file", "read_labels", "write_ply", "atomic_path"]
 
 SUPPORTED_SUFFIXES = (".stl", ".ply", ".obj", ".off")
 
@@ -46,42 +62,93 @@ _PLY_TYPES = {
 }
 
 
-@dataclass
-class RawMesh:
-    """Arrays as read from a file, before validation and repair.
-
-    ``face_attributes`` holds per-face scalar properties of a PLY file (e.g. ``segment``), in
-    the file's face order.
-    """
-
-    vertices: np.ndarray
-    faces: np.ndarray
-    is_soup: bool = False
-    face_attributes: dict[str, np.ndarray] = field(default_factory=dict)
-
-
 def read_mesh_file(path: str | os.PathLike) -> RawMesh:
-    """Read vertex and face arrays from a mesh file, choosing the parser by content.
+    """Read vertex and face arrays from a mesh file, choosing the parser by suffix and content.
 
-    Raises :class:`MeshError` for a missing, unreadable, truncated or unknown file.
+    Raises :class:`MeshError` for a missing, unreadable, truncated, inconsistent or unknown
+    file; the message starts with the file name.
     """
     path = Path(path)
-    if not path.is_file():
-        raise MeshError(f"mesh file not found: {path}")
+    data = _read_bytes(path)
     suffix = path.suffix.lower()
+    try:
+        if suffix == ".ply":
+            return _read_ply(data)
+        if suffix == ".stl":
+            return _read_binary_stl(data) if _stl_is_binary(data) else read_ascii_stl(data)
+        if suffix == ".obj":
+            return read_obj(data)
+        return read_off(data)
+    except MeshError as error:
+        raise MeshError(f"{path.name}: {error}") from None
+
+
+def _read_bytes(path: Path) -> bytes:
+    suffix = path.suffix.lower()
+    if path.is_dir():
+        raise MeshError(f"{path} is a folder, not a mesh file")
+    if not path.exists():
+        raise MeshError(f"mesh file not found: {path}")
     if suffix not in SUPPORTED_SUFFIXES:
         raise MeshError(
-            f"unknown mesh format {suffix or '(no suffix)'!r} of {path.name}: "
+            f"{path.name}: unknown mesh format {suffix or '(no suffix)'!r}, "
             f"expected one of {', '.join(SUPPORTED_SUFFIXES)}"
         )
-    data = path.read_bytes()
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise MeshError(f"cannot read {path}: {_os_reason(error)}") from None
     if not data:
-        raise MeshError(f"mesh file is empty: {path}")
-    if suffix == ".ply" and _ply_is_binary(data):
-        return _read_binary_ply(data, path)
-    if suffix == ".stl" and _stl_is_binary(data):
-        return _read_binary_stl(data, path)
-    return _read_with_trimesh(path, suffix)
+        raise MeshError(f"{path.name}: the file is empty (0 bytes)")
+    return data
+
+
+def _os_reason(error: OSError) -> str:
+    """An operating-system error in plain words."""
+    reasons = {
+        errno.EACCES: "permission denied (the file is not readable for this user)",
+        errno.EPERM: "permission denied",
+        errno.EISDIR: "it is a folder",
+        errno.ENOENT: "it does not exist",
+        errno.EIO: "input/output error (a damaged disk or a dropped network drive?)",
+    }
+    return reasons.get(error.errno, error.strerror or type(error).__name__)
+
+
+def read_labels(path: str | os.PathLike, face_count: int | None = None) -> np.ndarray:
+    """One integer label per face from a ``.npy`` file (no pickled objects), checked against
+    ``face_count`` when given. Raises :class:`MeshError` in plain words."""
+    path = Path(path)
+    if path.is_dir():
+        raise MeshError(f"{path} is a folder, not a labels file")
+    if not path.exists():
+        raise MeshError(f"labels file not found: {path}")
+    try:
+        labels = np.load(path, allow_pickle=False)
+    except OSError as error:
+        raise MeshError(f"cannot read labels {path}: {_os_reason(error)}") from None
+    except (ValueError, EOFError):
+        raise MeshError(
+            f"{path.name}: not a NumPy .npy array of integers (labels are saved with "
+            f"numpy.save(path, labels), one integer per face)"
+        ) from None
+    if not isinstance(labels, np.ndarray) or labels.ndim != 1:
+        raise MeshError(
+            f"{path.name}: labels must be one integer per face, got shape "
+            f"{getattr(labels, 'shape', '?')}"
+        )
+    if labels.dtype.kind not in "iu":
+        whole = labels.dtype.kind == "f" and np.all(
+            np.isfinite(labels) & (labels == np.floor(labels))
+        )
+        if not whole:
+            raise MeshError(f"{path.name}: labels must be integers, the file holds {labels.dtype}")
+    if face_count is not None and len(labels) != face_count:
+        raise MeshError(
+            f"{path.name}: {plural(len(labels), 'label')} for a mesh of "
+            f"{plural(face_count, 'face')}"
+        )
+    return labels.astype(np.int64)
 
 
 # ---- binary STL ----------------------------------------------------------------------------
@@ -99,99 +166,172 @@ def _stl_is_binary(data: bytes) -> bool:
     return not (data.lstrip().startswith(b"solid") and b"facet" in data[:1024])
 
 
-def _read_binary_stl(data: bytes, path: Path) -> RawMesh:
+def _read_binary_stl(data: bytes) -> RawMesh:
     if len(data) < 84:
-        raise MeshError(f"truncated binary STL {path.name}: {len(data)} bytes, header needs 84")
-    count = int(np.frombuffer(data, "<u4", 1, 80)[0])
-    expected = 84 + 50 * count
-    if len(data) < expected:
         raise MeshError(
-            f"truncated binary STL {path.name}: header says {count} triangles "
-            f"({expected} bytes), file has {len(data)} bytes"
+            f"a binary STL starts with 84 bytes (header and triangle count), the file has "
+            f"{len(data)}"
+        )
+    count = int(np.frombuffer(data, "<u4", 1, 80)[0])
+    held = (len(data) - 84) // _STL_RECORD.itemsize
+    if held != count:  # fewer than 50 bytes after the last triangle are padding
+        raise MeshError(
+            f"the header says {plural(count, 'triangle')}, the file holds {held} "
+            f"({len(data)} bytes; 84 + 50 per triangle)"
+            + (": the file is truncated" if held < count else "")
         )
     records = np.frombuffer(data, _STL_RECORD, count, 84)
     vertices = records["corners"].reshape(-1, 3).astype(np.float64)
+    check_vertices(vertices, lambda i: f"triangle {i // 3 + 1}, corner {i % 3 + 1},")
     faces = np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
     return RawMesh(vertices, faces, is_soup=True)
 
 
-# ---- binary PLY ----------------------------------------------------------------------------
+# ---- PLY -----------------------------------------------------------------------------------
 
 
-@dataclass
-class _PlyElement:
-    name: str
-    count: int
-    properties: list[tuple[str, str, str | None]]  # (name, value type, list count type or None)
+def _read_ply(data: bytes) -> RawMesh:
+    encoding, elements, body_start, header_lines = _parse_ply_header(data)
+    names = [element.name for element in elements]
+    if "vertex" not in names:
+        raise MeshError("the PLY header declares no vertex element")
+    if "face" not in names or elements[names.index("face")].count == 0:
+        raise MeshError("it has no faces: a point cloud, but curvhist needs a triangle mesh")
+    if encoding == "ascii":
+        raw = read_ascii_ply(data[body_start:], elements, header_lines + 1)
+    else:
+        raw = _read_binary_ply(data, elements, body_start, ">" if "big" in encoding else "<")
+    vertex_count = elements[names.index("vertex")].count
+    check_index_range(raw.faces, vertex_count, lambda f: f"triangle {f}")
+    return raw
 
 
-def _ply_is_binary(data: bytes) -> bool:
-    head = data[:4096]
-    return b"format binary_" in head
+_PLY_FORMATS = ("ascii", "binary_little_endian", "binary_big_endian")
 
 
-def _parse_ply_header(data: bytes, path: Path) -> tuple[str, list[_PlyElement], int]:
+def _parse_ply_header(data: bytes) -> tuple[str, list[PlyElement], int, int]:
+    """(format, elements, offset of the body, number of header lines)."""
+    if not data.startswith(b"ply"):
+        raise MeshError("not a PLY file: it does not start with 'ply'")
     end = data.find(b"end_header")
-    if not data.startswith(b"ply") or end < 0:
-        raise MeshError(f"not a PLY file or header incomplete: {path.name}")
-    body_start = data.index(b"\n", end) + 1
-    byte_order, elements = "<", []
-    for raw_line in data[:end].decode("ascii", errors="replace").splitlines():
-        words = raw_line.split()
-        if not words:
+    if end < 0:
+        raise MeshError("the PLY header has no end_header line: not a PLY file, or truncated")
+    newline = data.find(b"\n", end)
+    body_start = len(data) if newline < 0 else newline + 1
+    lines = data[:end].decode("ascii", errors="replace").splitlines()
+    encoding, elements = None, []
+    for number, line in enumerate(lines, start=1):
+        words = line.split()
+        if not words or words[0] in ("ply", "comment", "obj_info"):
             continue
         if words[0] == "format":
-            byte_order = ">" if words[1] == "binary_big_endian" else "<"
+            if len(words) < 2 or words[1] not in _PLY_FORMATS:
+                raise MeshError(f"header line {number}: unknown PLY format {line.strip()!r}")
+            encoding = words[1]
         elif words[0] == "element":
-            elements.append(_PlyElement(words[1], int(words[2]), []))
-        elif words[0] == "property" and elements:
-            if words[1] == "list":
-                elements[-1].properties.append(
-                    (words[4], _ply_type(words[3], path), _ply_type(words[2], path))
-                )
-            else:
-                elements[-1].properties.append((words[2], _ply_type(words[1], path), None))
-    return byte_order, elements, body_start
+            elements.append(_ply_element(words, number))
+        elif words[0] == "property":
+            if not elements:
+                raise MeshError(f"header line {number}: a property before any element")
+            elements[-1].properties.append(_ply_property(words, number))
+        else:
+            raise MeshError(f"header line {number}: unknown PLY keyword {words[0]!r}")
+    if encoding is None:
+        raise MeshError("the PLY header has no format line")
+    for element in elements:
+        if element.name == "vertex":
+            missing = set("xyz") - {name for name, _, _ in element.properties}
+            if missing:
+                raise MeshError(f"the vertex element has no {', '.join(sorted(missing))} property")
+    return encoding, elements, body_start, len(lines) + 1
 
 
-def _ply_type(name: str, path: Path) -> str:
+def _ply_element(words: list[str], number: int) -> PlyElement:
+    if len(words) != 3 or not words[2].isdigit():
+        raise MeshError(
+            f"header line {number}: expected 'element <name> <count>', found {' '.join(words)!r}"
+        )
+    return PlyElement(words[1], int(words[2]), [])
+
+
+def _ply_property(words: list[str], number: int) -> tuple[str, str, str | None]:
+    if len(words) == 5 and words[1] == "list":
+        return words[4], _ply_type(words[3], number), _ply_type(words[2], number)
+    if len(words) == 3 and words[1] != "list":
+        return words[2], _ply_type(words[1], number), None
+    raise MeshError(f"header line {number}: cannot read the property {' '.join(words)!r}")
+
+
+def _ply_type(name: str, number: int) -> str:
     if name not in _PLY_TYPES:
-        raise MeshError(f"unknown PLY property type {name!r} in {path.name}")
+        raise MeshError(f"header line {number}: unknown PLY property type {name!r}")
     return _PLY_TYPES[name]
 
 
-def _read_binary_ply(data: bytes, path: Path) -> RawMesh:
-    byte_order, elements, offset = _parse_ply_header(data, path)
+def _read_binary_ply(data: bytes, elements, offset: int, byte_order: str) -> RawMesh:
     vertices = faces = None
     face_attributes: dict[str, np.ndarray] = {}
-    for element in elements:
+    for index, element in enumerate(elements):
         dtype = _fixed_record_dtype(element, byte_order)
         if dtype is None:
-            if element.name == "face":
-                return _read_with_trimesh(path, ".ply")  # polygons: let trimesh triangulate
-            raise MeshError(f"PLY element {element.name!r} with list properties is not supported")
+            if element.name == "face":  # e.g. texture coordinates per corner: let trimesh read
+                return _read_ply_with_trimesh(data, elements)
+            raise MeshError(
+                f"the {element.single} element has lists curvhist cannot read in a binary PLY"
+            )
         size = dtype.itemsize * element.count
         if offset + size > len(data):
-            raise MeshError(
-                f"truncated PLY {path.name}: element {element.name!r} needs {size} bytes, "
-                f"{max(len(data) - offset, 0)} left"
-            )
+            raise MeshError(_binary_ply_short(data, elements, index, offset, dtype))
         records = np.frombuffer(data, dtype, element.count, offset)
         offset += size
         if element.name == "vertex":
-            vertices = np.stack([records[c] for c in ("x", "y", "z")], axis=1).astype(np.float64)
+            vertices = np.stack([records[c] for c in "xyz"], axis=1).astype(np.float64)
+            check_vertices(vertices, lambda i: f"vertex {i}")
         elif element.name == "face":
-            faces, face_attributes = _ply_faces(records, path)
-    if vertices is None:
-        raise MeshError(f"PLY {path.name} has no vertex element")
-    if faces is None or len(faces) == 0:
+            faces, face_attributes = _ply_faces(records)
+    leftover = len(data) - offset
+    if leftover >= _fixed_record_dtype(elements[-1], byte_order).itemsize:
         raise MeshError(
-            f"PLY {path.name} has no faces: a point cloud, but curvhist needs a triangle mesh"
+            f"the header declares {declared_elements(elements)}, but {leftover} bytes follow the "
+            f"last {elements[-1].single}: the header's counts are too small"
         )
     return RawMesh(vertices, faces, face_attributes=face_attributes)
 
 
-def _fixed_record_dtype(element: _PlyElement, byte_order: str) -> np.dtype | None:
+def _read_ply_with_trimesh(data: bytes, elements: list[PlyElement]) -> RawMesh:
+    """Binary PLY layouts numpy cannot read in one call, read by trimesh and checked against
+    the header's counts (trimesh drops what does not fit without a word)."""
+    import io
+
+    import trimesh
+
+    try:
+        loaded = trimesh.load(io.BytesIO(data), file_type="ply", process=False, force="mesh")
+    except Exception:  # noqa: BLE001 - trimesh raises many kinds on bad files
+        raise MeshError("the binary PLY body does not match its header") from None
+    vertices = np.asarray(getattr(loaded, "vertices", np.empty((0, 3))), np.float64)
+    faces = np.asarray(getattr(loaded, "faces", np.empty((0, 3))), np.int64).reshape(-1, 3)
+    counts = {element.name: element.count for element in elements}
+    if len(vertices) != counts["vertex"] or len(faces) < counts["face"]:
+        raise MeshError(
+            f"the header declares {declared_elements(elements)}, the file holds "
+            f"{plural(len(vertices), 'vertex', 'vertices')} and {plural(len(faces), 'triangle')}"
+        )
+    return RawMesh(vertices.reshape(-1, 3), faces)
+
+
+def _binary_ply_short(data, elements, index, offset, dtype) -> str:
+    element = elements[index]
+    left = max(len(data) - offset, 0)
+    return (
+        f"the header declares {declared_elements(elements)}, but the file ends "
+        f"{left} bytes into the {element.noun(element.count).split(' ', 1)[1]} "
+        f"(room for {element.noun(left // dtype.itemsize)} of {dtype.itemsize} bytes): "
+        f"the file is truncated or the header's counts are wrong"
+    )
+
+
+def _fixed_record_dtype(element: PlyElement, byte_order: str) -> np.dtype | None:
     """Record dtype of an element; faces are read as triangles (count field checked later)."""
     fields = []
     for name, value_type, count_type in element.properties:
@@ -202,36 +342,23 @@ def _fixed_record_dtype(element: _PlyElement, byte_order: str) -> np.dtype | Non
             fields.append(("_indices", byte_order + value_type, 3))
         else:
             return None
-    if element.name == "vertex" and not {"x", "y", "z"} <= {f[0] for f in fields}:
-        raise MeshError("PLY vertex element lacks x, y or z")
     return np.dtype(fields)
 
 
-def _ply_faces(records: np.ndarray, path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _ply_faces(records: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     if "_indices" not in records.dtype.names:
-        raise MeshError(f"PLY face element of {path.name} has no vertex_indices list")
-    if len(records) and not np.all(records["_count"] == 3):
-        raise MeshError(f"PLY {path.name}: non-triangle faces in a fixed-size layout")
+        raise MeshError("the face element has no vertex_indices list")
+    wrong = np.flatnonzero(records["_count"] != 3)
+    if len(wrong):
+        raise MeshError(
+            f"face {wrong[0]} has {records['_count'][wrong[0]]} corners; curvhist reads binary "
+            f"PLY faces with 3 (triangles) only"
+        )
     faces = records["_indices"].astype(np.int64)
     attributes = {
         name: np.array(records[name]) for name in records.dtype.names if not name.startswith("_")
     }
     return faces, attributes
-
-
-# ---- everything else: trimesh ----------------------------------------------------------------
-
-
-def _read_with_trimesh(path: Path, suffix: str) -> RawMesh:
-    import trimesh
-
-    try:
-        loaded = trimesh.load(str(path), file_type=suffix[1:], process=False, force="mesh")
-    except Exception as error:  # trimesh raises many kinds on bad files
-        raise MeshError(f"cannot read {path.name}: {error}".splitlines()[0]) from None
-    vertices = np.asarray(getattr(loaded, "vertices", np.empty((0, 3))), dtype=np.float64)
-    faces = np.asarray(getattr(loaded, "faces", np.empty((0, 3))), dtype=np.int64)
-    return RawMesh(vertices.reshape(-1, 3), faces.reshape(-1, 3), is_soup=suffix == ".stl")
 
 
 # ---- writing -------------------------------------------------------------------------------

@@ -1,4 +1,9 @@
-"""The mesh model: validated vertex and face arrays, repairs done at load time, topology."""
+"""The mesh model: validated vertex and face arrays, repairs done at load time, topology.
+
+:func:`as_mesh` turns what Python users hold (a :class:`Mesh`, a ``trimesh.Trimesh`` or any
+object with ``.vertices`` and ``.faces``, a ``(vertices, faces)`` pair, a file path) into a
+:class:`Mesh`; every pipeline function calls it first.
+"""
 
 from __future__ import annotations
 
@@ -14,12 +19,21 @@ from . import _core
 from .errors import MeshError
 from .io import read_mesh_file
 
+#: Default of ``load(weld_tolerance=...)``: vertices closer than this share of the bounding-box
+#: diagonal are welded. The rule: far below the closest distinct vertices of real meshes (the
+#: smallest spacing over the 43 shared meshes is 4.3e-5 of the diagonal) and far above the
+#: rounding of float64 coordinates (about 1e-16 of their magnitude): 1e-9 is four decades from
+#: both. Float32 files round to about 6e-8 of the coordinates, so their copies are either
+#: bit-identical (welded anyway) or need a larger tolerance, which the error message proposes.
+DEFAULT_WELD_TOLERANCE = 1e-9
+
 
 @dataclass(frozen=True)
 class RepairReport:
     """What loading repaired (counts) and what it found (components, boundary, non-manifold)."""
 
     welded_vertices: int = 0
+    near_welded_vertices: int = 0
     degenerate_faces: int = 0
     duplicate_faces: int = 0
     unreferenced_vertices: int = 0
@@ -29,6 +43,7 @@ class RepairReport:
     non_orientable_components: int = 0
     boundary_edges: int = 0
     non_manifold_edges: int = 0
+    weld_tolerance: float = 0.0  # share of the bounding-box diagonal, 0 = bit-identical only
 
     @property
     def changed_anything(self) -> bool:
@@ -44,13 +59,28 @@ class RepairReport:
         )
 
     def to_dict(self) -> dict[str, int]:
-        return asdict(self)
+        """The counts (``near_welded_vertices`` only when some were, so that reports of meshes
+        without near-duplicates are unchanged)."""
+        counts = asdict(self)
+        del counts["weld_tolerance"]
+        if not self.near_welded_vertices:
+            del counts["near_welded_vertices"]
+        return counts
+
+    def __repr__(self) -> str:
+        return f"RepairReport({self.describe()})"
 
     def describe(self) -> str:
         """One line for users, e.g. 'welded 120 vertices, dropped 4 degenerate faces'."""
         parts = []
-        if self.welded_vertices:
-            parts.append(f"welded {self.welded_vertices} duplicate vertices")
+        exact = self.welded_vertices - self.near_welded_vertices
+        if exact:
+            parts.append(f"welded {exact} duplicate vertices")
+        if self.near_welded_vertices:
+            parts.append(
+                f"welded {self.near_welded_vertices} vertices closer than "
+                f"{self.weld_tolerance:g} of the bounding-box diagonal to another"
+            )
         if self.degenerate_faces:
             parts.append(f"dropped {self.degenerate_faces} degenerate faces")
         if self.duplicate_faces:
@@ -71,13 +101,17 @@ class Mesh:
 
     Parameters
     ----------
-    vertices : (n, 3) float
-        Vertex positions; converted to float64.
+    vertices : (n, 3) float, or a mesh-like object
+        Vertex positions; converted to float64. Instead of two arrays, one object may be
+        given: a ``trimesh.Trimesh`` (or anything with ``.vertices`` and ``.faces``) or a
+        ``(vertices, faces)`` pair.
     faces : (m, 3) int
-        Vertex indices of each triangle; converted to int64.
+        Vertex indices of each triangle (0-based); converted to int64. Float arrays are
+        accepted only when every value is a whole number; bool arrays are refused.
 
-    Raises :class:`MeshError` for an empty mesh, NaN or infinite coordinates, or indices out
-    of range. The arrays are stored read-only: the Rust side holds the same mesh.
+    Raises :class:`MeshError` for an empty mesh, NaN or infinite coordinates, indices that are
+    not whole numbers or out of range. The arrays are stored read-only: the Rust side holds
+    the same mesh.
 
     Attributes
     ----------
@@ -95,7 +129,7 @@ class Mesh:
     def __init__(
         self,
         vertices,
-        faces,
+        faces=None,
         *,
         repairs: RepairReport | None = None,
         face_origin=None,
@@ -104,8 +138,10 @@ class Mesh:
         _core_mesh=None,
     ):
         if _core_mesh is None:  # a user's arrays: copy, so later changes to them cannot desync
+            if faces is None:
+                vertices, faces = _mesh_arrays(vertices)
             vertices = _as_array(vertices, np.float64, "vertices")
-            faces = _as_array(faces, np.int64, "faces")
+            faces = _as_indices(faces)
             _core_mesh = _core.CoreMesh(vertices, faces)
         self._core = _core_mesh
         vertices.flags.writeable = False
@@ -170,6 +206,47 @@ class Mesh:
         return f"Mesh({self.vertex_count} vertices, {self.face_count} faces)"
 
 
+def as_mesh(source) -> Mesh:
+    """``source`` as a :class:`Mesh`: a Mesh itself, a path (then :func:`load`), a
+    ``(vertices, faces)`` pair, or an object with ``.vertices`` and ``.faces`` (e.g. a
+    ``trimesh.Trimesh``). Raises :class:`MeshError` for anything else."""
+    if isinstance(source, Mesh):
+        return source
+    if isinstance(source, (str, os.PathLike)):
+        return load(source)
+    return Mesh(*_mesh_arrays(source))
+
+
+def _mesh_arrays(source) -> tuple:
+    """(vertices, faces) of a mesh-like object or pair."""
+    if hasattr(source, "vertices") and hasattr(source, "faces"):
+        return source.vertices, source.faces
+    if isinstance(source, (tuple, list)) and len(source) == 2:
+        return source[0], source[1]
+    raise MeshError(
+        f"expected a Mesh, a mesh file path, a (vertices, faces) pair or an object with "
+        f".vertices and .faces (e.g. trimesh.Trimesh), got {type(source).__name__}"
+    )
+
+
+def _as_indices(faces) -> np.ndarray:
+    """(m, 3) int64 face indices; refuses bool and non-whole numbers instead of truncating."""
+    array = np.asarray(faces)
+    if array.dtype.kind == "b":
+        raise MeshError("faces must be vertex indices (integers), got a bool array")
+    if array.dtype.kind == "f":
+        whole = np.isfinite(array) & (array == np.floor(array))
+        if not whole.all():
+            bad = np.argwhere(~whole)[0]
+            raise MeshError(
+                f"faces must be vertex indices (whole numbers), face {bad[0]} holds "
+                f"{array[tuple(bad)]!r}"
+            )
+    elif array.dtype.kind not in "iu" and array.size:
+        raise MeshError(f"faces must be vertex indices (integers), got {array.dtype} values")
+    return _as_array(array, np.int64, "faces")
+
+
 def _as_array(values, dtype, what: str) -> np.ndarray:
     try:
         array = np.array(values, dtype=dtype, order="C", copy=True)
@@ -187,34 +264,51 @@ def _worth_warning(report: RepairReport, is_soup: bool) -> bool:
     return any((report.degenerate_faces, report.duplicate_faces, report.flipped_faces))
 
 
-def load(path: str | os.PathLike, *, weld: bool = True, orient: bool = True) -> Mesh:
+def load(
+    path: str | os.PathLike,
+    *,
+    weld: bool = True,
+    orient: bool = True,
+    weld_tolerance: float | None = None,
+) -> Mesh:
     """Read a mesh file (STL, PLY, OBJ, OFF, ASCII or binary) and repair it.
 
     Repairs, each counted in ``mesh.repairs`` and announced with a ``UserWarning`` when any is
-    made: weld bit-identical vertices (``weld``), drop degenerate and duplicate faces and
-    unreferenced vertices, make the orientation consistent per connected component and outward
-    on closed ones (``orient``). A mesh that needs none keeps the file's vertex and face order.
+    made: weld bit-identical vertices (``weld``) and vertices closer than ``weld_tolerance``
+    times the bounding-box diagonal (default :data:`DEFAULT_WELD_TOLERANCE`, 1e-9; 0 welds
+    bit-identical vertices only), drop degenerate and duplicate faces and unreferenced
+    vertices, make the orientation consistent per connected component and outward on closed
+    ones (``orient``). A mesh that needs none keeps the file's vertex and face order.
 
-    Raises :class:`MeshError` on a missing, truncated or unknown file and on invalid content.
+    Raises :class:`MeshError` on a missing, truncated, inconsistent or unknown file, on invalid
+    content, and on a mesh no curvature can be computed on (every face degenerate, or no two
+    faces sharing an edge); the message names the file and says why.
     """
+    name = Path(path).name
+    tolerance = _weld_tolerance(weld_tolerance)
     raw = read_mesh_file(path)
     if len(raw.vertices) == 0 or len(raw.faces) == 0:
-        raise MeshError(f"mesh is empty (no vertices or no faces): {Path(path).name}")
-    core_mesh, vertices, faces, report, _vertex_map, face_origin = _core.repair_mesh(
-        np.ascontiguousarray(raw.vertices, np.float64),
-        np.ascontiguousarray(raw.faces, np.int64),
-        weld or raw.is_soup,
-        orient,
-    )
+        what = "no vertices" if len(raw.vertices) == 0 else "no faces"
+        raise MeshError(f"{name}: the file holds {what}, curvhist needs a triangle mesh")
+    try:
+        core_mesh, vertices, faces, report, _vertex_map, face_origin = _core.repair_mesh(
+            np.ascontiguousarray(raw.vertices, np.float64),
+            np.ascontiguousarray(raw.faces, np.int64),
+            weld or raw.is_soup,
+            orient,
+            tolerance if (weld or raw.is_soup) else 0.0,
+        )
+    except MeshError as error:
+        raise _repair_error(name, raw, error) from None
     attributes = {name: values[face_origin] for name, values in raw.face_attributes.items()}
     is_soup, file_face_count = raw.is_soup, len(raw.faces)
     del raw  # the file's arrays: free them before the mesh's topology is built
-    report = RepairReport(**report)
+    report = RepairReport(**report, weld_tolerance=tolerance)
     if _worth_warning(report, is_soup):
-        warnings.warn(f"{Path(path).name}: {report.describe()}", UserWarning, stacklevel=2)
+        warnings.warn(f"{name}: {report.describe()}", UserWarning, stacklevel=2)
     face_origin = face_origin.astype(np.int64)
     identity = len(face_origin) == file_face_count
-    return Mesh(
+    mesh = Mesh(
         vertices,
         faces,
         repairs=report,
@@ -223,3 +317,66 @@ def load(path: str | os.PathLike, *, weld: bool = True, orient: bool = True) -> 
         source=str(path),
         _core_mesh=core_mesh,
     )
+    _check_usable(mesh, name)
+    return mesh
+
+
+def _weld_tolerance(value) -> float:
+    if value is None:
+        return DEFAULT_WELD_TOLERANCE
+    try:
+        tolerance = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"weld_tolerance must be a number, got {value!r}") from None
+    if not (np.isfinite(tolerance) and 0.0 <= tolerance < 1.0):
+        raise ValueError(
+            f"weld_tolerance is a share of the bounding-box diagonal in [0, 1), got {value!r}"
+        )
+    return tolerance
+
+
+def _repair_error(name: str, raw, error: MeshError) -> MeshError:
+    """The core's error in the terms of the file."""
+    if str(error).startswith("mesh is empty"):
+        faces = f"all {len(raw.faces)} faces are" if len(raw.faces) > 1 else "its only face is"
+        return MeshError(
+            f"{name}: {faces} degenerate (zero area or a repeated corner), nothing is left "
+            f"to analyse"
+        )
+    return MeshError(f"{name}: {error}")
+
+
+def _check_usable(mesh: Mesh, name: str) -> None:
+    """Refuse a mesh on which no vertex can get a curvature: no two faces share an edge."""
+    boundary = mesh.repairs.boundary_edges if mesh.repairs.components else None
+    if boundary is None:
+        boundary = mesh.topology["boundary_edge_count"]
+    if boundary < 3 * mesh.face_count:
+        return
+    raise MeshError(f"{name}: {_separate_triangles_reason(mesh)}")
+
+
+def _separate_triangles_reason(mesh: Mesh) -> str:
+    """Why every triangle stands alone, with the tolerance that would weld it if the copies
+    of shared corners are merely a little apart (an unwelded soup)."""
+    from scipy.spatial import cKDTree
+
+    vertices = mesh.vertices
+    diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
+    gaps, _ = cKDTree(vertices).query(vertices, k=2)
+    gaps = gaps[:, 1]
+    edges = np.linalg.norm(vertices[mesh.faces] - vertices[np.roll(mesh.faces, 1, axis=1)], axis=2)
+    close = gaps < 0.01 * np.median(edges)
+    message = (
+        f"no two of its {mesh.face_count} triangles share an edge, so no curvature can be computed"
+    )
+    if diagonal > 0 and close.mean() > 0.9:  # nearly every corner has a copy close by
+        needed = float(gaps[close].max()) / diagonal
+        suggestion = 10.0 ** np.ceil(np.log10(2 * needed))
+        message += (
+            f": the copies of shared corners lie up to {needed:.1e} of the bounding-box "
+            f"diagonal apart, more than the weld tolerance {mesh.repairs.weld_tolerance:g}; "
+            f"load it with weld_tolerance={suggestion:g} (command line: --weld-tolerance "
+            f"{suggestion:g})"
+        )
+    return message

@@ -82,10 +82,13 @@ fn main() {
     let (vertices, faces) = torus(RINGS, SEGMENTS);
     let ordered_soup = soup(&vertices, &faces, false);
     let shuffled_soup = soup(&vertices, &faces, true);
-    let welded = repair(ordered_soup.clone(), RepairOptions { weld: true, orient: false })
-        .expect("repairable")
-        .mesh;
-    let option = |weld, orient| RepairOptions { weld, orient };
+    let welded = repair(
+        ordered_soup.clone(),
+        RepairOptions { weld: true, orient: false, ..Default::default() },
+    )
+    .expect("repairable")
+    .mesh;
+    let option = |weld, orient| RepairOptions { weld, orient, ..Default::default() };
 
     let full = median_seconds(&ordered_soup, option(true, true));
     let weld_and_cleanup = median_seconds(&ordered_soup, option(true, false));

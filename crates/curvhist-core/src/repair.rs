@@ -5,7 +5,10 @@
 //! The steps run in this order, each on the output of the previous one:
 //!
 //! 1. **weld** (optional): vertices with bit-identical coordinates (`-0.0 == 0.0`) are merged
-//!    into their first occurrence; the first occurrences keep their relative order.
+//!    into their first occurrence; the first occurrences keep their relative order. With a
+//!    [`RepairOptions::weld_tolerance`], vertices closer than that share of the bounding-box
+//!    diagonal are then merged too (grid hashing, in input order, so the result is
+//!    deterministic).
 //! 2. **degenerate faces**: a face with a repeated vertex, or whose cross product of edge vectors
 //!    is exactly zero in floating point (collinear or coincident corners, no normal can be
 //!    computed), is dropped. Thin but non-zero slivers are kept: dropping them would need a
@@ -26,10 +29,15 @@ use crate::mesh::{vec3, Mesh};
 use crate::Vec3;
 
 /// Which repairs to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RepairOptions {
     /// Merge vertices with bit-identical coordinates (STL is a triangle soup).
     pub weld: bool,
+    /// With `weld`, also merge vertices closer than this share of the bounding-box diagonal
+    /// (0: bit-identical only). Each vertex goes, in input order, to the lowest-index earlier
+    /// kept vertex within the distance, or is kept itself: clusters cannot chain further than
+    /// the tolerance from their first vertex.
+    pub weld_tolerance: f64,
     /// Make orientation consistent per component, outward on closed ones.
     ///
     /// Faces are connected through shared edges. Orientation is propagated breadth first from
@@ -47,14 +55,17 @@ pub struct RepairOptions {
 
 impl Default for RepairOptions {
     fn default() -> Self {
-        RepairOptions { weld: true, orient: true }
+        RepairOptions { weld: true, weld_tolerance: 0.0, orient: true }
     }
 }
 
 /// What repair did and what it found.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct RepairReport {
+    /// Vertices merged into another, bit-identical or within the tolerance.
     pub welded_vertices: usize,
+    /// Of `welded_vertices`, those merged within the tolerance but not bit-identical.
+    pub near_welded_vertices: usize,
     pub degenerate_faces: usize,
     pub duplicate_faces: usize,
     pub unreferenced_vertices: usize,
@@ -84,17 +95,23 @@ const NONE: u32 = u32::MAX;
 /// Repair a mesh given as raw arrays (indices already validated by [`Mesh::new`]).
 ///
 /// Errors: [`Error::EmptyMesh`] if no face survives (all degenerate);
-/// [`Error::InvalidParameter`] if the mesh has more vertices or faces than `u32` can index.
+/// [`Error::InvalidParameter`] if the mesh has more vertices or faces than `u32` can index or
+/// the weld tolerance is negative or not finite.
 pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     check_index_capacity(&mesh)?;
+    check_weld_tolerance(options.weld_tolerance)?;
     let mut report = RepairReport::default();
     let (input_vertices, mut faces) = mesh.into_parts();
     let input_vertex_count = input_vertices.len();
 
     let (welded_vertices, weld_map) = if options.weld {
-        weld(input_vertices)
+        let (exact, exact_map) = weld(input_vertices);
+        let exact_count = exact.len();
+        let (near, near_map) = weld_within(exact, options.weld_tolerance);
+        report.near_welded_vertices = exact_count - near.len();
+        (near, exact_map.iter().map(|&v| near_map[v as usize]).collect())
     } else {
-        (input_vertices, (0..input_vertex_count as u32).collect())
+        (input_vertices, (0..input_vertex_count as u32).collect::<Vec<u32>>())
     };
     report.welded_vertices = input_vertex_count - welded_vertices.len();
 
@@ -128,6 +145,15 @@ fn check_index_capacity(mesh: &Mesh) -> Result<()> {
             "repair supports fewer than {limit} vertices and faces, the mesh has {} and {}",
             mesh.vertex_count(),
             mesh.face_count()
+        )));
+    }
+    Ok(())
+}
+
+fn check_weld_tolerance(tolerance: f64) -> Result<()> {
+    if !(tolerance.is_finite() && tolerance >= 0.0) {
+        return Err(Error::InvalidParameter(format!(
+            "weld tolerance must be a finite share of the bounding-box diagonal >= 0, got {tolerance}"
         )));
     }
     Ok(())
@@ -212,6 +238,146 @@ fn hash_bits(key: [u64; 3]) -> u64 {
         x ^ (x >> 31)
     }
     mix(mix(mix(key[0]) ^ key[1]) ^ key[2])
+}
+
+// ---------------------------------------------------------------------------------------------
+// Weld within a tolerance
+// ---------------------------------------------------------------------------------------------
+
+/// Merge vertices closer than `relative_tolerance` times the bounding-box diagonal. Returns the
+/// kept vertices (in input order) and, for each input vertex, its kept vertex.
+///
+/// Kept vertices are filed in a grid of cubes of side `4 * tolerance`; a vertex looks only in
+/// the cubes its tolerance ball touches (1 to 8, about 2 on average), so the cost is linear.
+/// Among the kept vertices within the tolerance the lowest index wins, whatever the order in
+/// which the cubes are visited.
+fn weld_within(vertices: Vec<Vec3>, relative_tolerance: f64) -> (Vec<Vec3>, Vec<u32>) {
+    let tolerance = relative_tolerance * bounding_box_diagonal(&vertices);
+    if tolerance <= 0.0 || !tolerance.is_finite() {
+        let identity = (0..vertices.len() as u32).collect();
+        return (vertices, identity);
+    }
+    let mut grid = CellGrid::new(4.0 * tolerance, vertices.len());
+    let mut kept: Vec<Vec3> = Vec::new();
+    let mut map = Vec::with_capacity(vertices.len());
+    for &point in &vertices {
+        let index = match grid.nearest_within(&kept, point, tolerance) {
+            Some(existing) => existing,
+            None => {
+                kept.push(point);
+                grid.insert(point, kept.len() as u32 - 1);
+                kept.len() as u32 - 1
+            }
+        };
+        map.push(index);
+    }
+    (kept, map)
+}
+
+fn bounding_box_diagonal(vertices: &[Vec3]) -> f64 {
+    let mut low = [f64::INFINITY; 3];
+    let mut high = [f64::NEG_INFINITY; 3];
+    for point in vertices {
+        for axis in 0..3 {
+            low[axis] = low[axis].min(point[axis]);
+            high[axis] = high[axis].max(point[axis]);
+        }
+    }
+    if vertices.is_empty() {
+        return 0.0;
+    }
+    vec3::norm(vec3::sub(high, low))
+}
+
+/// Kept vertices by grid cube: an open-addressing table from cube coordinates to the first
+/// vertex filed there, and a chain (`next`) through the others of the same cube.
+struct CellGrid {
+    cell: f64,
+    keys: Vec<[i64; 3]>,
+    heads: Vec<u32>,
+    next: Vec<u32>,
+    used: usize,
+}
+
+impl CellGrid {
+    fn new(cell: f64, expected: usize) -> Self {
+        let slot_count = (2 * expected).max(16).next_power_of_two();
+        CellGrid {
+            cell,
+            keys: vec![[0; 3]; slot_count],
+            heads: vec![NONE; slot_count],
+            next: Vec::new(),
+            used: 0,
+        }
+    }
+
+    /// The cube of one coordinate (saturating: far-away points share the extreme cubes, which
+    /// costs time, never correctness, since distances are checked exactly).
+    fn cube(&self, coordinate: f64) -> i64 {
+        (coordinate / self.cell).floor() as i64
+    }
+
+    fn slot(&self, key: [i64; 3]) -> usize {
+        let mask = self.heads.len() - 1;
+        let mut slot = hash_bits(key.map(|k| k as u64)) as usize & mask;
+        while self.heads[slot] != NONE && self.keys[slot] != key {
+            slot = (slot + 1) & mask;
+        }
+        slot
+    }
+
+    fn insert(&mut self, point: Vec3, index: u32) {
+        let key = point.map(|c| self.cube(c));
+        let slot = self.slot(key);
+        if self.heads[slot] == NONE {
+            self.keys[slot] = key;
+            self.used += 1;
+        }
+        self.next.push(self.heads[slot]);
+        self.heads[slot] = index;
+        if 2 * self.used > self.heads.len() {
+            self.grow();
+        }
+    }
+
+    fn grow(&mut self) {
+        let old_keys = std::mem::take(&mut self.keys);
+        let old_heads = std::mem::take(&mut self.heads);
+        self.keys = vec![[0; 3]; 2 * old_heads.len()];
+        self.heads = vec![NONE; 2 * old_heads.len()];
+        for (key, head) in old_keys.into_iter().zip(old_heads) {
+            if head != NONE {
+                let slot = self.slot(key);
+                self.keys[slot] = key;
+                self.heads[slot] = head;
+            }
+        }
+    }
+
+    /// The lowest-index kept vertex within `tolerance` of `point`, if any.
+    fn nearest_within(&self, kept: &[Vec3], point: Vec3, tolerance: f64) -> Option<u32> {
+        let low = point.map(|c| self.cube(c - tolerance));
+        let high = point.map(|c| self.cube(c + tolerance));
+        let mut best: Option<u32> = None;
+        for x in low[0]..=high[0] {
+            for y in low[1]..=high[1] {
+                for z in low[2]..=high[2] {
+                    let slot = self.slot([x, y, z]);
+                    let mut candidate = self.heads[slot];
+                    while candidate != NONE {
+                        let offset = vec3::sub(kept[candidate as usize], point);
+                        if vec3::dot(offset, offset) <= tolerance * tolerance
+                            && best.is_none_or(|b| candidate < b)
+                        {
+                            best = Some(candidate);
+                        }
+                        candidate = self.next[candidate as usize];
+                    }
+                }
+            }
+        }
+        best
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -81,7 +81,7 @@ fn nearly_equal_vertices_are_not_welded() {
 #[test]
 fn weld_can_be_switched_off() {
     let (vertices, faces) = cube_parts();
-    let options = RepairOptions { weld: false, orient: true };
+    let options = RepairOptions { weld: false, orient: true, ..Default::default() };
     let repaired = repair(mesh(soup(&vertices, &faces)), options).unwrap();
 
     assert_eq!(repaired.mesh.vertex_count(), 36);

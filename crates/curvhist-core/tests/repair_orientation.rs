@@ -152,7 +152,7 @@ fn torus_soup_with_scattered_flips_is_repaired() {
 fn orientation_can_be_switched_off() {
     let (vertices, faces) = cube_parts();
     let inside_out: Vec<[u32; 3]> = faces.iter().map(|&face| flip(face)).collect();
-    let options = RepairOptions { weld: true, orient: false };
+    let options = RepairOptions { weld: true, orient: false, ..Default::default() };
     let repaired = repair(Mesh::new(vertices, inside_out.clone()).unwrap(), options).unwrap();
 
     assert_eq!(repaired.mesh.faces(), inside_out.as_slice());

@@ -217,6 +217,7 @@ fn curvature_dict(py: Python<'_>, c: Curvature) -> PyResult<Bound<'_, PyDict>> {
 fn report_dict<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("welded_vertices", r.welded_vertices)?;
+    d.set_item("near_welded_vertices", r.near_welded_vertices)?;
     d.set_item("degenerate_faces", r.degenerate_faces)?;
     d.set_item("duplicate_faces", r.duplicate_faces)?;
     d.set_item("unreferenced_vertices", r.unreferenced_vertices)?;
@@ -240,17 +241,20 @@ type RepairOutput<'py> = (
 
 /// Validate and repair; returns (core mesh, vertices, faces, report, vertex_map, face_origin).
 /// The core mesh is the repaired mesh itself, so it is not validated and copied a second time.
+/// `weld_tolerance`: share of the bounding-box diagonal within which vertices weld.
 #[pyfunction]
+#[pyo3(signature = (vertices, faces, weld, orient, weld_tolerance = 0.0))]
 fn repair_mesh<'py>(
     py: Python<'py>,
     vertices: PyReadonlyArray2<'py, f64>,
     faces: PyReadonlyArray2<'py, i64>,
     weld: bool,
     orient: bool,
+    weld_tolerance: f64,
 ) -> PyResult<RepairOutput<'py>> {
     let mesh = mesh_from_arrays(&vertices, &faces)?;
-    let repaired = without_gil(py, || repair::repair(mesh, RepairOptions { weld, orient }))
-        .map_err(to_py_error)?;
+    let options = RepairOptions { weld, weld_tolerance, orient };
+    let repaired = without_gil(py, || repair::repair(mesh, options)).map_err(to_py_error)?;
     let report = report_dict(py, &repaired.report)?;
     let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
     let faces_out = faces_array(py, repaired.mesh.faces())?;
