@@ -366,10 +366,8 @@ impl CellGrid {
                     let mut candidate = self.heads[slot];
                     while candidate != NONE {
                         let offset = vec3::sub(kept[candidate as usize], point);
-                        if vec3::dot(offset, offset) <= tolerance * tolerance
-                            && best.is_none_or(|b| candidate < b)
-                        {
-                            best = Some(candidate);
+                        if vec3::dot(offset, offset) <= tolerance * tolerance {
+                            best = Some(best.map_or(candidate, |b| b.min(candidate)));
                         }
                         candidate = self.next[candidate as usize];
                     }
