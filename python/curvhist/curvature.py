@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 
 #: Curvature fields a histogram can be built from.
 CURVATURE_NAMES = ("mean", "kmin", "kmax", "gauss")
@@ -81,6 +81,7 @@ def curvature(mesh: Mesh, rings: int = 1, normals: str = "max") -> Curvature:
     -------
     Curvature
     """
+    mesh = as_mesh(mesh)
     if not isinstance(rings, (int, np.integer)) or rings < 1:
         raise ValueError(f"rings must be a positive integer, got {rings!r}")
     fields = mesh._core.curvature(int(rings), normals)

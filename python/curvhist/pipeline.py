@@ -20,7 +20,7 @@ import numpy as np
 
 from .curvature import CURVATURE_NAMES, Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE, Histogram, histogram
-from .mesh import Mesh, load
+from .mesh import Mesh, as_mesh
 
 
 @dataclass
@@ -103,7 +103,7 @@ def analyze(
     from .segment import segment
 
     watch = _Stopwatch(progress)
-    mesh = source if isinstance(source, Mesh) else watch.run("load", load, source)
+    mesh = source if isinstance(source, Mesh) else watch.run("load", as_mesh, source)
     watch.run("topology", lambda: mesh.topology)
     curv = watch.run("curvature", curvature, mesh, rings=rings)
     histograms = watch.run(

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _core
 from .curvature import Curvature, curvature
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 
 #: Curvature rings used by default: measured best for type detection on the synthetic set at
 #: noise 0.05-0.3 mean edges (docs/primitives.md, "Which curvature scale").
@@ -264,6 +264,7 @@ def primitives(
         ``primitives`` in ascending label order, the labels, the pooled ``noise_sigma`` (mesh
         units) and region-quality summaries (Table 4b).
     """
+    mesh = as_mesh(mesh)
     if mode not in ("adaptive", "fixed"):
         raise ValueError(f"mode must be 'adaptive' or 'fixed', got {mode!r}")
     if segmentation is None:

@@ -14,12 +14,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from . import _core
 from .curvature import Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, histogram
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 from .primitives import DEFAULT_RINGS, PrimitiveSet, _json_safe, primitives
 
 #: A mixture component is sharp (an outlier for noise) below this share of the median std.
@@ -59,7 +59,7 @@ class Quality:
     noise_sigma: float
     noise_sigma_over_mean_edge: float
     mean_edge_length: float
-    primitives: PrimitiveSet | None = None
+    primitives: PrimitiveSet | None = field(default=None, repr=False)  # its repr runs to 30 kB
 
     def to_dict(self) -> dict:
         out = {
@@ -169,6 +169,7 @@ def quality(
     curv : Curvature, optional
         Reuse a curvature already computed for ``mesh`` (then ``rings`` is ignored).
     """
+    mesh = as_mesh(mesh)
     if curv is None:
         curv = curvature(mesh, rings=rings)
     hist = histogram(curv.normalized("mean"), bandwidth=bandwidth)

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _core
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 
 #: Curvatures that can drive the thresholds.
 DRIVERS = ("absmax", "signedmax", "mean")
@@ -204,6 +204,7 @@ def segment(
 
     Raises ``ValueError`` for invalid options, ``TypeError`` when ``mesh`` is not a Mesh.
     """
+    mesh = as_mesh(mesh)
     if not isinstance(mesh, Mesh):
         raise TypeError(
             f"mesh must be a curvhist.Mesh (see curvhist.load), got {type(mesh).__name__}"
