@@ -123,9 +123,9 @@ def blank_comments(data: bytes, marker: int = ord("#")) -> bytes:
     hashes = np.flatnonzero(buf == marker)
     if len(hashes) == 0:
         return data
-    newlines = np.flatnonzero(buf == 10)
-    line_ends = newlines[np.minimum(np.searchsorted(newlines, hashes), len(newlines) - 1)]
-    line_ends = np.where(line_ends > hashes, line_ends, len(buf)) if len(newlines) else len(buf)
+    # Each comment ends at the next newline, or at the end of the text after the last one.
+    newlines = np.append(np.flatnonzero(buf == 10), len(buf))
+    line_ends = newlines[np.searchsorted(newlines, hashes)]
     marks = np.zeros(len(buf) + 1, np.int32)
     np.add.at(marks, hashes, 1)
     np.add.at(marks, line_ends, -1)
@@ -154,8 +154,8 @@ def fan_triangles(corners: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, 
     """Triangulate polygons as fans: corners of all polygons concatenated, ``counts`` corners
     each. Returns (triangles, polygon of each triangle)."""
     polygon = np.repeat(np.arange(len(counts)), counts - 2)
-    first = np.concatenate(([0], np.cumsum(counts)[:-1]))[polygon]
-    step = np.arange(len(polygon)) - np.concatenate(([0], np.cumsum(counts - 2)[:-1]))[polygon]
+    first = (np.cumsum(counts) - counts)[polygon]
+    step = np.arange(len(polygon)) - (np.cumsum(counts - 2) - (counts - 2))[polygon]
     triangles = np.stack(
         [corners[first], corners[first + step + 1], corners[first + step + 2]], axis=1
     )
@@ -380,7 +380,7 @@ def _ascii_ply_faces(tokens, values, element, rows):
 
 def _ranges(counts: np.ndarray) -> np.ndarray:
     """0..n-1 for each n of ``counts``, concatenated."""
-    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    starts = np.cumsum(counts) - counts
     return np.arange(int(counts.sum())) - np.repeat(starts, counts)
 
 
