@@ -250,8 +250,13 @@ def read_ascii_ply(data: bytes, elements: list[PlyElement], first_line: int) -> 
             faces, attributes = _ascii_ply_faces(tokens, values, element, rows)
         elif element.name == "vertex":
             table = _ascii_ply_table(tokens, values, element, rows)
-            names = [name for name, _, _ in element.properties]
-            vertices = table[:, [names.index(axis) for axis in "xyz"]]
+            # Rounded to the declared type (e.g. float32), as the binary reader reads them.
+            columns = {
+                name: (i, value_type) for i, (name, value_type, _) in enumerate(element.properties)
+            }
+            vertices = np.stack(
+                [table[:, columns[a][0]].astype(columns[a][1]) for a in "xyz"], axis=1
+            ).astype(np.float64)
             check_vertices(vertices, lambda i: f"line {tokens.row_line[i]}: vertex {i}")
         else:
             _walk_rows(tokens, values, element, rows)  # checked, then ignored
