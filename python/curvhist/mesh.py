@@ -363,16 +363,18 @@ def _separate_triangles_reason(mesh: Mesh) -> str:
 
     vertices = mesh.vertices
     diagonal = float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
-    gaps, _ = cKDTree(vertices).query(vertices, k=2)
-    gaps = gaps[:, 1]
-    edges = np.linalg.norm(vertices[mesh.faces] - vertices[np.roll(mesh.faces, 1, axis=1)], axis=2)
-    close = gaps < 0.01 * np.median(edges)
+    corners = vertices[mesh.faces]
+    edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)
+    near = 0.01 * float(np.median(edges))  # a copy, not a neighbour, is closer than this
+    # The 8 nearest vertices cover a corner's copies (6 on average in a soup).
+    gaps, _ = cKDTree(vertices).query(vertices, k=min(8, len(vertices)))
+    close = gaps[:, 1] < near
     message = (
         f"no two of its {mesh.face_count} triangles share an edge, so no curvature can be computed"
     )
     if diagonal > 0 and close.mean() > 0.9:  # nearly every corner has a copy close by
-        needed = float(gaps[close].max()) / diagonal
-        suggestion = 10.0 ** np.ceil(np.log10(2 * needed))
+        needed = float(gaps[gaps < near].max()) / diagonal
+        suggestion = 10.0 ** np.ceil(np.log10(1.5 * needed))
         message += (
             f": the copies of shared corners lie up to {needed:.1e} of the bounding-box "
             f"diagonal apart, more than the weld tolerance {mesh.repairs.weld_tolerance:g}; "
