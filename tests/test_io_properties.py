@@ -121,3 +121,23 @@ def test_comment_on_the_last_line_without_newline(tmp_path):
     only_comment.write_bytes(b"# nothing else")
     with pytest.raises(curvhist.MeshError):
         curvhist.load(only_comment)
+
+
+# ---- face arrays given to Mesh -----------------------------------------------------------------
+
+
+@settings(max_examples=50, deadline=None, database=None)
+@given(
+    st.lists(st.tuples(*[st.integers(0, 3)] * 3), min_size=1, max_size=6),
+    st.floats(0.01, 0.99),
+)
+def test_mesh_refuses_fractional_indices_and_keeps_whole_ones(rows, fraction):
+    import numpy as np
+
+    vertices = np.eye(4, 3)
+    faces = np.array(rows, dtype=float)
+    mesh = curvhist.Mesh(vertices, faces)
+    assert np.array_equal(mesh.faces, np.array(rows))
+    faces[0, 0] += fraction
+    with pytest.raises(curvhist.MeshError, match="whole numbers"):
+        curvhist.Mesh(vertices, faces)

@@ -109,12 +109,14 @@ class Tokens:
 
 
 def _keep_ranges(data: bytes, starts: np.ndarray, ends: np.ndarray) -> bytes:
-    """``data`` with every byte outside the ranges [start, end) replaced by a space."""
-    marks = np.zeros(len(data) + 1, np.int32)
-    np.add.at(marks, starts, 1)
-    np.add.at(marks, ends, -1)
-    inside = np.cumsum(marks[:-1]) > 0
-    return np.where(inside, np.frombuffer(data, np.uint8), np.uint8(32)).tobytes()
+    """The byte ranges [start, end) of ``data``, each followed by a space: one gather, in time
+    proportional to the bytes kept."""
+    lengths = ends - starts
+    spans = lengths + 1  # each range and its space
+    offsets = np.cumsum(spans) - spans
+    gather = np.repeat(starts - offsets, spans) + np.arange(int(spans.sum()))
+    gather[offsets + lengths] = len(data)  # the appended space
+    return np.append(np.frombuffer(data, np.uint8), np.uint8(32))[gather].tobytes()
 
 
 def blank_comments(data: bytes, marker: int = ord("#")) -> bytes:
@@ -126,11 +128,16 @@ def blank_comments(data: bytes, marker: int = ord("#")) -> bytes:
     # Each comment ends at the next newline, or at the end of the text after the last one.
     newlines = np.append(np.flatnonzero(buf == 10), len(buf))
     line_ends = newlines[np.searchsorted(newlines, hashes)]
-    marks = np.zeros(len(buf) + 1, np.int32)
-    np.add.at(marks, hashes, 1)
-    np.add.at(marks, line_ends, -1)
-    inside = np.cumsum(marks[:-1]) > 0
-    return np.where(inside, np.uint8(32), buf).tobytes()
+    keep = np.ones(len(buf), bool)
+    if len(hashes) < 10_000:  # usually a few header lines: no pass over every byte
+        for start, end in zip(hashes.tolist(), line_ends.tolist()):
+            keep[start:end] = False
+    else:
+        marks = np.zeros(len(buf) + 1, np.int64)
+        np.add.at(marks, hashes, 1)
+        np.add.at(marks, line_ends, -1)
+        keep = np.cumsum(marks[:-1]) == 0
+    return np.where(keep, buf, np.uint8(32)).tobytes()
 
 
 # ---- shared checks ----------------------------------------------------------------------------
