@@ -53,8 +53,9 @@ def write_files(folder: Path, size: int) -> list[Path]:
 
 
 def readers():
-    import curvhist
     import trimesh
+
+    import curvhist
 
     def load(path, **options):
         mesh = curvhist.load(path, **options)
