@@ -312,7 +312,7 @@ def test_trimesh_objects_and_pairs_are_meshes(sphere):
     reference = curvhist.curvature(curvhist.Mesh(vertices, faces)).mean
     assert np.allclose(curvhist.curvature(tri).mean, reference)
     assert np.allclose(curvhist.curvature((vertices, faces)).mean, reference)
-    with pytest.raises(curvhist.MeshError, match="expected a Mesh"):
+    with pytest.raises(TypeError, match="expected a curvhist.Mesh"):
         curvhist.curvature(42)
 
 

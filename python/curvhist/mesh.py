@@ -209,7 +209,8 @@ class Mesh:
 def as_mesh(source) -> Mesh:
     """``source`` as a :class:`Mesh`: a Mesh itself, a path (then :func:`load`), a
     ``(vertices, faces)`` pair, or an object with ``.vertices`` and ``.faces`` (e.g. a
-    ``trimesh.Trimesh``). Raises :class:`MeshError` for anything else."""
+    ``trimesh.Trimesh``). Raises ``TypeError`` for anything else, :class:`MeshError` for
+    invalid arrays."""
     if isinstance(source, Mesh):
         return source
     if isinstance(source, (str, os.PathLike)):
@@ -223,9 +224,9 @@ def _mesh_arrays(source) -> tuple:
         return source.vertices, source.faces
     if isinstance(source, (tuple, list)) and len(source) == 2:
         return source[0], source[1]
-    raise MeshError(
-        f"expected a Mesh, a mesh file path, a (vertices, faces) pair or an object with "
-        f".vertices and .faces (e.g. trimesh.Trimesh), got {type(source).__name__}"
+    raise TypeError(
+        f"expected a curvhist.Mesh, a mesh file path, a (vertices, faces) pair or an object "
+        f"with .vertices and .faces (e.g. trimesh.Trimesh), got {type(source).__name__}"
     )
 
 
