@@ -111,10 +111,12 @@ class Tokens:
 def _keep_ranges(data: bytes, starts: np.ndarray, ends: np.ndarray) -> bytes:
     """The byte ranges [start, end) of ``data``, each followed by a space: one gather, in time
     proportional to the bytes kept."""
+    index = np.int32 if len(data) < 2**31 - 1 else np.int64  # half the memory when it fits
+    starts, ends = starts.astype(index), ends.astype(index)
     lengths = ends - starts
     spans = lengths + 1  # each range and its space
-    offsets = np.cumsum(spans) - spans
-    gather = np.repeat(starts - offsets, spans) + np.arange(int(spans.sum()))
+    offsets = np.cumsum(spans, dtype=np.int64).astype(index) - spans
+    gather = np.repeat(starts - offsets, spans) + np.arange(int(spans.sum()), dtype=index)
     gather[offsets + lengths] = len(data)  # the appended space
     return np.append(np.frombuffer(data, np.uint8), np.uint8(32))[gather].tobytes()
 
