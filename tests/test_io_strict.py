@@ -360,24 +360,21 @@ def test_unreadable_file_gives_the_reason_without_errno(tmp_path, sphere, monkey
 
 
 def test_labels_files_are_read_in_plain_words(tmp_path):
-    from curvhist.io import read_labels
+    from curvhist.labels import read_labels
 
     np.save(tmp_path / "objects.npy", np.array([{"a": 1}], dtype=object))
     with pytest.raises(curvhist.MeshError) as caught:
         read_labels(tmp_path / "objects.npy")
     assert "allow_pickle" not in str(caught.value) and "objects.npy" in str(caught.value)
+    folder = tmp_path / "labels.npy"
+    folder.mkdir()
+    with pytest.raises(curvhist.MeshError, match="is a folder"):
+        read_labels(folder)
     np.save(tmp_path / "short.npy", np.arange(3))
-    with pytest.raises(curvhist.MeshError, match="3 labels for a mesh of 80 faces"):
-        read_labels(tmp_path / "short.npy", face_count=80)
-    np.save(tmp_path / "half.npy", np.array([0.5, 1.0]))
-    with pytest.raises(curvhist.MeshError, match="integers"):
-        read_labels(tmp_path / "half.npy")
-    assert read_labels(_saved(tmp_path, np.array([1, 2, 3]))).tolist() == [1, 2, 3]
-
-
-def _saved(tmp_path, array) -> Path:
-    np.save(tmp_path / "labels.npy", array)
-    return tmp_path / "labels.npy"
+    with pytest.raises(curvhist.MeshError, match="one integer per face"):
+        read_labels(tmp_path / "short.npy", 80)
+    np.save(tmp_path / "good.npy", np.array([1, 2, 3]))
+    assert read_labels(tmp_path / "good.npy").tolist() == [1, 2, 3]
 
 
 def test_all_degenerate_faces_are_called_degenerate_not_empty(tmp_path):

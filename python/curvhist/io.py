@@ -38,7 +38,7 @@ from .text_formats import (
     read_off,
 )
 
-__all__ = ["RawMesh", "read_mesh_file", "read_labels", "write_ply", "atomic_path"]
+__all__ = ["RawMesh", "read_mesh_file", "read_npy", "write_ply", "atomic_path"]
 
 SUPPORTED_SUFFIXES = (".stl", ".ply", ".obj", ".off")
 
@@ -115,40 +115,23 @@ def _os_reason(error: OSError) -> str:
     return reasons.get(error.errno, error.strerror or type(error).__name__)
 
 
-def read_labels(path: str | os.PathLike, face_count: int | None = None) -> np.ndarray:
-    """One integer label per face from a ``.npy`` file (no pickled objects), checked against
-    ``face_count`` when given. Raises :class:`MeshError` in plain words."""
+def read_npy(path: str | os.PathLike, what: str = "labels") -> np.ndarray:
+    """The array of a ``.npy`` file (no pickled objects), or :class:`MeshError` in plain
+    words: a folder, a missing or unreadable file, or not a NumPy array file."""
     path = Path(path)
     if path.is_dir():
-        raise MeshError(f"{path} is a folder, not a labels file")
+        raise MeshError(f"{path} is a folder, not a {what} file")
     if not path.exists():
-        raise MeshError(f"labels file not found: {path}")
+        raise MeshError(f"{what} file not found: {path}")
     try:
-        labels = np.load(path, allow_pickle=False)
+        return np.load(path, allow_pickle=False)
     except OSError as error:
-        raise MeshError(f"cannot read labels {path}: {_os_reason(error)}") from None
-    except (ValueError, EOFError):
+        raise MeshError(f"cannot read {what} {path}: {_os_reason(error)}") from None
+    except (ValueError, EOFError):  # pickled objects, another format, an empty file
         raise MeshError(
-            f"{path.name}: not a NumPy .npy array of integers (labels are saved with "
-            f"numpy.save(path, labels), one integer per face)"
+            f"{path.name}: not a NumPy .npy array of numbers ({what} are saved with "
+            f"numpy.save(path, array), one integer per face)"
         ) from None
-    if not isinstance(labels, np.ndarray) or labels.ndim != 1:
-        raise MeshError(
-            f"{path.name}: labels must be one integer per face, got shape "
-            f"{getattr(labels, 'shape', '?')}"
-        )
-    if labels.dtype.kind not in "iu":
-        whole = labels.dtype.kind == "f" and np.all(
-            np.isfinite(labels) & (labels == np.floor(labels))
-        )
-        if not whole:
-            raise MeshError(f"{path.name}: labels must be integers, the file holds {labels.dtype}")
-    if face_count is not None and len(labels) != face_count:
-        raise MeshError(
-            f"{path.name}: {plural(len(labels), 'label')} for a mesh of "
-            f"{plural(face_count, 'face')}"
-        )
-    return labels.astype(np.int64)
 
 
 # ---- binary STL ----------------------------------------------------------------------------
