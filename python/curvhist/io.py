@@ -129,8 +129,8 @@ def read_npy(path: str | os.PathLike, what: str = "labels") -> np.ndarray:
         raise MeshError(f"cannot read {what} {path}: {_os_reason(error)}") from None
     except (ValueError, EOFError):  # pickled objects, another format, an empty file
         raise MeshError(
-            f"{path.name}: not a NumPy .npy array of numbers ({what} are saved with "
-            f"numpy.save(path, array), one integer per face)"
+            f"cannot read {what} {path}: not a NumPy .npy array of numbers ({what} are saved "
+            f"with numpy.save(path, array), one integer per face)"
         ) from None
 
 
