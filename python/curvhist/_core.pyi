@@ -39,6 +39,7 @@ def repair_mesh(
     faces: _Ints,
     weld: bool | None = None,
     orient: bool | None = None,
+    weld_tolerance: float | None = None,
 ) -> tuple[CoreMesh, _Floats, _Ints, dict[str, int], NDArray[np.uint32], NDArray[np.uint32]]: ...
 def kde(
     values: _Floats,

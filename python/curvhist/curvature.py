@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 
 #: The core's defaults (``CurvatureOptions::default()``): rings and normal weighting.
 _DEFAULTS = _core.defaults()["curvature"]
@@ -89,5 +89,6 @@ def curvature(
     -------
     Curvature
     """
+    mesh = as_mesh(mesh)
     fields = mesh._core.curvature(rings, normals)
     return Curvature(mean_edge_length=mesh.mean_edge_length, rings=int(rings), **fields)

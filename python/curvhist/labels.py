@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MeshError
+from .io import read_npy
 
 
 def as_labels(labels, face_count: int | None = None, *, what: str = "labels") -> np.ndarray:
@@ -42,13 +43,7 @@ def read_labels(
     missing, unreadable or empty file, or labels that are not one integer per face.
     """
     path = Path(path)
-    try:
-        raw = np.load(path, allow_pickle=False)
-    except FileNotFoundError:
-        raise MeshError(f"{what} file not found: {path}") from None
-    except (OSError, ValueError, EOFError) as error:  # EOFError: an empty file
-        text = str(error).splitlines()[0] if str(error) else type(error).__name__
-        raise MeshError(f"cannot read {what} {path}: {text}") from None
+    raw = read_npy(path, what)
     try:
         return as_labels(raw, face_count, what=f"{what} {path.name}")
     except ValueError as error:

@@ -18,7 +18,7 @@ from . import _core
 from .curvature import Curvature, curvature
 from .jsonsafe import json_safe
 from .labels import as_labels
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 
 #: Curvature rings used by default: measured best for type detection on the synthetic set at
 #: noise 0.05-0.3 mean edges (docs/primitives.md, "Which curvature scale").
@@ -254,6 +254,7 @@ def primitives(
         ``primitives`` in ascending label order, the labels, the pooled ``noise_sigma`` (mesh
         units) and region-quality summaries (Table 4b).
     """
+    mesh = as_mesh(mesh)
     if segmentation is None:
         labels = connected_components(mesh)
     else:

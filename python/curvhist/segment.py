@@ -25,7 +25,7 @@ import numpy as np
 
 from . import _core
 from .jsonsafe import json_safe
-from .mesh import Mesh
+from .mesh import Mesh, as_mesh
 from .report.style import label_colours
 
 #: American spelling of :func:`~curvhist.report.style.label_colours` (curvhist 0.1).
@@ -214,6 +214,7 @@ def segment(
     The defaults are the core's (:data:`DEFAULTS`). Raises ``ValueError`` for invalid options
     (checked once, in the core), ``TypeError`` when ``mesh`` is not a Mesh.
     """
+    mesh = as_mesh(mesh)
     if not isinstance(mesh, Mesh):
         raise TypeError(
             f"mesh must be a curvhist.Mesh (see curvhist.load), got {type(mesh).__name__}"

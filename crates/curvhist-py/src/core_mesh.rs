@@ -135,6 +135,7 @@ fn curvature_dict(py: Python<'_>, c: Curvature) -> PyResult<Bound<'_, PyDict>> {
 fn report_dict<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("welded_vertices", r.welded_vertices)?;
+    d.set_item("near_welded_vertices", r.near_welded_vertices)?;
     d.set_item("degenerate_faces", r.degenerate_faces)?;
     d.set_item("duplicate_faces", r.duplicate_faces)?;
     d.set_item("unreferenced_vertices", r.unreferenced_vertices)?;
@@ -158,20 +159,25 @@ type RepairOutput<'py> = (
 
 /// Validate and repair; returns (core mesh, vertices, faces, report, vertex_map, face_origin).
 /// The core mesh is the repaired mesh itself, so it is not validated and copied a second time.
-/// Options omitted take `RepairOptions::default()`.
+/// Options omitted take `RepairOptions::default()`; `weld_tolerance` is a share of the
+/// bounding-box diagonal within which vertices weld.
 #[pyfunction]
-#[pyo3(signature = (vertices, faces, weld=None, orient=None))]
+#[pyo3(signature = (vertices, faces, weld=None, orient=None, weld_tolerance=None))]
 fn repair_mesh<'py>(
     py: Python<'py>,
     vertices: PyReadonlyArray2<'py, f64>,
     faces: PyReadonlyArray2<'py, i64>,
     weld: Option<bool>,
     orient: Option<bool>,
+    weld_tolerance: Option<f64>,
 ) -> PyResult<RepairOutput<'py>> {
     let mesh = mesh_from_arrays(&vertices, &faces).or_raise()?;
     let base = RepairOptions::default();
-    let options =
-        RepairOptions { weld: weld.unwrap_or(base.weld), orient: orient.unwrap_or(base.orient) };
+    let options = RepairOptions {
+        weld: weld.unwrap_or(base.weld),
+        weld_tolerance: weld_tolerance.unwrap_or(base.weld_tolerance),
+        orient: orient.unwrap_or(base.orient),
+    };
     let repaired = without_gil(py, || repair::repair(mesh, options)).or_raise()?;
     let report = report_dict(py, &repaired.report)?;
     let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
