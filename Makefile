@@ -13,7 +13,8 @@ venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
-	$(PIP) install --quiet "maturin>=1.5,<2" numpy scipy trimesh matplotlib plotly pytest ruff jsonschema
+	$(PIP) install --quiet "maturin>=1.5,<2" numpy scipy trimesh matplotlib plotly pytest ruff jsonschema \
+		"dask[distributed]>=2024.1" "pyarrow>=14"
 	touch $@
 
 build: $(VENV)/.built

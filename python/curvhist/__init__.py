@@ -18,9 +18,12 @@ Quick start::
 
     result = curvhist.analyze("part.stl")   # every stage
     result.segmentation.regions, result.primitives, result.quality.verdict
+
+    rows = curvhist.batch(["scans/"], "out", workers=2)   # many parts, on Dask
 """
 
 from ._core import __version__
+from .batching import batch
 from .curvature import Curvature, curvature
 from .errors import MeshError
 from .histogram import Histogram, Mixture, histogram
@@ -46,6 +49,7 @@ __all__ = [
     "Segmentation",
     "__version__",
     "analyze",
+    "batch",
     "curvature",
     "histogram",
     "load",

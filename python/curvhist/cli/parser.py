@@ -16,6 +16,7 @@ from ..primitives import DEFAULT_RINGS as FIT_RINGS
 from ..report.display import MAX_DISPLAY_FACES
 from ..segment import DRIVERS, segment
 from . import commands
+from .batch_command import run_batch
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -337,7 +338,50 @@ def _evaluate(commands_: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print the scores as JSON")
 
 
-SUBCOMMANDS = (_analyze, _curvature, _histogram, _segment, _primitives, _quality, _evaluate)
+def _batch(commands_: argparse._SubParsersAction) -> None:
+    parser = _new(
+        commands_,
+        "batch",
+        run_batch,
+        help="many parts on Dask: one analyze folder each, a summary table and control charts",
+        description="Run analyze on every part (files, folders, glob patterns) as Dask tasks; "
+        "each part's folder goes to DIR/parts/<name>-<hash>/, the summary (one row per part) "
+        "to DIR/summary.parquet, .csv and .html. One bad file never stops the batch. "
+        "Exit codes: 0 ran, 3 a part failed with --stop-on-fail, 2 bad input, 130 interrupted.",
+    )
+    parser.add_argument("inputs", nargs="*", metavar="INPUT", help="mesh files, folders, globs")
+    _add_output(parser, type=output_folder, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--workers", type=positive_int, help="local Dask worker processes (default: one per core)"
+    )
+    parser.add_argument("--scheduler", metavar="ADDRESS", help="existing Dask scheduler tcp://H:P")
+    parser.add_argument(
+        "--resume", action="store_true", help="skip parts whose content has a complete output"
+    )
+    parser.add_argument("--watch", metavar="FOLDER", help="then process new files as they come")
+    parser.add_argument(
+        "--max-parts", type=positive_int, metavar="N", help="stop watching after N parts"
+    )
+    parser.add_argument(
+        "--stop-on-fail", action="store_true", help="stop at the first failed part (exit 3)"
+    )
+    parser.add_argument(
+        "--rings", type=at_least(1), default=_default(analyze, "rings"), help="as for analyze"
+    )
+    parser.add_argument("--no-html", action="store_true", help="no report.html per part")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no progress, no summary line")
+
+
+SUBCOMMANDS = (
+    _analyze,
+    _curvature,
+    _histogram,
+    _segment,
+    _primitives,
+    _quality,
+    _evaluate,
+    _batch,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,100 @@
+"""The batch's pieces without a cluster: inputs, rows, control limits, the folder watch, the
+summary files."""
+
+from __future__ import annotations
+
+import csv
+import os
+
+import pytest
+
+from batch_support import write_parts
+from curvhist.batching import individuals_limits, process_part, read_summary, write_summary
+from curvhist.batching.charts import D2_PAIRS
+from curvhist.batching.engine import FolderWatch
+from curvhist.batching.inputs import content_hash, expand_inputs, part_folder_name
+from curvhist.batching.part import COLUMNS, finished_row
+
+
+def test_individuals_limits_from_the_moving_range():
+    values = [1.0, 1.1, 0.9, 1.0, 1.05, 0.95, 1.0, 5.0]
+    limits = individuals_limits(values)
+    mean = sum(values) / len(values)
+    moving = [abs(b - a) for a, b in zip(values, values[1:])]
+    sigma = sum(moving) / len(moving) / D2_PAIRS
+    assert limits["mean"] == pytest.approx(mean)
+    assert limits["sigma"] == pytest.approx(sigma)
+    assert limits["ucl"] == pytest.approx(mean + 3 * sigma)
+    assert limits["out_of_control"] == [7]
+    # missing values are skipped but indices stay those of the parts
+    assert individuals_limits([None, *values])["out_of_control"] == [8]
+    assert individuals_limits([1.0, None]) is None
+
+
+def test_expand_inputs_files_folders_patterns(tmp_path):
+    paths = write_parts(tmp_path / "a", 3)
+    (tmp_path / "a" / "notes.txt").write_text("x")
+    (tmp_path / "a" / ".hidden.ply").write_text("x")
+    found = expand_inputs([tmp_path / "a", str(tmp_path / "a" / "part0*.ply"), paths[0]])
+    assert found == [p.resolve() for p in paths]  # each once, in order, no text or hidden file
+    with pytest.raises(ValueError, match="no mesh file matches"):
+        expand_inputs([str(tmp_path / "nothing*.stl")])
+
+
+def test_folder_watch_takes_files_once_stable(tmp_path):
+    watch = FolderWatch(tmp_path)
+    part = tmp_path / "scan.ply"
+    part.write_bytes(b"ply\n")
+    assert watch.poll() == []  # seen once: may still be growing
+    with open(part, "ab") as handle:
+        handle.write(b"more")
+    assert watch.poll() == []  # changed since: still not complete
+    (tmp_path / ".scan2.ply.part").write_bytes(b"x")
+    assert watch.poll() == [part.resolve()]
+    assert watch.poll() == []  # taken once
+
+
+def test_process_part_rows_ok_and_failed_and_resumable(tmp_path):
+    good, broken = write_parts(tmp_path / "in", 1, corrupt=True)
+    digest = content_hash(good)
+    folder = tmp_path / "out" / "parts" / part_folder_name(good, digest)
+    row = process_part(str(good), digest, str(folder), {"rings": 1, "html": False})
+    assert row["status"] == "ok" and row["error"] == ""
+    assert row["faces"] == 1280 and row["regions"] >= 1  # icosphere level 3: 20 * 4**3 faces
+    assert (
+        sum(row[f"n_{kind}"] for kind in ("plane", "sphere", "cylinder", "cone", "torus", "other"))
+        <= row["regions"]
+    )
+    assert (folder / "report.json").is_file() and (folder / "row.json").is_file()
+    assert [p.name for p in folder.parent.iterdir()] == [folder.name]  # no temporary left
+    assert finished_row(folder, str(good), digest)["source"] == "resumed"
+    assert finished_row(folder, str(good), "0" * 64) is None  # other content: not finished
+
+    bad_digest = content_hash(broken)
+    bad_folder = tmp_path / "out" / "parts" / part_folder_name(broken, bad_digest)
+    bad = process_part(str(broken), bad_digest, str(bad_folder), {})
+    assert bad["status"] == "failed" and bad["error"] and "\n" not in bad["error"]
+    assert not bad_folder.exists()
+    assert sorted(os.listdir(folder.parent)) == [folder.name]
+
+
+def test_summary_files_round_trip(tmp_path):
+    rows = [
+        {
+            **dict.fromkeys(COLUMNS),
+            "file": f"p{i}.ply",
+            "status": "ok",
+            "regions": 3 + (i == 5),
+            "noise_sigma": 0.01 * (1 + (i == 5) * 20),
+            "faces": 100,
+        }
+        for i in range(8)
+    ]
+    rows.append({**dict.fromkeys(COLUMNS), "file": "bad.ply", "status": "failed", "error": "x"})
+    paths = write_summary(rows, tmp_path)
+    assert read_summary(tmp_path) == rows
+    with open(paths["csv"]) as handle:
+        assert [r["file"] for r in csv.DictReader(handle)] == [r["file"] for r in rows]
+    page = paths["html"].read_text()
+    assert page.count("<svg") == 2 and "9 parts, 8 ok, 1 failed" in page
+    assert 'class="ok ooc"' in page  # part 5's noise sigma is out of control
