@@ -14,6 +14,7 @@ from curvhist.batching.charts import D2_PAIRS
 from curvhist.batching.engine import FolderWatch
 from curvhist.batching.inputs import content_hash, expand_inputs, part_folder_name
 from curvhist.batching.part import COLUMNS, finished_row
+from support import run_cli
 
 
 def test_individuals_limits_from_the_moving_range():
@@ -98,3 +99,23 @@ def test_summary_files_round_trip(tmp_path):
     page = paths["html"].read_text()
     assert page.count("<svg") == 2 and "9 parts, 8 ok, 1 failed" in page
     assert 'class="ok ooc"' in page  # part 5's noise sigma is out of control
+
+
+def test_cli_bad_batch_options_are_one_line_exit_2(tmp_path):
+    nothing = run_cli("batch", "-o", str(tmp_path / "out"))
+    assert nothing.returncode == 2 and nothing.stderr.count("\n") == 1
+    assert "no input" in nothing.stderr
+    both = run_cli(
+        "batch",
+        str(tmp_path),
+        "-o",
+        str(tmp_path / "o"),
+        "--workers",
+        "2",
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+    )
+    assert both.returncode == 2 and "--scheduler" in both.stderr
+    missing = run_cli("batch", str(tmp_path / "none*.ply"), "-o", str(tmp_path / "o"))
+    assert missing.returncode == 2 and "no mesh file matches" in missing.stderr
+    assert not (tmp_path / "o").exists()  # nothing written on bad input
