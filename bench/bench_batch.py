@@ -14,7 +14,9 @@ histograms.png, labels.npy, segments.ply) through :func:`curvhist.batching.proce
   cluster's start is reported apart, as ``cluster_start_seconds``).
 
 ``overhead_per_part`` = (wall of dask_1 - wall of the loop) / parts, also as a share of the
-loop's seconds per part. Peak memory per worker is the worker process's ``ru_maxrss`` after the
+loop's seconds per part; ``overhead_outside_task_per_part`` = (wall of dask_1 - the worker's
+seconds in the parts) / parts: scheduling, transfer and hashing, without any slowdown inside
+the task. Peak memory per worker is the worker process's ``ru_maxrss`` after the
 batch (``baseline_rss``: before any part). ``data_moved_per_part``: the pickled task arguments
 and returned row (client <-> worker), the mesh file read and the output folder written (file
 system). ``projection``: parts per minute (and the output bandwidth they need) on W workers
@@ -203,6 +205,9 @@ def main(argv: list[str] | None = None) -> int:
         "results": results,
         "overhead_per_part_seconds": round(overhead, 3),
         "overhead_share_of_loop_part": round(overhead / (loop["wall"] / args.parts), 4),
+        "overhead_outside_task_per_part_seconds": round(
+            (dask_1["wall"] - sum(r["time_total"] for r in dask_1["rows"])) / args.parts, 3
+        ),
         "data_moved_per_part": moved,
         "projection": projection(single_core, overhead, moved["output_written_bytes_mean"]),
     }

@@ -120,17 +120,12 @@ def test_batch_on_a_separately_started_scheduler_and_worker(tmp_path, external_c
 
 
 def test_a_worker_killed_mid_batch_loses_no_part(tmp_path):
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    from curvhist.batching.engine import worker_environment
+    from curvhist.batching.engine import local_cluster
 
     paths = write_parts(tmp_path / "in", 6, size=96)  # ~10K faces each: about a second a part
-    with (
-        LocalCluster(
-            n_workers=2, threads_per_worker=1, dashboard_address=None, env=worker_environment(1)
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with local_cluster(2) as cluster, Client(cluster) as client:
         pids = client.run(os.getpid)
         rows: list = []
         runner = threading.Thread(
@@ -172,24 +167,33 @@ def test_interrupted_batch_resumes_without_recomputing(tmp_path):
     )
     parts = out / "parts"
     _wait_for(
-        lambda: parts.is_dir() and any(not p.name.startswith(".") for p in parts.iterdir()),
+        lambda: parts.is_dir() and _complete(parts),
         120,
         "a finished part",
     )
     running.send_signal(signal.SIGINT)
     _, stderr = running.communicate(timeout=60)
     assert running.returncode == 130, stderr
+    assert (out / "summary.parquet").is_file()  # the summary of what had finished
     first = read_summary(out)
-    assert first and len(first) < len(paths)  # what finished, no more
-    stamps = {row["file"]: Path(row["output"], "report.json").stat().st_mtime_ns for row in first}
+    assert len(first) < len(paths) and all(row["status"] == "ok" for row in first)
+    done = {p / "report.json": (p / "report.json").stat().st_mtime_ns for p in _complete(parts)}
+    assert done and {str(Path(row["output"], "report.json")) for row in first} <= set(
+        map(str, done)
+    )
 
     rows = curvhist.batch([tmp_path / "in"], out, workers=1, resume=True, html=False)
     assert _files(rows) == sorted(p.name for p in paths)
-    resumed = {row["file"] for row in rows if row["source"] == "resumed"}
-    assert resumed >= set(stamps)  # every part that had finished is taken as it was
-    for name, stamp in stamps.items():
-        row = next(r for r in rows if r["file"] == name)
-        assert Path(row["output"], "report.json").stat().st_mtime_ns == stamp
+    resumed = {
+        str(Path(row["output"], "report.json")) for row in rows if row["source"] == "resumed"
+    }
+    assert resumed == set(map(str, done))  # exactly the parts that had finished are taken
+    assert all(report.stat().st_mtime_ns == stamp for report, stamp in done.items())
+
+
+def _complete(parts: Path) -> list[Path]:
+    """The part folders that got their final name (complete outputs)."""
+    return [p for p in parts.iterdir() if not p.name.startswith(".")]
 
 
 def test_watch_picks_up_new_files_and_stops_on_sigterm(tmp_path):

@@ -27,32 +27,45 @@ from .summary import write_summary
 SUMMARY_EVERY = 10.0
 
 
+#: Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536`` in its workers to hand freed memory back to
+#: the system sooner; that also turns off glibc's adaptive mmap threshold, so every large numpy
+#: array of a part is mapped and faulted in afresh: measured 20-25% slower per part (the plain
+#: loop of bench/bench_batch.py with and without it). A LocalCluster's workers go without it.
+WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None):
     """A ``distributed.Client``: on ``scheduler`` (``tcp://HOST:PORT``) when given, else on a
     new ``LocalCluster`` of ``workers`` processes (default: one per core) with one Dask thread
     each and the cores shared out to rayon through ``RAYON_NUM_THREADS``, so that Dask threads
     x rayon threads never exceed the cores."""
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         with Client(scheduler, timeout="20s") as client:
             yield client
         return
+    with local_cluster(workers) as cluster, Client(cluster) as client:
+        yield client
+
+
+def local_cluster(workers: int | None = None):
+    """A ``LocalCluster`` of ``workers`` single-threaded processes (default: one per core)."""
+    import dask
+    from distributed import LocalCluster
+
     cores = os.cpu_count() or 1
     workers = workers or cores
-    with (
-        LocalCluster(
+    with dask.config.set(WORKER_CONFIG):
+        return LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
             silence_logs=logging.ERROR,
             env=worker_environment(max(1, cores // workers)),
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        yield client
+        )
 
 
 def worker_environment(rayon_threads: int) -> dict[str, str]:

@@ -104,7 +104,7 @@ def write_html(rows: list[dict], path: Path) -> None:
         ok=sum(row.get("status") == "ok" for row in rows),
         failed=sum(row.get("status") == "failed" for row in rows),
         charts="\n".join(c for c in charts if c) or "<p>(too few parts for a chart)</p>",
-        head="".join(f"<th>{html.escape(c)}</th>" for c in shown),
+        head="<th>#</th>" + "".join(f"<th>{html.escape(c)}</th>" for c in shown),
         body=body,
     )
     with atomic_path(path) as tmp:
@@ -117,7 +117,7 @@ def _out_of_control(rows: list[dict], name: str) -> set[int]:
 
 
 def _row_html(row: dict, index: int, shown: list[str], flagged: dict) -> str:
-    cells = []
+    cells = [f"<td>{index}</td>"]  # the part's position on the charts' axis
     for column in shown:
         value = row.get(column)
         classes = ["text"] if column in TEXT_COLUMNS else []
