@@ -93,6 +93,7 @@ def external_cluster(tmp_path):
                 process.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 process.kill()
+                process.wait(timeout=20)
         logs.close()
 
 

@@ -65,6 +65,9 @@ def batch(
     ``stop_on_fail``: stop at the first failed part. ``rings``, ``html``: as for ``analyze``.
     ``progress``: a bar on standard error (None: only on a terminal). ``verdicts``: a text
     stream for one line per finished part (the watch's default: standard output).
+
+    A LocalCluster starts its workers by spawning fresh interpreters, which import the calling
+    script's ``__main__``: in a script, call this under ``if __name__ == "__main__":``.
     """
     from .engine import Batch, dask_client, run_batch, run_watch
 
