@@ -41,7 +41,9 @@ class Progress:
             enabled = bool(getattr(self.stream, "isatty", lambda: False)())
         self.enabled = enabled
         self.stages = list(stages)
-        self.done = 0
+        self.done = 0  # planned stages finished (a stage run twice counts once)
+        self._finished: set[str] = set()
+        self._began = time.perf_counter()
         self.interval = interval
         self._stage: str | None = None
         self._started = 0.0
@@ -68,7 +70,9 @@ class Progress:
         self._halt()
         with self._lock:
             self._stage = None
-            self.done += 1
+            if stage not in self._finished and (stage in self.stages or not self.stages):
+                self._finished.add(stage)
+                self.done += 1
         self._write(f"\r\x1b[2K  {stage:<16} {seconds:8.3f} s\n")
 
     def finish_current(self) -> None:
@@ -79,14 +83,18 @@ class Progress:
                 stage, self._stage = self._stage, None
             self._write(f"\r\x1b[2K  {stage:<16}  stopped\n")
 
-    def close(self) -> None:
+    def close(self, completed: bool = True) -> None:
+        """End the display; when ``completed`` and every planned stage ran, a last full bar."""
         self.finish_current()
+        if self.enabled and completed and self.stages and self.done == len(self.stages):
+            total, seconds = len(self.stages), time.perf_counter() - self._began
+            self._write(f"\r\x1b[2K[{'#' * 20}] {total}/{total} done {seconds:6.1f} s\n")
 
     def __enter__(self) -> Progress:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(completed=exc_type is None)
 
     # ---- drawing ----
 
@@ -105,12 +113,13 @@ class Progress:
             stage, started, done = self._stage, self._started, self.done
         if stage is None:
             return
-        total = max(len(self.stages), done + 1)
+        # the total is the planned count, fixed; an unplanned or repeated stage keeps the count
+        total = len(self.stages) or done + 1
         width = 20
-        filled = int(width * done / total)
+        filled = int(width * min(done, total) / total)
         bar = "#" * filled + "-" * (width - filled)
         elapsed = time.perf_counter() - started
-        self._write(f"\r\x1b[2K[{bar}] {done + 1}/{total} {stage} {elapsed:6.1f} s")
+        self._write(f"\r\x1b[2K[{bar}] {min(done + 1, total)}/{total} {stage} {elapsed:6.1f} s")
 
     def _write(self, text: str) -> None:
         try:

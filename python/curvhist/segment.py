@@ -307,11 +307,20 @@ def _check_int(name: str, value, low: int) -> None:
 
 def write_segmentation(segmentation: Segmentation, mesh: Mesh, directory) -> dict[str, Path]:
     """Write ``labels.npy``, ``segments.ply`` (per-face ``red green blue`` uchar and ``label``
-    int) and ``segments.json`` into ``directory``; each file appears whole or not at all."""
+    int) and ``segments.json`` into ``directory`` (a path or a held
+    :class:`~curvhist.output_folder.OutputFolder`), which then holds these three files and
+    nothing else: they are written into a staging folder and swapped in whole."""
+    from .output_folder import held
+
+    with held(directory) as folder:
+        paths = _write_segmentation_files(segmentation, mesh, folder.staging)
+        folder.commit()
+    return {kind: folder.path / path.name for kind, path in paths.items()}
+
+
+def _write_segmentation_files(segmentation: Segmentation, mesh: Mesh, directory: Path):
     from .io import atomic_path, write_ply
 
-    directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
     paths = {
         "labels": directory / "labels.npy",
         "ply": directory / "segments.ply",

@@ -150,10 +150,13 @@ pub fn principal_curvatures_weighted(
         .into_par_iter()
         .with_min_len(VERTICES_PER_TASK)
         .map_init(RingScratch::new, |scratch, v| {
-            let p = estimator.at_vertex(v, scratch).unwrap_or(Principal::UNDEFINED);
+            let cancelled = crate::cancel::is_requested(); // then skip: check() below says so
+            let p = if cancelled { None } else { estimator.at_vertex(v, scratch) };
+            let p = p.unwrap_or(Principal::UNDEFINED);
             ((p.kmin, p.kmax), (p.dmin, p.dmax))
         })
         .unzip();
+    crate::cancel::check()?;
     Ok(Curvature {
         mean: kmin.par_iter().zip(&kmax).map(|(k1, k2)| 0.5 * (k1 + k2)).collect(),
         gauss: kmin.par_iter().zip(&kmax).map(|(k1, k2)| k1 * k2).collect(),

@@ -15,6 +15,8 @@ pub enum Error {
     InvalidParameter(String),
     /// Two arrays that must have the same length do not.
     LengthMismatch { what: &'static str, expected: usize, found: usize },
+    /// The computation was stopped by [`crate::cancel::request`] (e.g. Ctrl-C).
+    Cancelled,
 }
 
 /// Result type of the core.
@@ -35,6 +37,7 @@ impl fmt::Display for Error {
             Error::LengthMismatch { what, expected, found } => {
                 write!(f, "{what}: expected length {expected}, found {found}")
             }
+            Error::Cancelled => write!(f, "cancelled"),
         }
     }
 }

@@ -20,6 +20,7 @@
 //! `kmin <= kmax`; a vertex whose curvature cannot be estimated gets NaN.
 
 pub mod analysis;
+pub mod cancel;
 pub mod curvature;
 pub mod error;
 pub mod fitting;

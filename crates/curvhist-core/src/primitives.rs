@@ -286,10 +286,13 @@ pub fn detect(
         vertex_region: &vertex_region,
         depth: &depth,
     };
-    Ok((0..regions.labels.len())
+    (0..regions.labels.len())
         .into_par_iter()
-        .map(|r| context.region(regions.labels[r], regions.faces(r)))
-        .collect())
+        .map(|r| {
+            crate::cancel::check()?;
+            Ok(context.region(regions.labels[r], regions.faces(r)))
+        })
+        .collect()
 }
 
 fn check(mesh: &Mesh, c: &CurvatureView<'_>, labels: &[i64]) -> Result<()> {

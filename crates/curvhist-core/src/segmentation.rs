@@ -417,6 +417,7 @@ pub fn segment(
     result.noise_one_ring = noise_one_ring;
     result.noise_used = noise_used;
     result.values = values;
+    crate::cancel::check()?;
     Ok(result)
 }
 
@@ -741,6 +742,9 @@ impl<'a> State<'a> {
         let mut stack: Vec<(Vec<u32>, Option<usize>, usize, Interval)> =
             vec![(faces, None, depth, interval)];
         while let Some((faces, parent, depth, interval)) = stack.pop() {
+            if crate::cancel::is_requested() {
+                break; // the caller returns Error::Cancelled
+            }
             let id = nodes.len();
             if let Some(p) = parent {
                 nodes[p].children.push(id);

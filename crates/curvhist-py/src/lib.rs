@@ -11,15 +11,17 @@ use curvhist_core::mixture::{self, Component, Mixture};
 use curvhist_core::normals::{self, NormalWeighting};
 use curvhist_core::repair::{self, RepairOptions, RepairReport};
 use curvhist_core::topology::Topology;
-use curvhist_core::{Error, Mesh, Vec3};
+use curvhist_core::{cancel, Error, Mesh, Vec3};
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Duration;
 
 // ---- rayon after fork ------------------------------------------------------------------------
 //
@@ -45,12 +47,47 @@ fn process_pool() -> Option<Arc<rayon::ThreadPool>> {
     Some(pool)
 }
 
-/// Release the GIL and run `work` on this process's rayon pool.
+/// How often a waiting call looks for Ctrl-C: the answer comes within this plus the time the
+/// core's loops take to notice (well under the half second a user waits for).
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Release the GIL and run `work` on this process's rayon pool. Meanwhile this thread looks for
+/// signals every [`SIGNAL_POLL`]; on Ctrl-C it asks the core to stop (`cancel::request`), the
+/// core returns `Error::Cancelled` and [`to_py_error`] turns that into `KeyboardInterrupt`.
+/// When the work ended without seeing the request, the interrupt is handed back to Python.
 pub(crate) fn without_gil<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Send) -> T {
-    py.detach(|| match process_pool() {
-        Some(pool) => pool.install(work),
-        None => work(), // no thread could be started: run on this one
-    })
+    let Some(pool) = process_pool() else {
+        return py.detach(work); // no thread could be started: run on this one
+    };
+    let (sender, mut receiver) = mpsc::channel();
+    let mut interrupted = false;
+    let value = pool.in_place_scope(|scope| {
+        scope.spawn(move |_| {
+            let _ = sender.send(work());
+        });
+        loop {
+            let (back, received) = py.detach(move || {
+                let received = receiver.recv_timeout(SIGNAL_POLL);
+                (receiver, received)
+            });
+            receiver = back;
+            match received {
+                Ok(value) => return Some(value),
+                Err(RecvTimeoutError::Timeout) => {
+                    if !interrupted && py.check_signals().is_err() {
+                        interrupted = true;
+                        cancel::request();
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => return None, // panicked: re-raised below
+            }
+        }
+    });
+    if interrupted && !cancel::reset() {
+        // SAFETY: called with the GIL held; it only marks SIGINT as received for Python.
+        unsafe { pyo3::ffi::PyErr_SetInterrupt() };
+    }
+    value.expect("the work sent its value, or the scope re-raised its panic")
 }
 
 mod primitives;
@@ -61,6 +98,7 @@ create_exception!(_core, MeshError, PyValueError, "The mesh cannot be processed.
 pub(crate) fn to_py_error(error: Error) -> PyErr {
     match error {
         Error::InvalidParameter(_) => PyValueError::new_err(error.to_string()),
+        Error::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         _ => MeshError::new_err(error.to_string()),
     }
 }

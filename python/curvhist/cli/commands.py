@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from ..errors import MeshError
+from ..output_folder import OutputFolder
 from .summaries import (
     format_evaluation,
     format_histogram,
@@ -98,7 +99,10 @@ def run_analyze(args) -> int:
         raise ValueError("--primitives needs --labels (the regions they belong to)")
     labels = read_labels(args.labels) if args.labels else None
     primitives = _read_primitives(args.primitives) if args.primitives else None
-    with Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress:
+    with (
+        OutputFolder(args.output) as folder,
+        Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress,
+    ):
         # matplotlib and plotly import during the Rust stages (which release the GIL)
         result = analyze(
             args.mesh,
@@ -113,13 +117,16 @@ def run_analyze(args) -> int:
             result.primitives = primitives
         written = write_analysis(
             result,
-            args.output,
+            folder,
             html=not args.no_html,
             max_display_faces=args.max_display_faces,
             progress=progress,
+            units=args.units,
         )
+        if args.json:  # read while the folder is still ours
+            report_text = Path(written["report"]).read_text()
     if args.json:
-        print(Path(written["report"]).read_text(), end="")
+        print(report_text, end="")
     elif not args.quiet:
         print(format_summary(result, written))
     return EXIT_OK
@@ -162,15 +169,16 @@ def run_segment(args) -> int:
     from ..mesh import load
     from ..segment import segment, write_segmentation
 
-    mesh = load(args.mesh)
-    result = segment(
-        mesh,
-        rings=args.rings,
-        keep_edges=args.keep_edges,
-        curvature=args.curvature,
-        min_region_faces=args.min_region_faces,
-    )
-    written = write_segmentation(result, mesh, Path(args.output))
+    with OutputFolder(args.output) as folder:  # checked and locked before the work
+        mesh = load(args.mesh)
+        result = segment(
+            mesh,
+            rings=args.rings,
+            keep_edges=args.keep_edges,
+            curvature=args.curvature,
+            min_region_faces=args.min_region_faces,
+        )
+        written = write_segmentation(result, mesh, folder)
     if args.json:
         print(written["json"].read_text(), end="")
     elif not args.quiet:
@@ -183,13 +191,16 @@ def run_primitives(args) -> int:
     from ..primitives import primitives
     from ..report.files import write_label_array
 
-    mesh, labels = _regions(args)
-    found = primitives(mesh, labels, rings=args.rings, mode=args.tolerances)
-    out = Path(args.output)
-    write_label_array(out / "labels.npy", found.labels.astype("int64"))
-    with atomic_path(out / "primitives.json") as tmp:
-        tmp.write_text(json.dumps(found.to_json(), indent=2) + "\n")
+    with OutputFolder(args.output) as folder:  # checked and locked before the work
+        mesh, labels = _regions(args)
+        found = primitives(mesh, labels, rings=args.rings, mode=args.tolerances)
+        staging = folder.staging
+        write_label_array(staging / "labels.npy", found.labels.astype("int64"))
+        with atomic_path(staging / "primitives.json") as tmp:
+            tmp.write_text(json.dumps(found.to_json(), indent=2) + "\n")
+        folder.commit()
     if not args.quiet:
+        out = folder.path
         print(format_primitives(found, [out / "labels.npy", out / "primitives.json"]))
     return EXIT_OK
 

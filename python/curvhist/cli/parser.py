@@ -9,6 +9,7 @@ import inspect
 import sys
 from pathlib import Path
 
+from .. import __version__
 from ..curvature import CURVATURE_NAMES
 from ..histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE
 from ..pipeline import analyze
@@ -74,6 +75,16 @@ def output_folder(text: str) -> str:
     if path.exists() and not path.is_dir():
         raise argparse.ArgumentTypeError(f"output is not a folder: {text}")
     return text
+
+
+def length_unit(text: str) -> str:
+    """An argparse type: a length unit name (mm, cm, m, um, in and their spellings)."""
+    from ..report.units import unit_symbol
+
+    try:
+        return unit_symbol(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _default(function, name: str):
@@ -185,6 +196,14 @@ def _analyze(commands_: argparse._SubParsersAction) -> None:
         f"display only (default {MAX_DISPLAY_FACES})",
     )
     parser.add_argument("--no-html", action="store_true", help="do not write report.html")
+    parser.add_argument(
+        "--units",
+        type=length_unit,
+        default=None,
+        metavar="UNIT",
+        help="length unit of the mesh coordinates (mm, cm, m, um, in) when the file does not "
+        "say (a PLY header comment 'comment units mm' does); default mm",
+    )
 
 
 def _curvature(commands_: argparse._SubParsersAction) -> None:
@@ -345,6 +364,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="curvhist",
         description="Curvature histograms of digitized triangle meshes (reverse engineering).",
     )
+    parser.add_argument("--version", action="version", version=f"curvhist {__version__}")
     subcommands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for add in SUBCOMMANDS:
         add(subcommands)

@@ -15,9 +15,10 @@ import numpy as np
 from .._core import __version__
 from ..jsonsafe import field_of, json_safe, public_fields
 from .style import face_mean_curvature
+from .units import resolve_units
 
 #: Major version changes break readers; minor versions only add fields.
-REPORT_SCHEMA_VERSION = "1.0"
+REPORT_SCHEMA_VERSION = "1.1"
 SCHEMA_PATH = Path(__file__).with_name("report.schema.json")
 
 #: Region keys taken from a primitive, in the order of ``primitives.json``.
@@ -203,9 +204,53 @@ def quality_summary(result) -> dict | None:
     if not isinstance(quality, dict):
         quality = {"verdict": str(quality)}
     quality.setdefault("verdict", None)
+    quality["surface"] = surface_assessment(quality)
     if result.segmentation is not None:
         quality.pop("region_table", None)  # the same per-region numbers are in "regions"
     return quality
+
+
+def surface_assessment(quality: dict) -> dict:
+    """Tessellation or scan noise: what the curvature spread of the regions comes from.
+
+    Noise of std ``sigma`` along the normal changes the normalized curvature (curvature x
+    mean edge e) by about ``2 sigma / e`` (a second difference over one edge). Below a tenth
+    of the kernel width h it cannot widen the histograms: the spread then comes from the
+    facets of an exact tessellation, whose vertices lie on the surfaces, and the eq. 10
+    verdict does not rate the mesh's accuracy. Returns ``kind`` (``tessellation``, ``noise``
+    or ``unknown``), ``noise_curvature`` (``2 sigma / e``), ``limit`` (h / 10) and a
+    one-sentence ``explanation``."""
+    ratio, h = quality.get("noise_sigma_over_mean_edge"), quality.get("bandwidth")
+    verdict = quality.get("verdict")
+    if ratio is None or not h:
+        return {
+            "kind": "unknown",
+            "noise_curvature": None,
+            "limit": None,
+            "explanation": "No region could be fitted, so the noise is not measured; the "
+            f"verdict '{verdict}' rates the curvature spread alone.",
+        }
+    noise_curvature, limit = 2.0 * ratio, 0.1 * h
+    if noise_curvature < limit:
+        kind = "tessellation"
+        explanation = (
+            f"The vertices lie on the fitted surfaces (noise {ratio:.2g} x mean edge): an "
+            f"exact tessellation, e.g. exported from CAD. Its curvature spread comes from the "
+            f"flat facets, not from noise, so the spread verdict '{verdict}' does not mean "
+            f"a bad mesh; fitted sizes are as exact as the tessellation."
+        )
+    else:
+        kind = "noise"
+        explanation = (
+            f"The vertices scatter {ratio:.2g} x mean edge about the fitted surfaces: scan "
+            f"noise, which the spread verdict '{verdict}' rates."
+        )
+    return {
+        "kind": kind,
+        "noise_curvature": noise_curvature,
+        "limit": limit,
+        "explanation": explanation,
+    }
 
 
 def build_report(
@@ -214,13 +259,17 @@ def build_report(
     regions: list[dict] | None = None,
     display: dict | None = None,
     files=None,
+    units: str | None = None,
 ) -> dict:
     """The JSON-ready report of a pipeline result (NaN already turned into ``None``);
-    ``regions``, when given, is :func:`region_table`'s result, computed once by the caller."""
+    ``regions``, when given, is :func:`region_table`'s result, computed once by the caller;
+    ``units`` the length unit asked for (the file's declaration wins, see
+    :func:`~curvhist.report.units.resolve_units`)."""
     return json_safe(
         {
             "schema_version": REPORT_SCHEMA_VERSION,
             "curvhist_version": __version__,
+            "units": resolve_units(getattr(result.mesh, "source", None), units),
             "mesh": mesh_summary(result),
             "curvature": curvature_summary(result),
             "histograms": histogram_summaries(result),

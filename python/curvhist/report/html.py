@@ -21,6 +21,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 import os
 from pathlib import Path
 
@@ -32,6 +33,7 @@ from ..plots import visible_range
 from ..primitive_types import PRIMITIVE_TYPES
 from .display import DisplayMesh
 from .style import TYPE_COLOURS, hex_colours, label_colours
+from .units import Rounding, unit_vector_text
 
 TEMPLATE_PATH = Path(__file__).with_name("page_template.html")
 
@@ -131,42 +133,127 @@ def _sort_key(value) -> str:
     return str(value)
 
 
-_COLUMNS = (
-    ("label", "label"),
-    ("type", "type"),
-    ("faces", "faces"),
-    ("area", "area"),
-    ("area_share", "area %"),
-    ("mean_curvature", "mean H (norm.)"),
-    ("rms", "rms"),
-    ("inlier_share", "inliers %"),
-    ("noise_sigma", "noise \u03c3"),
-    ("quality_coefficient", "Q"),
-    ("params", "parameters"),
-    ("tolerances", "tolerances"),
-)
+class _Cells:
+    """The text of a region row's cells, lengths in the report's unit rounded to the part's
+    resolution (:class:`~curvhist.report.units.Rounding`)."""
+
+    def __init__(self, unit: str, rounding: Rounding):
+        self.unit, self.round = unit, rounding
+
+    def size(self, row: dict) -> tuple[float | None, str]:
+        """Diameter of cylinders and spheres, half-angle of cones, radii of tori."""
+        kind, params = row.get("type"), row.get("params") or {}
+        u = self.unit
+        if kind in ("cylinder", "sphere") and params.get("radius") is not None:
+            diameter = 2.0 * params["radius"]
+            return diameter, f"\u2300 {self.round.text(diameter)} {u}"
+        if kind == "cone" and params.get("half_angle") is not None:
+            degrees = math.degrees(params["half_angle"])
+            return degrees, f"half-angle {degrees:.2f}\u00b0"
+        if kind == "torus" and params.get("major_radius") is not None:
+            major, minor = params["major_radius"], params.get("minor_radius")
+            tube = "" if minor is None else f", tube \u2300 {self.round.text(2 * minor)} {u}"
+            return major, f"R {self.round.text(major)} {u}{tube}"
+        return None, ""
+
+    def direction(self, row: dict) -> str:
+        params = row.get("params") or {}
+        for key in ("normal", "axis"):
+            if params.get(key) is not None:
+                return f"{key} {unit_vector_text(params[key])}"
+        return ""
+
+    def position(self, row: dict) -> str:
+        params = row.get("params") or {}
+        if row.get("type") == "plane" and params.get("offset") is not None:
+            return f"offset {self.round.text(params['offset'])} {self.unit}"
+        for key, name in (("center", "centre"), ("apex", "apex"), ("point", "through")):
+            if params.get(key) is not None:
+                return f"{name} {self.round.point(params[key])}"
+        return ""
+
+    def length(self, value) -> str:
+        return "" if value is None else f"{self.round.text(value)} {self.unit}"
 
 
-def _region_rows(regions: list[dict]) -> str:
-    rows = []
+def _percent(value) -> str:
+    return "" if value is None else f"{100.0 * value:.1f}"
+
+
+def _columns(cells: _Cells) -> tuple:
+    """The main table: (heading, sort value of a row, text of a row). Column 2 is faces."""
+    u = cells.unit
+    return (
+        ("label", lambda r: r["label"], lambda r: str(r["label"])),
+        ("type", lambda r: r.get("type"), lambda r: r.get("type") or ""),
+        ("faces", lambda r: r.get("faces"), lambda r: _fmt(r.get("faces"))),
+        (f"area ({u}\u00b2)", lambda r: r.get("area"), lambda r: _area(cells, r.get("area"))),
+        ("area %", lambda r: r.get("area_share"), lambda r: _percent(r.get("area_share"))),
+        ("size", lambda r: cells.size(r)[0], lambda r: cells.size(r)[1]),
+        ("direction", lambda r: None, cells.direction),
+        ("position", lambda r: None, cells.position),
+        (
+            f"noise \u03c3 ({u})",
+            lambda r: r.get("noise_sigma"),
+            lambda r: _len(cells, r, "noise_sigma"),
+        ),
+        (f"rms ({u})", lambda r: r.get("rms"), lambda r: _len(cells, r, "rms")),
+        ("inliers %", lambda r: r.get("inlier_share"), lambda r: _percent(r.get("inlier_share"))),
+        (
+            "Q",
+            lambda r: r.get("quality_coefficient"),
+            lambda r: _fmt(r.get("quality_coefficient"), 3),
+        ),
+    )
+
+
+def _len(cells: _Cells, row: dict, key: str) -> str:
+    value = row.get(key)
+    return "" if value is None else cells.round.text(value)
+
+
+def _area(cells: _Cells, value) -> str:
+    if value is None:
+        return ""
+    return f"{value:,.{max(0, cells.round.decimals - 2)}f}" if value < 1e15 else f"{value:.3g}"
+
+
+def _region_rows(regions: list[dict], cells: _Cells) -> str:
+    rows, columns = [], _columns(cells)
     for row, colour in zip(regions, _region_colours(regions)):
-        cells = []
-        for key, _ in _COLUMNS:
-            value = row.get(key)
-            shown = value
-            if key in ("area_share", "inlier_share") and isinstance(value, float):
-                shown = 100.0 * value
-            text = html.escape(_fmt(shown))
-            if key == "label":
-                text = f'<span class="chip" style="background:{colour}"></span>{text}'
-            cells.append(f'<td data-v="{html.escape(_sort_key(value))}">{text}</td>')
+        out = []
+        for index, (_, sort_value, text) in enumerate(columns):
+            shown = html.escape(text(row))
+            if index == 0:
+                shown = f'<span class="chip" style="background:{colour}"></span>{shown}'
+            out.append(f'<td data-v="{html.escape(_sort_key(sort_value(row)))}">{shown}</td>')
         rows.append(
-            f'<tr data-label="{row["label"]}" data-position="{len(rows)}">{"".join(cells)}</tr>'
+            f'<tr data-label="{row["label"]}" data-position="{len(rows)}">{"".join(out)}</tr>'
         )
     return "\n".join(rows)
 
 
-def _region_section(regions: list[dict] | None, seg: dict | None) -> str:
+def _details_rows(regions: list[dict], cells: _Cells) -> str:
+    """The internals per region: tolerances, curvature spreads, the type's reason."""
+    lines = []
+    for row in regions:
+        spread = ", ".join(
+            f"{name} {_fmt(row.get(key), 3)}"
+            for name, key in (("min", "sigma_min"), ("max", "sigma_max"), ("mean", "sigma_mean"))
+            if row.get(key) is not None
+        )
+        cells_ = (
+            str(row["label"]),
+            _fmt(row.get("mean_curvature"), 3),
+            spread,
+            _fmt(row.get("tolerances")),
+            str(row.get("type_reason") or row.get("reason") or ""),
+        )
+        lines.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells_) + "</tr>")
+    return "\n".join(lines)
+
+
+def _region_section(regions: list[dict] | None, seg: dict | None, cells: _Cells) -> str:
     if regions is None:
         return (
             "<p class=note>No segmentation in this run: no regions to list. The 3D view can "
@@ -174,36 +261,86 @@ def _region_section(regions: list[dict] | None, seg: dict | None) -> str:
         )
     head = "".join(
         f'<th data-col="{i}" title="click to sort">{html.escape(name)}</th>'
-        for i, (_, name) in enumerate(_COLUMNS)
+        for i, (name, _, _) in enumerate(_columns(cells))
     )
     driver = seg.get("curvature")
     on = f", thresholds on {html.escape(str(driver))}" if driver else ""
+    details_head = "".join(
+        f"<th>{name}</th>"
+        for name in (
+            "label",
+            "mean H (norm.)",
+            "curvature spread \u03c3 (norm.)",
+            "tolerances",
+            "type decided by",
+        )
+    )
     return (
         f"<p class=note>{len(regions)} regions ({html.escape(str(seg.get('source')))}{on}"
         f"); click a column to sort, a row to show that region alone in the 3D view "
         f"(click it again to go back).</p>"
+        f"<ul class=note id=glossary>{_GLOSSARY}</ul>"
         f'<table id="regions" class="sortable"><thead><tr>{head}</tr></thead>'
-        f"<tbody>{_region_rows(regions)}</tbody></table>"
+        f"<tbody>{_region_rows(regions, cells)}</tbody></table>"
+        f'<details id="region-details"><summary>details: tolerances, curvature spreads, '
+        f"how each type was chosen</summary><table><thead><tr>{details_head}</tr></thead>"
+        f"<tbody>{_details_rows(regions, cells)}</tbody></table></details>"
     )
 
 
-def _quality_block(quality: dict | None) -> str:
+_GLOSSARY = (
+    "<li><b>noise \u03c3</b>: how far the vertices scatter about the fitted surface "
+    "(standard deviation along the normal, in the report's unit).</li>"
+    "<li><b>Q</b>: the region's quality coefficient (paper eq. 11), its curvature spread "
+    "measured in kernel widths h: below 2 good, below 3 middle, above bad.</li>"
+    "<li><b>size</b>: diameter \u2300 of cylinders and spheres, half-angle of cones, "
+    "radii of tori; <b>direction</b>: plane normal or axis, a unit vector.</li>"
+)
+
+
+def _quality_block(quality: dict | None, unit: str, rounding: Rounding) -> str:
     if quality is None:
         return (
             '<div class="verdict none" id="verdict" data-verdict="">Quality: not measured in '
             "this run (the quality stage did not run).</div>"
         )
     verdict = quality.get("verdict")
-    details = ", ".join(
-        f"{html.escape(str(k))} {html.escape(_fmt(v))}"
-        for k, v in quality.items()
-        if k != "verdict" and isinstance(v, (int, float)) and not isinstance(v, bool)
-    )
     name = html.escape(str(verdict)) if verdict is not None else "unknown"
+    surface = quality.get("surface") or {}
+    kind = surface.get("kind")
+    shown = "tessellation" if kind == "tessellation" else name
+    sigma = quality.get("noise_sigma")
+    noise = (
+        f"noise \u03c3 {rounding.text(sigma)} {unit}"
+        f" ({_fmt(quality.get('noise_sigma_over_mean_edge'), 2)} \u00d7 mean edge)"
+        if sigma is not None
+        else "noise \u03c3 not measured (no fitted region)"
+    )
+    spread = quality.get("regions") or {}
+    spread_value = spread.get("weighted_sigma_mean")
+    h = quality.get("bandwidth")
+    spread_text = (
+        f"curvature spread {_fmt(spread_value, 3)} = {_fmt(spread_value / h, 2)} h"
+        if spread_value is not None and h
+        else ""
+    )
+    headline = {
+        "tessellation": "exact tessellation (no scan noise)",
+        "good": "good",
+        "middle": "middle",
+        "bad": "bad",
+    }.get(shown, shown)
+    explanation = html.escape(surface.get("explanation") or "")
+    facts = "; ".join(t for t in (noise, spread_text) if t)
     return (
-        f'<div class="verdict {name}" id="verdict" data-verdict="{name}">'
-        f"Quality: <b>{name}</b>"
-        f"{f' <span class=detail>({details})</span>' if details else ''}</div>"
+        f'<div class="verdict {shown}" id="verdict" data-verdict="{name}" '
+        f'data-surface="{html.escape(str(kind))}">'
+        f"Quality: <b>{html.escape(headline)}</b> <span class=detail>({html.escape(facts)})"
+        f"</span><br><span class=detail>{explanation}</span></div>"
+        f"<p class=note>The <b>verdict</b> rates the curvature spread inside the regions (paper "
+        f"eq. 10): good below 2 kernel widths h, middle below 3, bad above. Spread from noise "
+        f"makes a scan hard to measure; spread from the facets of an exact tessellation does "
+        f"not.</p>"
     )
 
 
@@ -236,17 +373,25 @@ def _type_legend(regions: list[dict] | None) -> str:
     )
 
 
-def _mesh_stats(report: dict) -> str:
+def _rounding(report: dict) -> Rounding:
+    lo, hi = np.asarray(report["mesh"]["bbox"], dtype=float)
+    return Rounding(float(np.linalg.norm(hi - lo)))
+
+
+def _mesh_stats(report: dict, unit: str, rounding: Rounding) -> str:
     mesh, repairs = report["mesh"], report["mesh"]["repairs"]
+    lo, hi = mesh["bbox"]
+    size = [b - a for a, b in zip(lo, hi)]
     return _key_values(
         [
             ("file", mesh.get("source")),
             ("vertices", mesh["vertices"]),
             ("faces", mesh["faces"]),
-            ("mean edge length", mesh["mean_edge_length"]),
-            ("area", mesh["area"]),
-            ("bbox min", mesh["bbox"][0]),
-            ("bbox max", mesh["bbox"][1]),
+            ("size (x, y, z)", f"{rounding.point(size)} {unit}"),
+            ("bounding box from", f"{rounding.point(lo)} {unit}"),
+            ("bounding box to", f"{rounding.point(hi)} {unit}"),
+            ("mean edge length", f"{rounding.text(mesh['mean_edge_length'])} {unit}"),
+            ("area", f"{_area(_Cells(unit, rounding), mesh['area'])} {unit}\u00b2"),
             ("components", repairs.get("components")),
             ("boundary edges", repairs.get("boundary_edges")),
             ("non-manifold edges", repairs.get("non_manifold_edges")),
@@ -269,17 +414,20 @@ def render_html(report: dict, result, view: DisplayMesh) -> str:
     data = json.dumps(
         {"mesh": _mesh_payload(view, regions), "histograms": histograms}, separators=(",", ":")
     )
+    units = report.get("units") or {"length": "mm", "note": "lengths in mm (assumed)"}
+    unit, rounding = units["length"], _rounding(report)
     return TEMPLATE_PATH.read_text(encoding="utf-8").format(
         title=html.escape(Path(mesh.get("source") or "mesh").name),
         plotly=get_plotlyjs(),
         data=data.replace("</", "<\\/"),
-        verdict=_quality_block(report.get("quality")),
+        verdict=_quality_block(report.get("quality"), unit, rounding),
+        units=html.escape(units["note"]),
         view_note=html.escape(_view_note(report.get("display") or view.info, mesh["faces"])),
         legend=_type_legend(regions),
-        stats=_mesh_stats(report),
+        stats=_mesh_stats(report, unit, rounding),
         repairs=_key_values((k, v) for k, v in mesh["repairs"].items()),
         timings=_key_values((k, f"{v:.3f} s") for k, v in report["timings"].items()),
-        regions=_region_section(regions, report.get("segmentation")),
+        regions=_region_section(regions, report.get("segmentation"), _Cells(unit, rounding)),
         version=html.escape(
             f"curvhist {report['curvhist_version']}, report schema {report['schema_version']}"
         ),

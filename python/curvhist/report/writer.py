@@ -12,6 +12,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from ..output_folder import held
 from ..pipeline import with_driver_histogram
 from .display import MAX_DISPLAY_FACES, decimate_for_display
 from .document import build_report, region_table, segmentation_driver
@@ -53,6 +54,10 @@ class WrittenFiles(dict):
         super().__init__(paths)
         self.timings = timings
 
+    def moved_to(self, folder: Path) -> WrittenFiles:
+        """The same files in ``folder`` (where the staging folder was swapped in)."""
+        return WrittenFiles({kind: folder / path.name for kind, path in self.items()}, self.timings)
+
 
 class _Timer:
     """Times the writes into ``timings`` as ``write_<kind>`` and tells ``progress``."""
@@ -81,6 +86,7 @@ def write_analysis(
     curvature_file: bool = True,
     max_display_faces: int | None = None,
     progress=None,
+    units: str | None = None,
 ) -> WrittenFiles:
     """Write a :class:`~curvhist.pipeline.PipelineResult` into ``out_dir``; return the paths
     by kind (:class:`WrittenFiles`, which also holds the timings).
@@ -91,11 +97,25 @@ def write_analysis(
     ``max_display_faces``, default :data:`~curvhist.report.display.MAX_DISPLAY_FACES`);
     ``labels.npy`` and ``segments.ply`` when the result has a segmentation. The time of each
     write goes into the report's timings as ``write_<kind>`` (``report.json``'s own excepted).
-    ``result`` is not changed.
+    ``result`` is not changed. ``units``: the length unit when the file does not say one
+    (default mm; see :mod:`curvhist.report.units`).
+
+    ``out_dir`` (a path or a held :class:`~curvhist.output_folder.OutputFolder`) ends up
+    holding this run's files and nothing else: they are written into a staging folder beside
+    it and swapped in at the end (see :mod:`curvhist.output_folder` for a folder that holds
+    files curvhist did not write: refused).
     """
+    with held(out_dir) as folder:
+        options = (html, png, curvature_file, max_display_faces, units)
+        written = _write_files(result, folder.staging, options, progress)
+        folder.commit()
+    return written.moved_to(folder.path)
+
+
+def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFiles:
+    """Every file of :func:`write_analysis` into the (staging) folder ``out_dir``."""
+    html, png, curvature_file, max_display_faces, units = options
     began = time.perf_counter()
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     timer = _Timer(progress)
     written: dict[str, Path] = {}
     result = with_driver_histogram(result)
@@ -120,7 +140,7 @@ def write_analysis(
         display = view.info
     files = {kind: path.name for kind, path in written.items()}
     result = replace(result, timings={**result.timings, **timer.timings})
-    report = build_report(result, regions=regions, display=display, files=files)
+    report = build_report(result, regions=regions, display=display, files=files, units=units)
     if html:
         timer.run("html", lambda: write_html(written["html"], report, result, view))
     # the whole report but its own JSON encoding and write (a few ms)
