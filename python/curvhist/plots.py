@@ -28,6 +28,20 @@ def draw_histogram(axes, histogram: Histogram, title: str, thresholds=()) -> Non
     from matplotlib import ticker
 
     centers, density = histogram.centers, histogram.density
+    axes.set_title(title, fontsize=10)
+    axes.set_xlabel("normalized curvature (x mean edge length)")
+    if not (density > 0).any():  # no vertex with a defined curvature: no log axis possible
+        axes.text(
+            0.5,
+            0.5,
+            "no defined curvature",
+            ha="center",
+            va="center",
+            transform=axes.transAxes,
+            color="#555555",
+        )
+        axes.set_yticks([])
+        return
     axes.plot(centers, density, color="#1f4e79", linewidth=1.2, label="KDE density")
     if len(histogram.peak_bins):
         axes.plot(
@@ -62,8 +76,6 @@ def draw_histogram(axes, histogram: Histogram, title: str, thresholds=()) -> Non
     axes.yaxis.set_major_locator(ticker.LogLocator(base=10.0, numticks=6))
     axes.yaxis.set_minor_locator(ticker.NullLocator())
     axes.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:g}"))
-    axes.set_title(title, fontsize=10)
-    axes.set_xlabel("normalized curvature (x mean edge length)")
     axes.set_ylabel("density (log)")
     axes.legend(fontsize=7, loc="upper right")
 

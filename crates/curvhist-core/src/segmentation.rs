@@ -482,6 +482,7 @@ pub fn segment_values(
     state.smooth_cos = smooth_cos;
     state.crease_cos = crease_cos;
     state.recurse();
+    crate::cancel::check()?;
     let State { tree, face_region, leaf_faces, leaf_intervals, .. } = state;
     let mut labels: Vec<i32> =
         face_region.iter().map(|&r| if r == NO_COMPONENT { -1 } else { r as i32 }).collect();
@@ -531,6 +532,7 @@ pub fn segment_values(
             }
         }
         grow_back(topology, &face_values, &face_normals, &region_values, None, &mut labels);
+        crate::cancel::check()?;
         let islands = label_islands(topology, &mut labels, region_values.len() as u32, 1);
         for _ in 0..islands {
             nodes.push(None);

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..histogram import DEFAULT_BANDWIDTH
 from ..io import atomic_path
 from ..jsonsafe import json_safe
 from ..plots import visible_range
@@ -137,8 +138,9 @@ class _Cells:
     """The text of a region row's cells, lengths in the report's unit rounded to the part's
     resolution (:class:`~curvhist.report.units.Rounding`)."""
 
-    def __init__(self, unit: str, rounding: Rounding):
+    def __init__(self, unit: str, rounding: Rounding, total_area: float = 1.0):
         self.unit, self.round = unit, rounding
+        self.area_round = Rounding(total_area)  # areas to the same share of the whole
 
     def size(self, row: dict) -> tuple[float | None, str]:
         """Diameter of cylinders and spheres, half-angle of cones, radii of tori."""
@@ -173,7 +175,7 @@ class _Cells:
         return ""
 
     def length(self, value) -> str:
-        return "" if value is None else f"{self.round.text(value)} {self.unit}"
+        return "" if value is None else f"{small_length(self.round, value)} {self.unit}"
 
 
 def _percent(value) -> str:
@@ -209,13 +211,20 @@ def _columns(cells: _Cells) -> tuple:
 
 def _len(cells: _Cells, row: dict, key: str) -> str:
     value = row.get(key)
-    return "" if value is None else cells.round.text(value)
+    return "" if value is None else small_length(cells.round, value)
+
+
+def small_length(rounding: Rounding, value: float) -> str:
+    """A deviation (noise, rms): rounded like every length, but one below the part's resolution
+    says so (``< 0.001``) instead of showing a bare zero."""
+    text = rounding.text(value)
+    if 0 < abs(value) and rounding.length(value) == 0:
+        return f"< {rounding.text(rounding.step_shown)}"
+    return text
 
 
 def _area(cells: _Cells, value) -> str:
-    if value is None:
-        return ""
-    return f"{value:,.{max(0, cells.round.decimals - 2)}f}" if value < 1e15 else f"{value:.3g}"
+    return "" if value is None else cells.area_round.text(value)
 
 
 def _region_rows(regions: list[dict], cells: _Cells) -> str:
@@ -253,7 +262,13 @@ def _details_rows(regions: list[dict], cells: _Cells) -> str:
     return "\n".join(lines)
 
 
-def _region_section(regions: list[dict] | None, seg: dict | None, cells: _Cells) -> str:
+def _glossary(bandwidth: float) -> str:
+    return _GLOSSARY.format(good=f"{2 * bandwidth:g}", middle=f"{3 * bandwidth:g}")
+
+
+def _region_section(
+    regions: list[dict] | None, seg: dict | None, cells: _Cells, bandwidth: float
+) -> str:
     if regions is None:
         return (
             "<p class=note>No segmentation in this run: no regions to list. The 3D view can "
@@ -279,7 +294,7 @@ def _region_section(regions: list[dict] | None, seg: dict | None, cells: _Cells)
         f"<p class=note>{len(regions)} regions ({html.escape(str(seg.get('source')))}{on}"
         f"); click a column to sort, a row to show that region alone in the 3D view "
         f"(click it again to go back).</p>"
-        f"<ul class=note id=glossary>{_GLOSSARY}</ul>"
+        f"<ul class=note id=glossary>{_glossary(bandwidth)}</ul>"
         f'<table id="regions" class="sortable"><thead><tr>{head}</tr></thead>'
         f"<tbody>{_region_rows(regions, cells)}</tbody></table>"
         f'<details id="region-details"><summary>details: tolerances, curvature spreads, '
@@ -291,8 +306,9 @@ def _region_section(regions: list[dict] | None, seg: dict | None, cells: _Cells)
 _GLOSSARY = (
     "<li><b>noise \u03c3</b>: how far the vertices scatter about the fitted surface "
     "(standard deviation along the normal, in the report's unit).</li>"
-    "<li><b>Q</b>: the region's quality coefficient (paper eq. 11), its curvature spread "
-    "measured in kernel widths h: below 2 good, below 3 middle, above bad.</li>"
+    "<li><b>Q</b>: the region's quality coefficient (paper eq. 11), the spread of its "
+    "normalized mean curvature; lower is better, below 2h = {good} good, below 3h = {middle} "
+    "middle (h: the histograms' kernel width).</li>"
     "<li><b>size</b>: diameter \u2300 of cylinders and spheres, half-angle of cones, "
     "radii of tori; <b>direction</b>: plane normal or axis, a unit vector.</li>"
 )
@@ -311,7 +327,7 @@ def _quality_block(quality: dict | None, unit: str, rounding: Rounding) -> str:
     shown = "tessellation" if kind == "tessellation" else name
     sigma = quality.get("noise_sigma")
     noise = (
-        f"noise \u03c3 {rounding.text(sigma)} {unit}"
+        f"noise \u03c3 {small_length(rounding, sigma)} {unit}"
         f" ({_fmt(quality.get('noise_sigma_over_mean_edge'), 2)} \u00d7 mean edge)"
         if sigma is not None
         else "noise \u03c3 not measured (no fitted region)"
@@ -373,6 +389,16 @@ def _type_legend(regions: list[dict] | None) -> str:
     )
 
 
+def _words(key: str) -> str:
+    """A JSON key as words for the page (``welded_vertices`` -> ``welded vertices``)."""
+    return str(key).replace("_", " ")
+
+
+def _bandwidth(report: dict) -> float:
+    quality = report.get("quality") or {}
+    return quality.get("bandwidth") or DEFAULT_BANDWIDTH
+
+
 def _rounding(report: dict) -> Rounding:
     lo, hi = np.asarray(report["mesh"]["bbox"], dtype=float)
     return Rounding(float(np.linalg.norm(hi - lo)))
@@ -391,7 +417,7 @@ def _mesh_stats(report: dict, unit: str, rounding: Rounding) -> str:
             ("bounding box from", f"{rounding.point(lo)} {unit}"),
             ("bounding box to", f"{rounding.point(hi)} {unit}"),
             ("mean edge length", f"{rounding.text(mesh['mean_edge_length'])} {unit}"),
-            ("area", f"{_area(_Cells(unit, rounding), mesh['area'])} {unit}\u00b2"),
+            ("area", f"{_area(_Cells(unit, rounding, mesh['area']), mesh['area'])} {unit}\u00b2"),
             ("components", repairs.get("components")),
             ("boundary edges", repairs.get("boundary_edges")),
             ("non-manifold edges", repairs.get("non_manifold_edges")),
@@ -425,9 +451,14 @@ def render_html(report: dict, result, view: DisplayMesh) -> str:
         view_note=html.escape(_view_note(report.get("display") or view.info, mesh["faces"])),
         legend=_type_legend(regions),
         stats=_mesh_stats(report, unit, rounding),
-        repairs=_key_values((k, v) for k, v in mesh["repairs"].items()),
-        timings=_key_values((k, f"{v:.3f} s") for k, v in report["timings"].items()),
-        regions=_region_section(regions, report.get("segmentation"), _Cells(unit, rounding)),
+        repairs=_key_values((_words(k), v) for k, v in mesh["repairs"].items()),
+        timings=_key_values((_words(k), f"{v:.3f} s") for k, v in report["timings"].items()),
+        regions=_region_section(
+            regions,
+            report.get("segmentation"),
+            _Cells(unit, rounding, mesh["area"]),
+            _bandwidth(report),
+        ),
         version=html.escape(
             f"curvhist {report['curvhist_version']}, report schema {report['schema_version']}"
         ),

@@ -105,6 +105,7 @@ class Rounding:
         size = float(size) if size and math.isfinite(size) and size > 0 else 1.0
         self.step = size * RELATIVE_RESOLUTION
         self.decimals = max(0, -math.floor(math.log10(self.step)))
+        self.step_shown = 10.0**-self.decimals  # the last decimal shown
 
     def length(self, value) -> float | None:
         """A length (or coordinate) rounded to the part's resolution; None stays None."""

@@ -1,0 +1,126 @@
+"""Command-line conventions: --version, python -m curvhist, a progress bar whose total is
+fixed and reaches 100 %, Ctrl-C answered inside the Rust stages, no matplotlib warning on
+degenerate meshes, and report.json independent of the thread count."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import curvhist
+from curvhist.cli import main
+from curvhist.io import write_ply
+from support import SAMPLE, run_cli
+
+
+def test_version_and_python_dash_m():
+    for command in (["-m", "curvhist", "--version"], ["-m", "curvhist.cli", "--version"]):
+        result = subprocess.run([sys.executable, *command], capture_output=True, text=True)
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.strip() == f"curvhist {curvhist.__version__}"
+    result = subprocess.run([sys.executable, "-m", "curvhist"], capture_output=True, text=True)
+    assert result.returncode == 2 and "curvhist: error:" in result.stderr
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_the_progress_total_is_fixed_and_reaches_100_percent(tmp_path, monkeypatch):
+    """analyze runs a stage more than once (the fitting curvature is timed as primitives):
+    the bar's total must not grow, and the last line is the full bar."""
+    screen = FakeTerminal()
+    monkeypatch.setattr(sys, "stderr", screen)
+    assert main(["analyze", str(SAMPLE), "-o", str(tmp_path / "out")]) == 0
+    text = screen.getvalue()
+    totals = {int(total) for total in re.findall(r"\] \d+/(\d+) ", text)}
+    assert len(totals) == 1, f"the total changed: {sorted(totals)}"
+    total = totals.pop()
+    counts = [int(n) for n in re.findall(r"\] (\d+)/\d+ ", text)]
+    assert counts == sorted(counts) and max(counts) == total
+    assert f"[{'#' * 20}] {total}/{total} done" in text.splitlines()[-1]
+
+
+SLOW_CURVATURE = """
+import sys, numpy as np, curvhist
+n = 700
+u, v = np.meshgrid(np.linspace(0, 1, n), np.linspace(0, 1, n), indexing="ij")
+z = 0.1 * np.sin(6 * u) * np.cos(5 * v)
+vertices = np.column_stack([u.ravel(), v.ravel(), z.ravel()])
+index = np.arange(n * n).reshape(n, n)
+a, b, c, d = (index[:-1, :-1], index[1:, :-1], index[1:, 1:], index[:-1, 1:])
+faces = np.concatenate([np.column_stack([a.ravel(), b.ravel(), c.ravel()]),
+                        np.column_stack([a.ravel(), c.ravel(), d.ravel()])])
+mesh = curvhist.Mesh(vertices, faces)
+mesh.topology
+print("start", flush=True)
+try:
+    curvhist.curvature(mesh, rings=10)   # tens of seconds of Rust without a cancel flag
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(130)
+print("finished", flush=True)
+"""
+
+
+def test_ctrl_c_is_answered_inside_a_rust_stage():
+    """SIGINT during the curvature (one Rust call, GIL released): KeyboardInterrupt in well
+    under the stage's time. The bound is loose for a loaded machine; measured 0.28 s."""
+    with subprocess.Popen(
+        [sys.executable, "-c", SLOW_CURVATURE], stdout=subprocess.PIPE, text=True
+    ) as child:
+        try:
+            assert child.stdout.readline().strip() == "start"
+            time.sleep(0.5)
+            sent = time.perf_counter()
+            child.send_signal(signal.SIGINT)
+            rest = child.stdout.read()
+            child.wait(timeout=60)
+            answered = time.perf_counter() - sent
+        finally:
+            child.kill()
+    assert rest.strip() == "interrupted" and child.returncode == 130
+    assert answered < 3.0, f"Ctrl-C answered after {answered:.2f} s"
+
+
+def test_no_matplotlib_warning_on_a_degenerate_mesh(tmp_path):
+    """One triangle: no curvature is defined, the histograms are empty; the run says nothing
+    but its summary (matplotlib warned about log scales before)."""
+    mesh = tmp_path / "triangle.ply"
+    write_ply(mesh, np.eye(3), np.array([[0, 1, 2]], dtype=np.int32))
+    result = run_cli("analyze", str(mesh), "-o", str(tmp_path / "out"), "-q")
+    assert result.returncode == 0 and result.stderr == ""
+    result = run_cli("histogram", str(mesh), "--plot", str(tmp_path / "h.png"))
+    assert result.returncode == 0 and result.stderr == ""
+
+
+def without_timings(path) -> dict:
+    report = json.loads(path.read_text())
+    report.pop("timings")
+    return report
+
+
+@pytest.mark.parametrize("threads", ["2", "4"])
+def test_report_json_is_the_same_for_every_thread_count(tmp_path, threads):
+    """report.json of the sample with RAYON_NUM_THREADS=1 and 2 or 4: identical but for the
+    timings (compared as text, so every digit counts)."""
+    reports = {}
+    for count in ("1", threads):
+        env = {**os.environ, "RAYON_NUM_THREADS": count}
+        out = tmp_path / f"t{count}"
+        result = run_cli("analyze", str(SAMPLE), "-o", str(out), "-q", "--no-html", env=env)
+        assert result.returncode == 0, result.stderr
+        reports[count] = json.dumps(without_timings(out / "report.json"), indent=1)
+    assert reports["1"] == reports[threads]
+    labels = [np.load(tmp_path / f"t{c}" / "labels.npy") for c in ("1", threads)]
+    assert np.array_equal(*labels)
