@@ -328,7 +328,7 @@ def _quality_block(quality: dict | None, unit: str, rounding: Rounding) -> str:
     sigma = quality.get("noise_sigma")
     noise = (
         f"noise \u03c3 {small_length(rounding, sigma)} {unit}"
-        f" ({_fmt(quality.get('noise_sigma_over_mean_edge'), 2)} \u00d7 mean edge)"
+        f" = {_fmt(quality.get('noise_sigma_over_mean_edge'), 2)} \u00d7 mean edge"
         if sigma is not None
         else "noise \u03c3 not measured (no fitted region)"
     )
@@ -351,7 +351,7 @@ def _quality_block(quality: dict | None, unit: str, rounding: Rounding) -> str:
     return (
         f'<div class="verdict {shown}" id="verdict" data-verdict="{name}" '
         f'data-surface="{html.escape(str(kind))}">'
-        f"Quality: <b>{html.escape(headline)}</b> <span class=detail>({html.escape(facts)})"
+        f"Quality: <b>{html.escape(headline)}</b> <span class=detail>\u2014 {html.escape(facts)}"
         f"</span><br><span class=detail>{explanation}</span></div>"
         f"<p class=note>The <b>verdict</b> rates the curvature spread inside the regions (paper "
         f"eq. 10): good below 2 kernel widths h, middle below 3, bad above. Spread from noise "
