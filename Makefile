@@ -18,14 +18,16 @@ $(VENV)/.installed: pyproject.toml
 
 build: $(VENV)/.built
 
+# maturin's and pip's chatter goes to a log, shown only when the build fails.
 $(VENV)/.built: $(VENV)/.installed $(RUST_SOURCES)
-	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH \
-		$(VENV)/bin/maturin develop --release --quiet
-	touch $@
+	@echo "building curvhist (log: $(VENV)/build.log)"
+	@VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH \
+		$(VENV)/bin/maturin develop --release --quiet > $(VENV)/build.log 2>&1 \
+		|| { cat $(VENV)/build.log; exit 1; }
+	@touch $@
 
 demo: build
-	$(VENV)/bin/curvhist analyze $(SAMPLE) -o out
-	@echo "open out/report.html"
+	@$(VENV)/bin/curvhist analyze $(SAMPLE) -o out
 
 # Headless Chromium for tests/test_html_report.py (Debian's package). Never fails the build:
 # without it (no root, no apt, no network) the browser test skips and says why.

@@ -83,7 +83,8 @@ class OutputFolder:
     :meth:`commit` swaps them in. Leaving without a commit removes the staging folder."""
 
     def __init__(self, path: str | os.PathLike):
-        self.path = Path(path)
+        given = Path(path)  # "." or "a/..": the folder's own name is needed for the swap
+        self.path = Path(os.path.abspath(given)) if given.name in ("", "..") else given
         self.lock = self.path.parent / f".{self.path.name}.curvhist-lock"
         self._depth = 0
         self._staging: Path | None = None
