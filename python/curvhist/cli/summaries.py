@@ -99,7 +99,7 @@ def format_summary(result, written: dict | None = None) -> str:
     if result.segmentation is not None:
         lines.append(_region_line(result))
     if result.quality is not None:
-        lines.append(f"quality    {field_of(result.quality, 'verdict')}")
+        lines.append(f"quality    {field_of(result.quality, 'verdict')}{_surface(result.quality)}")
     lines.append(_timing_line(getattr(written, "timings", None) or result.timings))
     if written:
         lines.append("written    " + " ".join(sorted(Path(p).name for p in written.values())))
@@ -171,3 +171,17 @@ def format_evaluation(result: dict) -> str:
     if result.get("noise"):
         lines.append(_noise_line(result["noise"]))
     return "\n".join(lines)
+
+
+def _surface(quality) -> str:
+    """`` (exact tessellation: ...)`` when the spread comes from facets, not from noise."""
+    from ..report.document import surface_assessment
+
+    ratio = field_of(quality, "noise_sigma_over_mean_edge", default=None)
+    bandwidth = field_of(quality, "bandwidth", default=None)
+    surface = surface_assessment(
+        {"noise_sigma_over_mean_edge": ratio, "bandwidth": bandwidth, "verdict": None}
+    )
+    if surface["kind"] != "tessellation":
+        return ""
+    return " (exact tessellation: the curvature spread comes from the facets, not from noise)"
