@@ -29,6 +29,8 @@ pub enum Error {
     TopologyMismatch,
     /// An array argument is not contiguous in memory.
     NotContiguous { what: &'static str },
+    /// The computation was stopped by [`crate::cancel::request`] (e.g. Ctrl-C).
+    Cancelled,
 }
 
 /// The two kinds of failure a caller must tell apart.
@@ -38,6 +40,8 @@ pub enum ErrorClass {
     Input,
     /// An option or argument is invalid: the calling code (or its settings) is at fault.
     Argument,
+    /// The user asked the computation to stop.
+    Cancelled,
 }
 
 impl Error {
@@ -54,6 +58,7 @@ impl Error {
             | Error::LengthMismatch { .. }
             | Error::TopologyMismatch
             | Error::NotContiguous { .. } => ErrorClass::Argument,
+            Error::Cancelled => ErrorClass::Cancelled,
         }
     }
 }
@@ -89,6 +94,7 @@ impl fmt::Display for Error {
             }
             Error::TopologyMismatch => write!(f, "topology does not belong to this mesh"),
             Error::NotContiguous { what } => write!(f, "{what} must be a contiguous array"),
+            Error::Cancelled => write!(f, "cancelled"),
         }
     }
 }

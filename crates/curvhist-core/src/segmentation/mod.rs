@@ -93,6 +93,7 @@ pub fn segment(
     result.noise_one_ring = scale.noise_one_ring;
     result.noise_used = noise_used;
     result.values = values;
+    crate::cancel::check()?;
     Ok(result)
 }
 
@@ -114,9 +115,11 @@ pub fn segment_values(
     check_inputs(mesh, topology, values, secondary)?;
     let surface = Surface::measure(mesh, topology, values);
     let leaves = recursion::recurse(&surface, values, secondary, options);
+    crate::cancel::check()?;
     let mut partition = leaf_partition(&surface, &leaves);
     if !options.keep_edges {
         handback::hand_back(&surface, &leaves, options, &mut partition);
+        crate::cancel::check()?;
     }
     let regions = result::region_table(&surface, &partition);
     Ok(Segmentation {

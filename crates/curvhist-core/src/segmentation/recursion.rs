@@ -183,6 +183,9 @@ impl<'a> State<'a> {
         let mut stack: Vec<(Vec<u32>, Option<usize>, usize, Interval)> =
             vec![(faces, None, depth, interval)];
         while let Some((faces, parent, depth, interval)) = stack.pop() {
+            if crate::cancel::is_requested() {
+                break; // segment_values returns Error::Cancelled
+            }
             let id = nodes.len();
             if let Some(p) = parent {
                 nodes[p].children.push(id);
