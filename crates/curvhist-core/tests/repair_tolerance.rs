@@ -1,11 +1,11 @@
 //! Welding within a tolerance: near-duplicate copies merge, distinct vertices never do, the
 //! result is in first-occurrence order and independent of the thread count.
 
-mod repair_support;
+mod common;
 
+use common::repair::*;
 use curvhist_core::repair::{repair, RepairOptions};
 use curvhist_core::{Error, Mesh, Vec3};
-use repair_support::*;
 
 fn tolerant(relative: f64) -> RepairOptions {
     RepairOptions { weld_tolerance: relative, ..Default::default() }
