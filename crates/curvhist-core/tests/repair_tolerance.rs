@@ -14,11 +14,8 @@ fn tolerant(relative: f64) -> RepairOptions {
 /// A soup of the torus whose copies of one vertex differ by up to `jitter` in each coordinate.
 fn jittered_torus_soup(jitter: f64) -> (Vec<Vec3>, Vec<[u32; 3]>) {
     let (vertices, faces) = soup_of_torus();
-    let mut random = Rng(7);
-    let moved = vertices
-        .iter()
-        .map(|p| p.map(|c| c + jitter * (2.0 * (random.next() as f64 / u64::MAX as f64) - 1.0)))
-        .collect();
+    let mut random = common::rng::Rng::new(7);
+    let moved = vertices.iter().map(|p| p.map(|c| c + random.symmetric(jitter))).collect();
     (moved, faces)
 }
 
