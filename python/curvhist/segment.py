@@ -92,6 +92,11 @@ class Segmentation:
         The options of the call.
     seconds : float
         Wall time of the Rust call (curvature included).
+    region_types : list of str or None
+        With ``refine="fit"``: per region the fitted type, "other" when its fit failed the
+        noise test (free form, or a mixed region that could not be split).
+    noise_sigma : float
+        With ``refine="fit"``: the mesh's vertex noise sigma (mesh units) the test used.
     """
 
     labels: np.ndarray
@@ -103,6 +108,8 @@ class Segmentation:
     noise_used: float
     options: dict = field(default_factory=dict)
     seconds: float = float("nan")
+    region_types: list[str] | None = None
+    noise_sigma: float = float("nan")
 
     @property
     def region_count(self) -> int:
@@ -118,6 +125,8 @@ class Segmentation:
                 "rings": self.rings,
                 "noise_one_ring_h": self.noise_one_ring,
                 "noise_used_h": self.noise_used,
+                "noise_sigma": self.noise_sigma,
+                "region_types": self.region_types,
                 "seconds": self.seconds,
                 "options": self.options,
                 "regions": [asdict(r) for r in self.regions],
@@ -147,6 +156,10 @@ def segment(
     range: tuple[float, float] = DEFAULT_RANGE,  # noqa: A002 - same name as histogram()
     bandwidth: float = DEFAULT_BANDWIDTH,
     window: int = 3,
+    refine: str | None = "fit",
+    refine_smoothness: float = 2.0,
+    refine_merge: bool = True,
+    refine_boundary: bool = True,
 ) -> Segmentation:
     """Segment ``mesh`` into regions of one primitive each (paper Section 4.1).
 
@@ -197,6 +210,13 @@ def segment(
     normals, bins, range, bandwidth, window
         Curvature normal weighting and the histogram (as :func:`curvhist.histogram`) and
         extremum window of each recursion step.
+    refine : {"fit", "none"}, default "fit"
+        "fit": the histogram regions are verified by fitted primitives (noise test, merge of
+        regions that are one primitive, boundary faces to the primitive that explains them,
+        free forms typed "other"; ``docs/segmentation.md``). "none": the paper's
+        histogram-only segmentation. Ignored with ``keep_edges``.
+    refine_smoothness, refine_merge, refine_boundary
+        Potts weight of the boundary step (default 2), and whether to merge / move boundaries.
 
     Returns
     -------
@@ -222,6 +242,9 @@ def segment(
         _check_int("rings", rings, 1)
     if erosion is not None:
         _check_int("erosion", erosion, 0)
+    refine = "none" if refine is None else refine
+    if refine not in ("fit", "none"):
+        raise ValueError(f"unknown refine {refine!r}: expected 'fit' or 'none'")
     lo, hi = (float(x) for x in range)
     options = {
         "curvature": curvature,
@@ -242,6 +265,10 @@ def segment(
         "range": [lo, hi],
         "bandwidth": float(bandwidth),
         "window": int(window),
+        "refine": refine,
+        "refine_smoothness": float(refine_smoothness),
+        "refine_merge": bool(refine_merge),
+        "refine_boundary": bool(refine_boundary),
     }
     start = time.perf_counter()
     out = _core.segment(
@@ -265,6 +292,10 @@ def segment(
         bool(bounded_growth),
         bool(secondary_split),
         bool(crease_split),
+        refine=refine,
+        refine_smoothness=float(refine_smoothness),
+        refine_merge=bool(refine_merge),
+        refine_boundary=bool(refine_boundary),
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]
@@ -291,6 +322,8 @@ def segment(
         noise_used=float(out["noise_used"]),
         options=options,
         seconds=seconds,
+        region_types=list(out["region_type"]) if "region_type" in out else None,
+        noise_sigma=float(out.get("noise_sigma", float("nan"))),
     )
 
 

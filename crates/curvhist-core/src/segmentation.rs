@@ -61,6 +61,7 @@ use crate::histogram::{kde, Histogram, HistogramSpec};
 use crate::mesh::vec3::{cross, norm, sub};
 use crate::mesh::Mesh;
 use crate::normals::NormalWeighting;
+pub use crate::refine::RefineMode;
 use crate::topology::{Csr, Topology};
 
 /// Which normalized curvature drives the thresholds.
@@ -174,6 +175,12 @@ pub struct SegmentationOptions {
     /// tessellations (planes of a few long triangles, no vertex off a crease) segmentable. No
     /// effect on the synthetic set's dense meshes at noise 0-0.3 but for the striped variant.
     pub crease_split: bool,
+    /// Verify and refine the regions by fitted primitives ([`crate::refine`]): merge, move
+    /// boundaries, type free forms "other". Default [`RefineMode::Fit`]; `None` is the paper's
+    /// histogram-only segmentation. Ignored with `keep_edges`.
+    pub refine: RefineMode,
+    /// Options of the refinement (merge, boundary step, smoothness weight).
+    pub refine_options: crate::refine::RefineOptions,
 }
 
 impl Default for SegmentationOptions {
@@ -195,6 +202,8 @@ impl Default for SegmentationOptions {
             bounded_growth: true,
             secondary_split: true,
             crease_split: true,
+            refine: RefineMode::Fit,
+            refine_options: crate::refine::RefineOptions::default(),
         }
     }
 }
@@ -312,6 +321,9 @@ pub struct Segmentation {
     pub noise_used: f64,
     /// Per-vertex driving values used (normalized).
     pub values: Vec<f64>,
+    /// What the fit-verified refinement did (`None` with `refine: None`); its `labels` are
+    /// moved into `labels` above and left empty here.
+    pub refinement: Option<crate::refine::Refinement>,
 }
 
 /// Noise of the dominant peak of a histogram, in the histogram's units: the half width at half
@@ -417,6 +429,9 @@ pub fn segment(
     result.noise_one_ring = noise_one_ring;
     result.noise_used = noise_used;
     result.values = values;
+    if options.refine == RefineMode::Fit && !options.keep_edges {
+        crate::refine::apply(mesh, topology, &curvature, &options.refine_options, &mut result)?;
+    }
     Ok(result)
 }
 
@@ -588,6 +603,7 @@ pub fn segment_values(
         noise_one_ring: f64::NAN,
         noise_used: f64::NAN,
         values: Vec::new(),
+        refinement: None,
     })
 }
 
@@ -1581,7 +1597,7 @@ fn face_areas(mesh: &Mesh) -> Vec<f64> {
 }
 
 /// Face count, area, vertex count and neighbours of every region.
-fn region_table(
+pub(crate) fn region_table(
     mesh: &Mesh,
     topology: &Topology,
     labels: &[i32],

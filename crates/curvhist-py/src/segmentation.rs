@@ -1,6 +1,7 @@
 //! Bindings of the segmentation (Section 4.1): options in, labels and tables out, GIL released.
 
 use curvhist_core::histogram::HistogramSpec;
+use curvhist_core::refine::{RefineMode, RefineOptions};
 use curvhist_core::segmentation::{self, Driver, NodeOutcome, SegmentationOptions, TreeNode};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
@@ -60,7 +61,8 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
 #[allow(clippy::too_many_arguments)]
 #[pyo3(signature = (mesh, driver, bins, lo, hi, bandwidth, window, valley_fraction,
     multiple_thresholds, rings, noise_target, max_rings, normals, min_region_faces, erosion,
-    max_depth, keep_edges, bounded_growth=true, secondary_split=true, crease_split=true))]
+    max_depth, keep_edges, bounded_growth=true, secondary_split=true, crease_split=true, refine="fit",
+    refine_smoothness=2.0, refine_merge=true, refine_boundary=true))]
 pub(crate) fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -83,7 +85,17 @@ pub(crate) fn segment<'py>(
     bounded_growth: bool,
     secondary_split: bool,
     crease_split: bool,
+    refine: &str,
+    refine_smoothness: f64,
+    refine_merge: bool,
+    refine_boundary: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let refine_options = RefineOptions {
+        smoothness: refine_smoothness,
+        merge: refine_merge,
+        boundary: refine_boundary,
+        ..RefineOptions::default()
+    };
     let options = SegmentationOptions {
         driver: parse_driver(driver)?,
         histogram: HistogramSpec { bins, lo, hi, bandwidth },
@@ -101,6 +113,8 @@ pub(crate) fn segment<'py>(
         bounded_growth,
         secondary_split,
         crease_split,
+        refine: RefineMode::parse(refine).map_err(to_py_error)?,
+        refine_options,
     };
     let core = &*mesh;
     let topology = core.topology(py);
@@ -138,5 +152,15 @@ pub(crate) fn segment<'py>(
     let tree: Vec<Bound<'py, PyDict>> =
         result.tree.iter().map(|n| node_dict(py, n)).collect::<PyResult<_>>()?;
     d.set_item("tree", tree)?;
+    if let Some(r) = &result.refinement {
+        let kinds: Vec<&str> = r.kinds.iter().map(|k| k.name()).collect();
+        d.set_item("region_type", kinds)?;
+        d.set_item("region_fit_ratio", PyArray1::from_vec(py, r.fit_ratios.clone()))?;
+        d.set_item("noise_sigma", r.noise.sigma)?;
+        d.set_item("noise_sigma_measured", r.noise.measured)?;
+        d.set_item("noise_sigma_floor", r.noise.floor)?;
+        d.set_item("refine_merges", r.merges)?;
+        d.set_item("refine_moved_faces", r.moved_faces)?;
+    }
     Ok(d)
 }

@@ -1,0 +1,320 @@
+//! Fit-verified regions (issue 9, item 2): the curvature-histogram segmentation (Section 4.1)
+//! proposes regions, fitted primitives (Section 4.2) decide.
+//!
+//! 1. **Fit** every proposed region ([`crate::primitives::detect`]: type and shape).
+//! 2. **Noise and test** ([`verify`]): the mesh's noise sigma from the regions' residuals, and a
+//!    chi-square test of each region's residuals against it. A region that fails is
+//!    free-form ("other") and is protected: no face moves into or out of it.
+//! 3. **Merge** ([`merge`]): adjacent regions whose union passes the same test, greedily by
+//!    cost, with union-find (B-rep half cylinders, plane patchworks of sliver triangles).
+//! 4. **Boundaries** ([`boundary`]): faces along region borders go to the neighbouring
+//!    primitive that explains them best (distance and normal agreement over their measured
+//!    scales) with a Potts smoothness term, by iterated conditional modes (a cheap stand-in
+//!    for PEARL's alpha-expansion, Isack and Boykov 2012).
+//!
+//! Everything is deterministic: per-region work runs in parallel into per-region slots, the
+//! greedy merge and the ICM sweeps run in a fixed order with total-order tie breaks.
+
+pub mod boundary;
+pub mod merge;
+pub mod verify;
+
+use rayon::prelude::*;
+
+use crate::curvature::Curvature;
+use crate::error::{Error, Result};
+use crate::fitting::{PrimitiveType, Shape};
+use crate::mesh::Mesh;
+use crate::primitives::{self, CurvatureView, PrimitiveOptions};
+use crate::topology::Topology;
+use verify::{NoiseModel, RegionResiduals};
+
+/// Whether the histogram segmentation is verified and refined by fitted primitives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RefineMode {
+    /// The paper's histogram-only segmentation.
+    None,
+    /// Fit-verified regions (this module). The default.
+    Fit,
+}
+
+impl RefineMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            RefineMode::None => "none",
+            RefineMode::Fit => "fit",
+        }
+    }
+
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "none" => Ok(RefineMode::None),
+            "fit" => Ok(RefineMode::Fit),
+            other => Err(Error::InvalidParameter(format!(
+                "unknown refine {other:?}: expected 'fit' or 'none'"
+            ))),
+        }
+    }
+}
+
+/// Options of [`refine_labels`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineOptions {
+    /// Merge adjacent regions whose union passes the fit test. Default true.
+    pub merge: bool,
+    /// Move border faces to the primitive that explains them best (ICM). Default true.
+    pub boundary: bool,
+    /// Potts weight per face neighbour with another label, in units of the data term (one
+    /// unit = a face one measured sigma off the primitive). Default 2.
+    pub smoothness: f64,
+    /// Most ICM sweeps. Default 8 (the sweeps stop earlier once no face moves).
+    pub sweeps: usize,
+    /// Vertices each fit uses (strided subsample). Default 300.
+    pub fit_points: usize,
+}
+
+impl Default for RefineOptions {
+    fn default() -> Self {
+        RefineOptions { merge: true, boundary: true, smoothness: 2.0, sweeps: 8, fit_points: 300 }
+    }
+}
+
+/// Result of [`refine_labels`].
+#[derive(Debug, Clone)]
+pub struct Refinement {
+    /// Per face: the refined region label, `0..kinds.len()`.
+    pub labels: Vec<i32>,
+    /// Per refined region: the fitted type, or `Other` when its fit failed the noise test.
+    pub kinds: Vec<PrimitiveType>,
+    /// Per refined region: the fit test's statistic over its critical value (<= 1 passes).
+    pub fit_ratios: Vec<f64>,
+    /// Per refined region: the proposed (input) label it grew from (the smallest merged one).
+    pub origin: Vec<u32>,
+    pub noise: NoiseModel,
+    /// Regions merged away, and faces moved by the boundary step.
+    pub merges: usize,
+    pub moved_faces: usize,
+}
+
+/// A region during refinement: its faces, vertices (sorted), primitive and test.
+#[derive(Debug, Clone)]
+pub struct FittedRegion {
+    pub faces: Vec<u32>,
+    pub vertices: Vec<u32>,
+    pub shape: Option<Shape>,
+    pub residuals: RegionResiduals,
+    /// Fit test ratio (<= 1 passes; infinite without a shape).
+    pub ratio: f64,
+}
+
+impl FittedRegion {
+    pub fn passes(&self) -> bool {
+        self.shape.is_some() && self.ratio <= 1.0
+    }
+
+    pub fn kind(&self) -> PrimitiveType {
+        match self.shape {
+            Some(s) if self.ratio <= 1.0 => s.kind(),
+            _ => PrimitiveType::Other,
+        }
+    }
+}
+
+/// Everything the steps share.
+pub struct Context<'a> {
+    pub mesh: &'a Mesh,
+    pub topology: &'a Topology,
+    pub face_normals: &'a [crate::Vec3],
+    pub options: &'a RefineOptions,
+}
+
+/// Refine the proposed `labels` (one per face, `0..R`, every face labelled) of a segmentation
+/// whose curvature was estimated at `rings`.
+pub fn refine_labels(
+    mesh: &Mesh,
+    topology: &Topology,
+    curvature: &Curvature,
+    rings: usize,
+    labels: &[i32],
+    options: &RefineOptions,
+) -> Result<Refinement> {
+    if labels.len() != mesh.face_count() {
+        return Err(Error::LengthMismatch {
+            what: "labels",
+            expected: mesh.face_count(),
+            found: labels.len(),
+        });
+    }
+    if labels.iter().any(|&l| l < 0) {
+        return Err(Error::InvalidParameter("refinement needs every face labelled".into()));
+    }
+    let face_normals = crate::normals::face_normals(mesh);
+    let ctx = Context { mesh, topology, face_normals: &face_normals, options };
+    let shapes = fit_shapes(&ctx, curvature, rings, labels)?;
+    let groups = group_faces(labels, shapes.len());
+    let mut regions: Vec<FittedRegion> = groups
+        .into_par_iter()
+        .zip(shapes.into_par_iter())
+        .map(|(faces, shape)| ctx.region(faces, shape))
+        .collect();
+    let floor = verify::tessellation_floor(&face_normals, topology);
+    let measured: Vec<(PrimitiveType, &RegionResiduals)> = regions
+        .iter()
+        .map(|r| (r.shape.map_or(PrimitiveType::Other, |s| s.kind()), &r.residuals))
+        .collect();
+    let noise = verify::noise_model(&measured, floor);
+    for r in &mut regions {
+        r.ratio = ctx.ratio(r, &noise);
+    }
+    let mut face_label: Vec<u32> = labels.iter().map(|&l| l as u32).collect();
+    let mut origin: Vec<u32> = (0..regions.len() as u32).collect();
+    let mut merges = 0;
+    if options.merge {
+        merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin);
+    }
+    let mut moved_faces = 0;
+    if options.boundary {
+        moved_faces = boundary::relabel(&ctx, &noise, &regions, &mut face_label);
+        merge::absorb_fragments(topology, &mut face_label);
+    }
+    Ok(ctx.finish(&noise, &regions, &face_label, &origin, merges, moved_faces))
+}
+
+/// Fitted shape of every region (label order), from the primitive stage's detection.
+fn fit_shapes(
+    ctx: &Context<'_>,
+    curvature: &Curvature,
+    rings: usize,
+    labels: &[i32],
+) -> Result<Vec<Option<Shape>>> {
+    let view = CurvatureView {
+        kmin: &curvature.kmin,
+        kmax: &curvature.kmax,
+        dmin: &curvature.dmin,
+        dmax: &curvature.dmax,
+        normals: &curvature.normals,
+        rings,
+    };
+    let options = PrimitiveOptions {
+        screen_points: ctx.options.fit_points,
+        max_fit_points: ctx.options.fit_points,
+        ..PrimitiveOptions::default()
+    };
+    let wide: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
+    let found = primitives::detect(ctx.mesh, ctx.topology, &view, &wide, &options)?;
+    let count = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
+    let mut shapes = vec![None; count];
+    for p in found {
+        shapes[p.label as usize] = p.shape;
+    }
+    Ok(shapes)
+}
+
+/// Faces of each label, ascending (counting sort).
+pub fn group_faces(labels: &[i32], count: usize) -> Vec<Vec<u32>> {
+    let mut groups = vec![Vec::new(); count];
+    for (f, &l) in labels.iter().enumerate() {
+        groups[l as usize].push(f as u32);
+    }
+    groups
+}
+
+impl Context<'_> {
+    /// Sorted vertices of a set of faces.
+    pub fn vertices_of(&self, faces: &[u32]) -> Vec<u32> {
+        let mesh_faces = self.mesh.faces();
+        let mut v: Vec<u32> = faces.iter().flat_map(|&f| mesh_faces[f as usize]).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    pub fn region(&self, faces: Vec<u32>, shape: Option<Shape>) -> FittedRegion {
+        let vertices = self.vertices_of(&faces);
+        let residuals = match &shape {
+            Some(s) => RegionResiduals::compute(s, &vertices, self.mesh.vertices(), self.topology),
+            None => RegionResiduals::default(),
+        };
+        FittedRegion { faces, vertices, shape, residuals, ratio: f64::INFINITY }
+    }
+
+    pub fn ratio(&self, r: &FittedRegion, noise: &NoiseModel) -> f64 {
+        match &r.shape {
+            Some(s) => verify::fit_ratio(&r.residuals, s.kind(), noise),
+            None => f64::INFINITY,
+        }
+    }
+
+    /// Compact labels (in order of first face) and per-region kinds.
+    fn finish(
+        &self,
+        noise: &NoiseModel,
+        regions: &[FittedRegion],
+        face_label: &[u32],
+        origin: &[u32],
+        merges: usize,
+        moved_faces: usize,
+    ) -> Refinement {
+        let mut new_of = vec![u32::MAX; regions.len()];
+        let mut labels = Vec::with_capacity(face_label.len());
+        let (mut kinds, mut fit_ratios, mut origins) = (Vec::new(), Vec::new(), Vec::new());
+        for &l in face_label {
+            let l = l as usize;
+            if new_of[l] == u32::MAX {
+                new_of[l] = kinds.len() as u32;
+                kinds.push(regions[l].kind());
+                fit_ratios.push(regions[l].ratio);
+                origins.push(origin[l]);
+            }
+            labels.push(new_of[l] as i32);
+        }
+        Refinement {
+            labels,
+            kinds,
+            fit_ratios,
+            origin: origins,
+            noise: *noise,
+            merges,
+            moved_faces,
+        }
+    }
+}
+
+/// Refine a finished segmentation in place (the hook of [`crate::segmentation::segment`]):
+/// labels, region table, the tree's leaf regions and [`crate::segmentation::Segmentation::refinement`].
+pub fn apply(
+    mesh: &Mesh,
+    topology: &Topology,
+    curvature: &Curvature,
+    options: &RefineOptions,
+    result: &mut crate::segmentation::Segmentation,
+) -> Result<()> {
+    let mut refined =
+        refine_labels(mesh, topology, curvature, result.rings, &result.labels, options)?;
+    let old_regions = &result.regions;
+    let values: Vec<f64> =
+        refined.origin.iter().map(|&o| old_regions[o as usize].mean_value).collect();
+    let cores: Vec<usize> =
+        refined.origin.iter().map(|&o| old_regions[o as usize].core_face_count).collect();
+    let nodes: Vec<Option<usize>> =
+        refined.origin.iter().map(|&o| old_regions[o as usize].node).collect();
+    // A leaf's region becomes the refined region of the leaf region's first face.
+    let mut first_face = vec![usize::MAX; old_regions.len()];
+    for (f, &l) in result.labels.iter().enumerate().rev() {
+        first_face[l as usize] = f;
+    }
+    for node in &mut result.tree {
+        if let Some(r) = node.region {
+            // Leaves whose region the hand-back merged away keep their (stale) number.
+            let f = first_face.get(r as usize).copied().unwrap_or(usize::MAX);
+            if f != usize::MAX {
+                node.region = Some(refined.labels[f] as u32);
+            }
+        }
+    }
+    result.labels = std::mem::take(&mut refined.labels);
+    result.regions =
+        crate::segmentation::region_table(mesh, topology, &result.labels, &values, &cores, &nodes);
+    result.refinement = Some(refined);
+    Ok(())
+}

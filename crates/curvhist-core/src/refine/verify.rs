@@ -1,0 +1,217 @@
+//! The noise test of fit-verified regions: the mesh's noise sigma, measured from the fitted
+//! regions, and a chi-square test of a region's residuals against it.
+//!
+//! * **Residual decomposition.** A region's vertex residuals r_i (signed distances to its
+//!   fitted primitive) hold noise, which is independent from vertex to vertex, and misfit (a
+//!   region mixing two primitives, or a free form), which is smooth along the surface. The
+//!   lag-one correlation of the residuals over the region's edges,
+//!   `rho = mean_edges(r_i r_j) / mean(r^2)`, separates them: the noise part of the mean
+//!   square is `(1 - rho) x mean(r^2)`. This is what makes the noise measurable on a mesh whose
+//!   regions are all wrong (a free-form scan): the misfit does not inflate it.
+//! * **Noise sigma.** The count-weighted median over fitted regions of
+//!   `rms_i x sqrt(1 - max(rho_i, 0))` (robust to a few bad regions), floored by
+//!   [`tessellation_floor`].
+//! * **Fit test.** Under "the region is one primitive with noise sigma", `sum r_i^2 / sigma^2`
+//!   is chi-square with `n - p` degrees of freedom (n vertices, p parameters of the primitive).
+//!   Residuals are clipped at 4 sigma (outliers, vertices of the neighbour's crease). The
+//!   region passes when the statistic is below the `1 - alpha` quantile (Wilson-Hilferty),
+//!   alpha = 0.001, widened by the uncertainty of sigma itself: `(1 + delta)^2`, delta being the
+//!   robust spread (1.4826 MAD) of log(sigma_i) over the regions, at least 0.05.
+
+use crate::fitting::{PrimitiveType, Shape};
+use crate::topology::Topology;
+
+/// Standard normal quantile of the test's one-sided level alpha = 0.001.
+pub const Z_ALPHA: f64 = 3.09;
+/// Residuals beyond this many sigmas count as this many (outliers, crease vertices).
+pub const CLIP_SIGMAS: f64 = 4.0;
+/// Smallest relative uncertainty of sigma allowed for in the test.
+pub const MIN_SIGMA_SPREAD: f64 = 0.05;
+
+/// Residuals of one region's vertices to its fitted primitive.
+#[derive(Debug, Clone, Default)]
+pub struct RegionResiduals {
+    pub residuals: Vec<f64>,
+    /// Sum over the region's inner edges (both ends in the region) of r_i r_j, and their count.
+    pub lag_product: f64,
+    pub edges: usize,
+}
+
+impl RegionResiduals {
+    /// Residuals of `vertices` (sorted ascending) under `shape`, with their edge correlation.
+    pub fn compute(
+        shape: &Shape,
+        vertices: &[u32],
+        points: &[crate::Vec3],
+        topology: &Topology,
+    ) -> Self {
+        let prepared = shape.prepared();
+        let residuals: Vec<f64> =
+            vertices.iter().map(|&v| prepared.distance(points[v as usize])).collect();
+        let mut lag_product = 0.0;
+        let mut edges = 0;
+        for (i, &v) in vertices.iter().enumerate() {
+            for &u in topology.vertex_neighbors.row(v as usize) {
+                if u > v {
+                    if let Ok(j) = vertices.binary_search(&u) {
+                        lag_product += residuals[i] * residuals[j];
+                        edges += 1;
+                    }
+                }
+            }
+        }
+        RegionResiduals { residuals, lag_product, edges }
+    }
+
+    pub fn mean_square(&self) -> f64 {
+        let n = self.residuals.len().max(1) as f64;
+        self.residuals.iter().map(|r| r * r).sum::<f64>() / n
+    }
+
+    /// Lag-one correlation of the residuals along the region's edges (0 for white noise, near
+    /// 1 for a smooth misfit); 0 when undefined.
+    pub fn correlation(&self) -> f64 {
+        let ms = self.mean_square();
+        if self.edges == 0 || ms.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return 0.0;
+        }
+        (self.lag_product / self.edges as f64 / ms).clamp(-1.0, 1.0)
+    }
+
+    /// The noise part of the residuals' RMS: `rms x sqrt(1 - max(rho, 0))`.
+    pub fn white_sigma(&self) -> f64 {
+        (self.mean_square() * (1.0 - self.correlation().max(0.0))).sqrt()
+    }
+
+    /// Sum of squared residuals clipped at `CLIP_SIGMAS x sigma`.
+    pub fn clipped_sum(&self, sigma: f64) -> f64 {
+        let cut = CLIP_SIGMAS * sigma;
+        self.residuals.iter().map(|r| r.abs().min(cut).powi(2)).sum()
+    }
+}
+
+/// The mesh's noise model: sigma (mesh units) and the relative uncertainty of sigma.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseModel {
+    /// Vertex noise sigma used by the tests: `max(measured, floor)`.
+    pub sigma: f64,
+    /// The measured pooled sigma before the floor (NaN when no region could be measured).
+    pub measured: f64,
+    /// The tessellation floor ([`tessellation_floor`]).
+    pub floor: f64,
+    /// Robust spread of log(sigma_i) over the regions (at least [`MIN_SIGMA_SPREAD`]).
+    pub spread: f64,
+}
+
+/// Floor of the noise sigma from the tessellation: the chord error `e x theta / 8` of an edge
+/// of the mean length e whose faces turn by theta, theta being the median angle between
+/// adjacent face normals over the curved edges (angle between 1e-6 rad and 20 degrees: planes
+/// give exact zeros, creases are no chord), and at least `1e-3 e` (a mesh of planes only).
+/// On a clean CAD mesh the vertices lie on the surfaces and the residuals are ~0; the floor
+/// keeps the data term from dividing by ~0.
+pub fn tessellation_floor(face_normals: &[crate::Vec3], topology: &Topology) -> f64 {
+    let e = topology.mean_edge_length;
+    let limit = 20f64.to_radians();
+    let mut angles: Vec<f64> = Vec::new();
+    for f in 0..face_normals.len() {
+        for &g in topology.face_neighbors.row(f) {
+            if (g as usize) > f {
+                let c = crate::mesh::vec3::dot(face_normals[f], face_normals[g as usize]);
+                let a = c.clamp(-1.0, 1.0).acos();
+                if a > 1e-6 && a < limit {
+                    angles.push(a);
+                }
+            }
+        }
+    }
+    let theta = median(&mut angles).unwrap_or(0.0);
+    (e * theta / 8.0).max(1e-3 * e)
+}
+
+/// Median (values reordered); `None` when empty or NaN-only.
+pub fn median(values: &mut [f64]) -> Option<f64> {
+    let mut n = values.len();
+    if n == 0 {
+        return None;
+    }
+    values.sort_unstable_by(|a, b| a.total_cmp(b));
+    while n > 0 && values[n - 1].is_nan() {
+        n -= 1;
+    }
+    (n > 0).then(|| values[n / 2])
+}
+
+/// Weighted median of (value, weight) pairs; `None` when empty.
+pub fn weighted_median(pairs: &mut [(f64, f64)]) -> Option<f64> {
+    pairs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = pairs.iter().map(|p| p.1).sum();
+    let mut acc = 0.0;
+    for &(v, w) in pairs.iter() {
+        acc += w;
+        if acc >= 0.5 * total {
+            return Some(v);
+        }
+    }
+    None
+}
+
+/// Pooled noise of the regions (residuals of fitted regions with more vertices than
+/// parameters + 10), floored.
+pub fn noise_model(regions: &[(PrimitiveType, &RegionResiduals)], floor: f64) -> NoiseModel {
+    let mut pairs: Vec<(f64, f64)> = Vec::new();
+    for (kind, r) in regions {
+        let n = r.residuals.len();
+        if *kind != PrimitiveType::Other && n >= kind.parameter_count() + 10 {
+            pairs.push((r.white_sigma(), n as f64));
+        }
+    }
+    let measured = weighted_median(&mut pairs).unwrap_or(f64::NAN);
+    let sigma = if measured.is_finite() { measured.max(floor) } else { floor };
+    let mut logs: Vec<f64> = pairs.iter().map(|p| p.0.max(floor).ln()).collect();
+    let spread = match median(&mut logs) {
+        Some(m) => {
+            let mut dev: Vec<f64> = logs.iter().map(|l| (l - m).abs()).collect();
+            1.4826 * median(&mut dev).unwrap_or(0.0)
+        }
+        None => 0.0,
+    };
+    NoiseModel { sigma, measured, floor, spread: spread.max(MIN_SIGMA_SPREAD) }
+}
+
+/// Chi-square quantile at level `1 - alpha` (standard normal quantile `z`), Wilson-Hilferty.
+pub fn chi_square_quantile(dof: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * dof);
+    dof * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+/// The fit test's statistic over its critical value (pass when <= 1): clipped sum of squares
+/// over sigma^2, against the chi-square quantile of n - p degrees of freedom widened by the
+/// uncertainty of sigma. Infinite when there are no more vertices than parameters.
+pub fn fit_ratio(r: &RegionResiduals, kind: PrimitiveType, noise: &NoiseModel) -> f64 {
+    let dof = r.residuals.len() as f64 - kind.parameter_count() as f64;
+    if dof < 1.0 {
+        // Too few vertices to test: any primitive through them fits.
+        return if r.residuals.is_empty() { f64::INFINITY } else { 0.0 };
+    }
+    let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
+    let critical = chi_square_quantile(dof, Z_ALPHA) * (1.0 + noise.spread).powi(2);
+    statistic / critical
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_hilferty_matches_tabulated_quantiles() {
+        // chi-square 0.999 quantiles: 10 dof 29.59, 100 dof 149.45.
+        assert!((chi_square_quantile(10.0, 3.09) - 29.59).abs() < 0.5);
+        assert!((chi_square_quantile(100.0, 3.09) - 149.45).abs() < 1.0);
+    }
+
+    #[test]
+    fn weighted_median_follows_the_weights() {
+        let mut pairs = vec![(1.0, 1.0), (5.0, 10.0), (9.0, 1.0)];
+        assert_eq!(weighted_median(&mut pairs), Some(5.0));
+    }
+}
