@@ -46,7 +46,7 @@ pub fn relabel(
 ) -> usize {
     let shapes: Vec<Option<Prepared>> = regions
         .iter()
-        .map(|r| if r.passes() { r.shape.map(|s| s.prepared()) } else { None })
+        .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
         .collect();
     let faces = Faces { centroids: centroids(ctx) };
     let scales = face_scales(ctx, noise, regions, &shapes, &faces);

@@ -14,7 +14,7 @@ use std::collections::{BTreeSet, BinaryHeap};
 
 use super::verify::{NoiseModel, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
-use crate::fitting::{fit_best, FitOptions};
+use crate::fitting::{fit_best, FitOptions, Shape};
 use crate::topology::Topology;
 
 /// Merge regions in place; `face_label` and `origin` follow. Returns the number of merges.
@@ -59,6 +59,7 @@ pub fn merge_regions(
             shape: None,
             residuals: Default::default(),
             ratio: f64::INFINITY,
+            robust: f64::INFINITY,
         };
         version[a as usize] += 1;
         version[b as usize] += 1;
@@ -131,15 +132,19 @@ fn fit_union(
 ) -> Option<FittedRegion> {
     let mut faces = [a.faces.as_slice(), b.faces.as_slice()].concat();
     faces.sort_unstable();
-    let vertices = ctx.vertices_of(&faces);
+    let shape = fit_from(ctx, &[a.shape?, b.shape?], &faces)?;
+    let mut union = ctx.region(faces, Some(shape));
+    ctx.test(&mut union, noise);
+    union.passes().then_some(union)
+}
+
+/// Best robust fit to the vertices of `faces` (strided subsample) from the given starts.
+pub fn fit_from(ctx: &Context<'_>, starts: &[Shape], faces: &[u32]) -> Option<Shape> {
+    let vertices = ctx.vertices_of(faces);
     let points = sample(ctx, &vertices, ctx.options.fit_points);
     let size = bounding_diagonal(&points).max(ctx.topology.mean_edge_length);
-    let starts = [a.shape?, b.shape?];
     let options = FitOptions { scale_floor: 1e-9 * size, ..FitOptions::default() };
-    let fit = fit_best(&starts, &points, size, &options)?;
-    let mut union = ctx.region(faces, Some(fit.shape));
-    union.ratio = ctx.ratio(&union, noise);
-    union.passes().then_some(union)
+    fit_best(starts, &points, size, &options).map(|f| f.shape)
 }
 
 fn bounding_diagonal(points: &[crate::Vec3]) -> f64 {

@@ -105,11 +105,19 @@ pub struct FittedRegion {
     pub residuals: RegionResiduals,
     /// Fit test ratio (<= 1 passes; infinite without a shape).
     pub ratio: f64,
+    /// Robust fit test ratio ([`verify::robust_ratio`]; <= 1: the boundary step may move the
+    /// region's faces).
+    pub robust: f64,
 }
 
 impl FittedRegion {
     pub fn passes(&self) -> bool {
         self.shape.is_some() && self.ratio <= 1.0
+    }
+
+    /// The region's primitive explains its bulk: its border faces may move (and others join).
+    pub fn movable(&self) -> bool {
+        self.shape.is_some() && (self.ratio <= 1.0 || self.robust <= 1.0)
     }
 
     pub fn kind(&self) -> PrimitiveType {
@@ -164,18 +172,19 @@ pub fn refine_labels(
         .collect();
     let noise = verify::noise_model(&measured, floor);
     for r in &mut regions {
-        r.ratio = ctx.ratio(r, &noise);
+        ctx.test(r, &noise);
     }
     let mut face_label: Vec<u32> = labels.iter().map(|&l| l as u32).collect();
     let mut origin: Vec<u32> = (0..regions.len() as u32).collect();
-    let mut merges = 0;
-    if options.merge {
-        merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin);
-    }
     let mut moved_faces = 0;
     if options.boundary {
         moved_faces = boundary::relabel(&ctx, &noise, &regions, &mut face_label);
         merge::absorb_fragments(topology, &mut face_label);
+        ctx.refit_changed(&noise, &mut regions, &face_label);
+    }
+    let mut merges = 0;
+    if options.merge {
+        merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin);
     }
     Ok(ctx.finish(&noise, &regions, &face_label, &origin, merges, moved_faces))
 }
@@ -210,6 +219,15 @@ fn fit_shapes(
     Ok(shapes)
 }
 
+/// Faces of each label, ascending.
+pub fn group_faces_u32(labels: &[u32], count: usize) -> Vec<Vec<u32>> {
+    let mut groups = vec![Vec::new(); count];
+    for (f, &l) in labels.iter().enumerate() {
+        groups[l as usize].push(f as u32);
+    }
+    groups
+}
+
 /// Faces of each label, ascending (counting sort).
 pub fn group_faces(labels: &[i32], count: usize) -> Vec<Vec<u32>> {
     let mut groups = vec![Vec::new(); count];
@@ -235,14 +253,38 @@ impl Context<'_> {
             Some(s) => RegionResiduals::compute(s, &vertices, self.mesh.vertices(), self.topology),
             None => RegionResiduals::default(),
         };
-        FittedRegion { faces, vertices, shape, residuals, ratio: f64::INFINITY }
+        FittedRegion {
+            faces,
+            vertices,
+            shape,
+            residuals,
+            ratio: f64::INFINITY,
+            robust: f64::INFINITY,
+        }
     }
 
-    pub fn ratio(&self, r: &FittedRegion, noise: &NoiseModel) -> f64 {
-        match &r.shape {
-            Some(s) => verify::fit_ratio(&r.residuals, s.kind(), noise),
-            None => f64::INFINITY,
-        }
+    /// Set the region's full and robust test ratios.
+    pub fn test(&self, r: &mut FittedRegion, noise: &NoiseModel) {
+        (r.ratio, r.robust) = match &r.shape {
+            Some(s) => (
+                verify::fit_ratio(&r.residuals, s.kind(), noise),
+                verify::robust_ratio(&r.residuals, noise),
+            ),
+            None => (f64::INFINITY, f64::INFINITY),
+        };
+    }
+
+    /// Refit the regions whose faces changed (from their own primitive) and test them again.
+    fn refit_changed(&self, noise: &NoiseModel, regions: &mut [FittedRegion], face_label: &[u32]) {
+        let groups = group_faces_u32(face_label, regions.len());
+        regions.par_iter_mut().zip(groups.into_par_iter()).for_each(|(r, faces)| {
+            if faces == r.faces {
+                return;
+            }
+            let shape = r.shape.and_then(|s| merge::fit_from(self, &[s], &faces));
+            *r = self.region(faces, shape);
+            self.test(r, noise);
+        });
     }
 
     /// Compact labels (in order of first face) and per-region kinds.

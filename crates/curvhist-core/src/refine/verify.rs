@@ -198,6 +198,21 @@ pub fn fit_ratio(r: &RegionResiduals, kind: PrimitiveType, noise: &NoiseModel) -
     statistic / critical
 }
 
+/// The robust form of the fit test (pass when <= 1): the residuals' robust scale
+/// (1.4826 x median |r|) over sigma, against its sampling bound `(1 + z x 1.17 / sqrt(n))`
+/// (1.17 / sqrt(n): the relative standard error of the MAD scale of Gaussian data) widened by
+/// the uncertainty of sigma. A region that fails the full test but passes this one is a
+/// primitive with a few rows of a neighbour's faces (bleed): the boundary step may fix it.
+pub fn robust_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
+    let n = r.residuals.len();
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    let scale = 1.4826 * crate::fitting::median_abs(&mut r.residuals.clone());
+    let bound = (1.0 + Z_ALPHA * 1.17 / (n as f64).sqrt()) * (1.0 + noise.spread);
+    scale / (noise.sigma * bound)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
