@@ -29,6 +29,7 @@ pub mod mixture;
 pub mod normals;
 pub mod primitives;
 pub mod quality;
+pub mod refine;
 pub mod repair;
 pub mod segmentation;
 pub mod topology;
