@@ -160,6 +160,7 @@ def segment(
     refine_smoothness: float = 2.0,
     refine_merge: bool = True,
     refine_boundary: bool = True,
+    refine_split: bool = True,
 ) -> Segmentation:
     """Segment ``mesh`` into regions of one primitive each (paper Section 4.1).
 
@@ -215,8 +216,9 @@ def segment(
         regions that are one primitive, boundary faces to the primitive that explains them,
         free forms typed "other"; ``docs/segmentation.md``). "none": the paper's
         histogram-only segmentation. Ignored with ``keep_edges``.
-    refine_smoothness, refine_merge, refine_boundary
-        Potts weight of the boundary step (default 2), and whether to merge / move boundaries.
+    refine_smoothness, refine_merge, refine_boundary, refine_split
+        Potts weight of the boundary step (default 2), and whether to merge / move boundaries /
+        split regions that fail the fit test.
 
     Returns
     -------
@@ -269,6 +271,7 @@ def segment(
         "refine_smoothness": float(refine_smoothness),
         "refine_merge": bool(refine_merge),
         "refine_boundary": bool(refine_boundary),
+        "refine_split": bool(refine_split),
     }
     start = time.perf_counter()
     out = _core.segment(
@@ -296,6 +299,7 @@ def segment(
         refine_smoothness=float(refine_smoothness),
         refine_merge=bool(refine_merge),
         refine_boundary=bool(refine_boundary),
+        refine_split=bool(refine_split),
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]

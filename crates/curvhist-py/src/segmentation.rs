@@ -62,7 +62,7 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
 #[pyo3(signature = (mesh, driver, bins, lo, hi, bandwidth, window, valley_fraction,
     multiple_thresholds, rings, noise_target, max_rings, normals, min_region_faces, erosion,
     max_depth, keep_edges, bounded_growth=true, secondary_split=true, crease_split=true, refine="fit",
-    refine_smoothness=2.0, refine_merge=true, refine_boundary=true))]
+    refine_smoothness=2.0, refine_merge=true, refine_boundary=true, refine_split=true))]
 pub(crate) fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -89,11 +89,13 @@ pub(crate) fn segment<'py>(
     refine_smoothness: f64,
     refine_merge: bool,
     refine_boundary: bool,
+    refine_split: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let refine_options = RefineOptions {
         smoothness: refine_smoothness,
         merge: refine_merge,
         boundary: refine_boundary,
+        split: refine_split,
         ..RefineOptions::default()
     };
     let options = SegmentationOptions {
@@ -160,6 +162,7 @@ pub(crate) fn segment<'py>(
         d.set_item("noise_sigma_measured", r.noise.measured)?;
         d.set_item("noise_sigma_floor", r.noise.floor)?;
         d.set_item("refine_merges", r.merges)?;
+        d.set_item("refine_splits", r.splits)?;
         d.set_item("refine_moved_faces", r.moved_faces)?;
     }
     Ok(d)

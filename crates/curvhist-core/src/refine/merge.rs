@@ -53,14 +53,7 @@ pub fn merge_regions(
         }
         origin[a as usize] = origin[a as usize].min(origin[b as usize]);
         regions[a as usize] = union;
-        regions[b as usize] = FittedRegion {
-            faces: Vec::new(),
-            vertices: Vec::new(),
-            shape: None,
-            residuals: Default::default(),
-            ratio: f64::INFINITY,
-            robust: f64::INFINITY,
-        };
+        regions[b as usize] = FittedRegion::empty();
         version[a as usize] += 1;
         version[b as usize] += 1;
         let moved = std::mem::take(&mut neighbours[b as usize]);

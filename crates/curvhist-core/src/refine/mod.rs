@@ -17,6 +17,7 @@
 
 pub mod boundary;
 pub mod merge;
+pub mod split;
 pub mod verify;
 
 use rayon::prelude::*;
@@ -60,6 +61,8 @@ impl RefineMode {
 /// Options of [`refine_labels`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefineOptions {
+    /// Split regions that fail the fit test ([`split::split_region`]). Default true.
+    pub split: bool,
     /// Merge adjacent regions whose union passes the fit test. Default true.
     pub merge: bool,
     /// Move border faces to the primitive that explains them best (ICM). Default true.
@@ -75,7 +78,14 @@ pub struct RefineOptions {
 
 impl Default for RefineOptions {
     fn default() -> Self {
-        RefineOptions { merge: true, boundary: true, smoothness: 2.0, sweeps: 8, fit_points: 300 }
+        RefineOptions {
+            split: true,
+            merge: true,
+            boundary: true,
+            smoothness: 2.0,
+            sweeps: 8,
+            fit_points: 300,
+        }
     }
 }
 
@@ -91,7 +101,8 @@ pub struct Refinement {
     /// Per refined region: the proposed (input) label it grew from (the smallest merged one).
     pub origin: Vec<u32>,
     pub noise: NoiseModel,
-    /// Regions merged away, and faces moved by the boundary step.
+    /// Regions split, regions merged away, and faces moved by the boundary step.
+    pub splits: usize,
     pub merges: usize,
     pub moved_faces: usize,
 }
@@ -111,6 +122,18 @@ pub struct FittedRegion {
 }
 
 impl FittedRegion {
+    /// A region without faces (merged away).
+    pub fn empty() -> Self {
+        FittedRegion {
+            faces: Vec::new(),
+            vertices: Vec::new(),
+            shape: None,
+            residuals: RegionResiduals::default(),
+            ratio: f64::INFINITY,
+            robust: f64::INFINITY,
+        }
+    }
+
     pub fn passes(&self) -> bool {
         self.shape.is_some() && self.ratio <= 1.0
     }
@@ -158,8 +181,10 @@ pub fn refine_labels(
     }
     let face_normals = crate::normals::face_normals(mesh);
     let ctx = Context { mesh, topology, face_normals: &face_normals, options };
-    let shapes = fit_shapes(&ctx, curvature, rings, labels)?;
-    let groups = group_faces(labels, shapes.len());
+    let count = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
+    let wide: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
+    let shapes = fit_shapes(&ctx, curvature, rings, &wide, count)?;
+    let groups = group_faces(labels, count);
     let mut regions: Vec<FittedRegion> = groups
         .into_par_iter()
         .zip(shapes.into_par_iter())
@@ -176,6 +201,11 @@ pub fn refine_labels(
     }
     let mut face_label: Vec<u32> = labels.iter().map(|&l| l as u32).collect();
     let mut origin: Vec<u32> = (0..regions.len() as u32).collect();
+    let splits = if options.split {
+        split_failing(&ctx, curvature, rings, &noise, &mut regions, &mut face_label, &mut origin)?
+    } else {
+        0
+    };
     let mut moved_faces = 0;
     if options.boundary {
         moved_faces = boundary::relabel(&ctx, &noise, &regions, &mut face_label);
@@ -186,15 +216,17 @@ pub fn refine_labels(
     if options.merge {
         merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin);
     }
-    Ok(ctx.finish(&noise, &regions, &face_label, &origin, merges, moved_faces))
+    Ok(ctx.finish(&noise, &regions, &face_label, &origin, (splits, merges, moved_faces)))
 }
 
-/// Fitted shape of every region (label order), from the primitive stage's detection.
+/// Fitted shape of every label `0..count` present in `labels` (negative: skipped), from the
+/// primitive stage's detection.
 fn fit_shapes(
     ctx: &Context<'_>,
     curvature: &Curvature,
     rings: usize,
-    labels: &[i32],
+    labels: &[i64],
+    count: usize,
 ) -> Result<Vec<Option<Shape>>> {
     let view = CurvatureView {
         kmin: &curvature.kmin,
@@ -209,14 +241,85 @@ fn fit_shapes(
         max_fit_points: ctx.options.fit_points,
         ..PrimitiveOptions::default()
     };
-    let wide: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
-    let found = primitives::detect(ctx.mesh, ctx.topology, &view, &wide, &options)?;
-    let count = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
+    let found = primitives::detect(ctx.mesh, ctx.topology, &view, labels, &options)?;
     let mut shapes = vec![None; count];
     for p in found {
-        shapes[p.label as usize] = p.shape;
+        if p.label >= 0 && (p.label as usize) < count {
+            shapes[p.label as usize] = p.shape;
+        }
     }
     Ok(shapes)
+}
+
+/// Split the regions that fail both fit tests ([`split::split_region`]); the parts of a split
+/// get new labels (the first keeps the region's), are fitted and tested. Returns the number of
+/// regions split.
+fn split_failing(
+    ctx: &Context<'_>,
+    curvature: &Curvature,
+    rings: usize,
+    noise: &NoiseModel,
+    regions: &mut Vec<FittedRegion>,
+    face_label: &mut [u32],
+    origin: &mut Vec<u32>,
+) -> Result<usize> {
+    let split_ctx = split::SplitContext {
+        mesh: ctx.mesh,
+        topology: ctx.topology,
+        face_normals: ctx.face_normals,
+        noise_sigma: noise.sigma,
+        mean_edge: ctx.topology.mean_edge_length,
+    };
+    let parts: Vec<Vec<Vec<u32>>> = regions
+        .par_iter()
+        .map(|r| {
+            if r.movable() || r.faces.is_empty() {
+                Vec::new()
+            } else {
+                split::split_region(&split_ctx, &r.faces)
+            }
+        })
+        .collect();
+    let mut detect_labels = vec![-1i64; face_label.len()];
+    let mut split_count = 0;
+    let mut new_regions: Vec<(u32, Vec<u32>)> = Vec::new();
+    let mut next_label = regions.len() as u32;
+    for (r, pieces) in parts.into_iter().enumerate() {
+        if pieces.len() < 2 {
+            continue;
+        }
+        split_count += 1;
+        for (i, piece) in pieces.into_iter().enumerate() {
+            let label = if i == 0 { r as u32 } else { next_label };
+            if i > 0 {
+                origin.push(origin[r]);
+                next_label += 1;
+            }
+            for &f in &piece {
+                face_label[f as usize] = label;
+                detect_labels[f as usize] = label as i64;
+            }
+            new_regions.push((label, piece));
+        }
+    }
+    if split_count == 0 {
+        return Ok(0);
+    }
+    let count = next_label as usize;
+    let shapes = fit_shapes(ctx, curvature, rings, &detect_labels, count)?;
+    regions.resize_with(count, FittedRegion::empty);
+    let fitted: Vec<(u32, FittedRegion)> = new_regions
+        .into_par_iter()
+        .map(|(label, faces)| {
+            let mut r = ctx.region(faces, shapes[label as usize]);
+            ctx.test(&mut r, noise);
+            (label, r)
+        })
+        .collect();
+    for (label, r) in fitted {
+        regions[label as usize] = r;
+    }
+    Ok(split_count)
 }
 
 /// Faces of each label, ascending.
@@ -294,8 +397,7 @@ impl Context<'_> {
         regions: &[FittedRegion],
         face_label: &[u32],
         origin: &[u32],
-        merges: usize,
-        moved_faces: usize,
+        (splits, merges, moved_faces): (usize, usize, usize),
     ) -> Refinement {
         let mut new_of = vec![u32::MAX; regions.len()];
         let mut labels = Vec::with_capacity(face_label.len());
@@ -316,6 +418,7 @@ impl Context<'_> {
             fit_ratios,
             origin: origins,
             noise: *noise,
+            splits,
             merges,
             moved_faces,
         }
