@@ -7,9 +7,10 @@
 //! `E(f, l) = min((d / s_d)^2, C) + min((a / s_a)^2, C) + lambda x #{g ~ f : label(g) != l}`
 //!
 //! d = distance of the face centroid to l's primitive, a = angle between the face normal and
-//! the primitive's normal there; s_d and s_a are their measured scales (count-weighted median
-//! over the passing regions of the RMS of d and a of their own faces), floored by the
-//! tessellation (`floor` for d, `4 floor / e` for a: half the median facet angle); C =
+//! the primitive's normal there; s_d and s_a are their measured scales for label l: the RMS
+//! of d and a over l's own faces, at least the mesh's (count-weighted median of those RMS over
+//! the regions, floored by the tessellation: `floor` for d, `4 floor / e` for a, half the
+//! median facet angle); C =
 //! `CLIP_SIGMAS^2` truncates both terms (outliers cost alike under every label).
 //!
 //! Minimised by iterated conditional modes: sweeps in ascending face order over the faces with
@@ -54,7 +55,7 @@ pub fn relabel(
     let lambda = ctx.options.smoothness;
     let data = |f: usize, l: u32| -> f64 {
         let shape = shapes[l as usize].as_ref().expect("candidate labels have a shape");
-        data_cost(ctx, shape, faces.centroids[f], ctx.face_normals[f], &scales)
+        data_cost(ctx, shape, faces.centroids[f], ctx.face_normals[f], &scales[l as usize])
     };
     let mut active: Vec<u32> = (0..face_label.len() as u32)
         .into_par_iter()
@@ -157,14 +158,17 @@ fn data_cost(
     (d / s.distance).powi(2).min(cap) + (a / s.angle).powi(2).min(cap)
 }
 
-/// Scales of the data term measured on the passing regions' own faces (strided subsample).
+/// Scales of the data term per region: the RMS distance and angle of the region's own faces
+/// (strided subsample), at least the mesh's (count-weighted median over the regions, floored by
+/// the tessellation). A coarse primitive (a hole wall of a few facets) explains its own faces
+/// at its own chord error, and keeps them.
 fn face_scales(
     ctx: &Context<'_>,
     noise: &NoiseModel,
     regions: &[FittedRegion],
     shapes: &[Option<Prepared>],
     faces: &Faces,
-) -> FaceScales {
+) -> Vec<FaceScales> {
     let per_region: Vec<Option<(f64, f64, f64)>> = regions
         .par_iter()
         .zip(shapes.par_iter())
@@ -179,15 +183,24 @@ fn face_scales(
                 aa += a * a;
                 n += 1.0;
             }
-            (n >= 10.0).then(|| ((dd / n).sqrt(), (aa / n).sqrt(), r.faces.len() as f64))
+            (n >= 1.0).then(|| ((dd / n).sqrt(), (aa / n).sqrt(), r.faces.len() as f64))
         })
         .collect();
     let mut d: Vec<(f64, f64)> = per_region.iter().flatten().map(|x| (x.0, x.2)).collect();
     let mut a: Vec<(f64, f64)> = per_region.iter().flatten().map(|x| (x.1, x.2)).collect();
     let e = ctx.topology.mean_edge_length;
     let angle_floor = 4.0 * noise.floor / e;
-    FaceScales {
+    let mesh = FaceScales {
         distance: weighted_median(&mut d).unwrap_or(0.0).max(noise.floor),
         angle: weighted_median(&mut a).unwrap_or(0.0).max(angle_floor),
-    }
+    };
+    per_region
+        .iter()
+        .map(|x| match x {
+            Some((dr, ar, _)) => {
+                FaceScales { distance: dr.max(mesh.distance), angle: ar.max(mesh.angle) }
+            }
+            None => mesh,
+        })
+        .collect()
 }

@@ -78,9 +78,14 @@ impl RegionResiduals {
         (self.lag_product / self.edges as f64 / ms).clamp(-1.0, 1.0)
     }
 
-    /// The noise part of the residuals' RMS: `rms x sqrt(1 - max(rho, 0))`.
+    /// The noise part of the residuals: the smaller of `rms x sqrt(1 - max(rho, 0))` (a smooth
+    /// misfit removed) and the robust scale 1.4826 x median |r| (a misfit confined to a few
+    /// vertices removed, as a plane region holding the walls of shallow holes). Both are the
+    /// noise sigma when the region is one primitive.
     pub fn white_sigma(&self) -> f64 {
-        (self.mean_square() * (1.0 - self.correlation().max(0.0))).sqrt()
+        let decorrelated = (self.mean_square() * (1.0 - self.correlation().max(0.0))).sqrt();
+        let robust = 1.4826 * crate::fitting::median_abs(&mut self.residuals.clone());
+        decorrelated.min(robust)
     }
 
     /// Sum of squared residuals clipped at `CLIP_SIGMAS x sigma`.
