@@ -6,13 +6,14 @@
 //! better cross mean square exceeds the clip level (`CLIP_SIGMAS^2 sigma^2`) cannot be one
 //! primitive. The cost of a pair is that cross mean square over sigma^2. Pairs are taken
 //! greedily by ascending cost (ties by labels): the union is fitted from both primitives as
-//! starts, and merged when its residuals pass the same chi-square test as a single region.
+//! starts, and merged when the residuals of each part under it and then the union's own
+//! residuals pass the same chi-square test as a single region.
 //! Union-find keeps the labels; a merged region's pairs with its neighbours are pushed again.
 
 use std::cmp::Reverse;
 use std::collections::{BTreeSet, BinaryHeap};
 
-use super::verify::{NoiseModel, CLIP_SIGMAS};
+use super::verify::{part_ratio, NoiseModel, RegionResiduals, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
 use crate::fitting::{fit_best, FitOptions, Shape};
 use crate::topology::Topology;
@@ -126,6 +127,14 @@ fn fit_union(
     let mut faces = [a.faces.as_slice(), b.faces.as_slice()].concat();
     faces.sort_unstable();
     let shape = fit_from(ctx, &[a.shape?, b.shape?], &faces)?;
+    // Each part must be explained by the union's primitive on its own, then the union.
+    let points = ctx.mesh.vertices();
+    for part in [a, b] {
+        let r = RegionResiduals::compute(&shape, &part.vertices, points, ctx.topology);
+        if part_ratio(&r, noise) > 1.0 {
+            return None;
+        }
+    }
     let mut union = ctx.region(faces, Some(shape));
     ctx.test(&mut union, noise);
     union.passes().then_some(union)

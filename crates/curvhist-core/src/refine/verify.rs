@@ -203,6 +203,19 @@ pub fn fit_ratio(r: &RegionResiduals, kind: PrimitiveType, noise: &NoiseModel) -
     statistic / critical
 }
 
+/// The fit test of a region's vertices under a primitive fitted to a larger set (a merge's
+/// union): as [`fit_ratio`] with all n residuals as degrees of freedom, so that a small
+/// region cannot hide inside a large union (its few clipped residuals would vanish in the
+/// union's sum).
+pub fn part_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
+    let dof = r.residuals.len() as f64;
+    if dof < 1.0 {
+        return f64::INFINITY;
+    }
+    let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
+    statistic / (chi_square_quantile(dof, Z_ALPHA) * (1.0 + noise.spread).powi(2))
+}
+
 /// The robust form of the fit test (pass when <= 1): the residuals' robust scale
 /// (1.4826 x median |r|) over sigma, against its sampling bound `(1 + z x 1.17 / sqrt(n))`
 /// (1.17 / sqrt(n): the relative standard error of the MAD scale of Gaussian data) widened by
