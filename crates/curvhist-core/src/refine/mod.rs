@@ -201,16 +201,17 @@ pub fn refine_labels(
     }
     let mut face_label: Vec<u32> = labels.iter().map(|&l| l as u32).collect();
     let mut origin: Vec<u32> = (0..regions.len() as u32).collect();
+    let mut moved_faces = 0;
+    if options.boundary {
+        moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
+    }
     let splits = if options.split {
         split_failing(&ctx, curvature, rings, &noise, &mut regions, &mut face_label, &mut origin)?
     } else {
         0
     };
-    let mut moved_faces = 0;
-    if options.boundary {
-        moved_faces = boundary::relabel(&ctx, &noise, &regions, &mut face_label);
-        merge::absorb_fragments(topology, &mut face_label);
-        ctx.refit_changed(&noise, &mut regions, &face_label);
+    if options.boundary && splits > 0 {
+        moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
     }
     let mut merges = 0;
     if options.merge {
@@ -375,6 +376,19 @@ impl Context<'_> {
             ),
             None => (f64::INFINITY, f64::INFINITY),
         };
+    }
+
+    /// ICM on the borders, fragments absorbed, changed regions refitted; returns faces moved.
+    fn boundary_step(
+        &self,
+        noise: &NoiseModel,
+        regions: &mut [FittedRegion],
+        face_label: &mut [u32],
+    ) -> usize {
+        let moved = boundary::relabel(self, noise, regions, face_label);
+        merge::absorb_fragments(self.topology, face_label);
+        self.refit_changed(noise, regions, face_label);
+        moved
     }
 
     /// Refit the regions whose faces changed (from their own primitive) and test them again.
