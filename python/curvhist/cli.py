@@ -159,6 +159,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=10,
         help="interior faces a region needs (default 10)",
     )
+    seg.add_argument(
+        "--refine",
+        choices=("fit", "none"),
+        default="fit",
+        help="fit: regions verified by fitted primitives (default); none: histogram only",
+    )
     seg.add_argument("--json", action="store_true", help="print segments.json to stdout")
     seg.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     seg.set_defaults(run=_run_segment)
@@ -214,6 +220,12 @@ def _add_region_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--rings", type=int, default=3, help="curvature neighbourhood in rings (default 3)"
     )
+    parser.add_argument(
+        "--refine",
+        choices=("fit", "none"),
+        default="fit",
+        help="fit: regions verified by fitted primitives (default); none: histogram only",
+    )
 
 
 def _regions(args):
@@ -238,7 +250,7 @@ def _regions(args):
     else:  # no regions given: find them, as `curvhist segment` does
         from .segment import segment
 
-        labels = segment(mesh)
+        labels = segment(mesh, refine=args.refine)
     return mesh, labels
 
 
@@ -443,6 +455,7 @@ def _run_segment(args) -> int:
         keep_edges=args.keep_edges,
         curvature=args.curvature,
         min_region_faces=args.min_region_faces,
+        refine=args.refine,
     )
     written = write_segmentation(result, mesh, output)
     if args.json:
