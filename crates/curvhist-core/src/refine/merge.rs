@@ -18,6 +18,9 @@ use super::{Context, FittedRegion};
 use crate::fitting::{fit_best, FitOptions, Shape};
 use crate::topology::Topology;
 
+/// A candidate pair in the merge queue: (cost bits, a, b, version of a, version of b).
+type Candidate = Reverse<(u64, u32, u32, u32, u32)>;
+
 /// Merge regions in place; `face_label` and `origin` follow. Returns the number of merges.
 pub fn merge_regions(
     ctx: &Context<'_>,
@@ -28,7 +31,7 @@ pub fn merge_regions(
 ) -> usize {
     let mut neighbours = region_neighbours(ctx.topology, face_label, regions.len());
     let mut version = vec![0u32; regions.len()];
-    let mut heap: BinaryHeap<Reverse<(u64, u32, u32, u32, u32)>> = BinaryHeap::new();
+    let mut heap: BinaryHeap<Candidate> = BinaryHeap::new();
     let push = |heap: &mut BinaryHeap<_>, regions: &[FittedRegion], version: &[u32], a, b| {
         let (a, b) = if a < b { (a, b) } else { (b, a) };
         if let Some(cost) = screen_cost(ctx, noise, &regions[a as usize], &regions[b as usize]) {

@@ -517,7 +517,7 @@ fn best_proposal(region: &Region, free: &[bool], noise: &Noise) -> Option<Propos
         let Some(grown) = grow(region, free, patch, noise) else {
             continue;
         };
-        if best.as_ref().is_none_or(|b| grown.area > b.area) {
+        if best.as_ref().map_or(true, |b| grown.area > b.area) {
             let dominant = grown.area >= 0.5 * free_area;
             best = Some(grown);
             if dominant {
