@@ -95,6 +95,11 @@ def segment(
     hi: float | None = None,
     bandwidth: float | None = None,
     window: int | None = None,
+    refine: str | None = None,
+    refine_smoothness: float | None = None,
+    refine_merge: bool | None = None,
+    refine_boundary: bool | None = None,
+    refine_split: bool | None = None,
 ) -> dict[str, Any]: ...
 def detect_primitives(
     mesh: CoreMesh,

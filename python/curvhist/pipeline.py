@@ -93,6 +93,7 @@ def analyze(
     labels=None,
     labels_source: str = "labels",
     segment_regions: bool = True,
+    refine: str | None = None,
     fit_primitives: bool = True,
     progress=None,
 ) -> PipelineResult:
@@ -101,7 +102,8 @@ def analyze(
     Stages: load, topology, curvature (``rings``), the four normalized histograms and their
     analysis, then the regions: ``labels`` (one integer per face, e.g. ground truth) when
     given (described as ``labels_source`` in the report), else :func:`curvhist.segment` unless
-    ``segment_regions`` is off; then, unless
+    ``segment_regions`` is off (``refine``: as for :func:`curvhist.segment`, its default when
+    None); then, unless
     ``fit_primitives`` is off, :func:`curvhist.primitives` and :func:`curvhist.quality` on
     those regions. ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
     """
@@ -125,7 +127,8 @@ def analyze(
     if labels is not None:
         result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
     elif segment_regions:
-        result.segmentation = watch.run("segmentation", segment, mesh)
+        options = {} if refine is None else {"refine": refine}
+        result.segmentation = watch.run("segmentation", segment, mesh, **options)
     if result.segmentation is not None and fit_primitives:
         # One wider-scale curvature serves both the type detection and the quality histograms.
         fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)

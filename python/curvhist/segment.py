@@ -101,6 +101,11 @@ class Segmentation:
         The options of the call.
     seconds : float
         Wall time of the Rust call (curvature included).
+    region_types : list of str or None
+        With ``refine="fit"``: per region the fitted type, "other" when its fit failed the
+        noise test (free form, or a mixed region that could not be split).
+    noise_sigma : float
+        With ``refine="fit"``: the mesh's vertex noise sigma (mesh units) the test used.
     """
 
     labels: np.ndarray
@@ -112,6 +117,8 @@ class Segmentation:
     noise_used: float
     options: dict = field(default_factory=dict)
     seconds: float = float("nan")
+    region_types: list[str] | None = None
+    noise_sigma: float = float("nan")
 
     @property
     def region_count(self) -> int:
@@ -127,6 +134,8 @@ class Segmentation:
                 "rings": self.rings,
                 "noise_one_ring_h": self.noise_one_ring,
                 "noise_used_h": self.noise_used,
+                "noise_sigma": self.noise_sigma,
+                "region_types": self.region_types,
                 "seconds": self.seconds,
                 "options": self.options,
                 "regions": [asdict(r) for r in self.regions],
@@ -156,6 +165,11 @@ def segment(
     range: tuple[float, float] = tuple(_D["range"]),  # noqa: A002 - same name as histogram()
     bandwidth: float = _D["bandwidth"],
     window: int = _D["window"],
+    refine: str | None = _D["refine"],
+    refine_smoothness: float = _D["refine_smoothness"],
+    refine_merge: bool = _D["refine_merge"],
+    refine_boundary: bool = _D["refine_boundary"],
+    refine_split: bool = _D["refine_split"],
 ) -> Segmentation:
     """Segment ``mesh`` into regions of one primitive each (paper Section 4.1).
 
@@ -206,6 +220,14 @@ def segment(
     normals, bins, range, bandwidth, window
         Curvature normal weighting and the histogram (as :func:`curvhist.histogram`) and
         extremum window of each recursion step.
+    refine : {"fit", "none"}, default "fit"
+        "fit": the histogram regions are verified by fitted primitives (noise test, merge of
+        regions that are one primitive, boundary faces to the primitive that explains them,
+        free forms typed "other"; ``docs/segmentation.md``). "none": the paper's
+        histogram-only segmentation. Ignored with ``keep_edges``.
+    refine_smoothness, refine_merge, refine_boundary, refine_split
+        Potts weight of the boundary step (default 2), and whether to merge / move boundaries /
+        split regions that fail the fit test.
 
     Returns
     -------
@@ -220,6 +242,7 @@ def segment(
             f"mesh must be a curvhist.Mesh (see curvhist.load), got {type(mesh).__name__}"
         )
     lo, hi = range
+    refine = "none" if refine is None else refine
     start = time.perf_counter()
     out = _core.segment(
         mesh._core,
@@ -242,6 +265,11 @@ def segment(
         hi=hi,
         bandwidth=bandwidth,
         window=window,
+        refine=refine,
+        refine_smoothness=refine_smoothness,
+        refine_merge=refine_merge,
+        refine_boundary=refine_boundary,
+        refine_split=refine_split,
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]
@@ -268,6 +296,8 @@ def segment(
         noise_used=float(out["noise_used"]),
         options=out["options"],
         seconds=seconds,
+        region_types=list(out["region_type"]) if "region_type" in out else None,
+        noise_sigma=float(out.get("noise_sigma", float("nan"))),
     )
 
 

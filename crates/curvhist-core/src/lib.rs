@@ -32,6 +32,7 @@ pub mod normal_filter;
 pub mod normals;
 pub mod primitives;
 pub mod quality;
+pub mod refine;
 pub mod repair;
 pub mod robust;
 pub mod segmentation;

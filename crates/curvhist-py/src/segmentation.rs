@@ -1,6 +1,7 @@
 //! Bindings of the segmentation (Section 4.1): keyword options in (omitted ones take
 //! `SegmentationOptions::default()`), labels, tables and the options used out, GIL released.
 
+use curvhist_core::refine::RefineOptions;
 use curvhist_core::segmentation::{
     self, NodeOutcome, SegmentationCurvature, SegmentationOptions, TreeNode,
 };
@@ -73,6 +74,11 @@ pub(crate) fn segmentation_options_dict<'py>(
     d.set_item("range", vec![o.histogram.lo, o.histogram.hi])?;
     d.set_item("bandwidth", o.histogram.bandwidth)?;
     d.set_item("window", o.window)?;
+    d.set_item("refine", o.refine.name())?;
+    d.set_item("refine_smoothness", o.refine_options.smoothness)?;
+    d.set_item("refine_merge", o.refine_options.merge)?;
+    d.set_item("refine_boundary", o.refine_options.boundary)?;
+    d.set_item("refine_split", o.refine_options.split)?;
     Ok(d)
 }
 
@@ -108,7 +114,8 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
 #[pyo3(signature = (mesh, *, curvature=None, rings=None, keep_edges=None, bounded_growth=None,
     secondary_split=None, crease_split=None, multiple_thresholds=None, valley_fraction=None,
     noise_target=None, max_rings=None, min_region_faces=None, erosion=None, max_depth=None,
-    normals=None, bins=None, lo=None, hi=None, bandwidth=None, window=None))]
+    normals=None, bins=None, lo=None, hi=None, bandwidth=None, window=None, refine=None,
+    refine_smoothness=None, refine_merge=None, refine_boundary=None, refine_split=None))]
 fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -131,8 +138,21 @@ fn segment<'py>(
     hi: Option<f64>,
     bandwidth: Option<f64>,
     window: Option<i64>,
+    refine: Option<&str>,
+    refine_smoothness: Option<f64>,
+    refine_merge: Option<bool>,
+    refine_boundary: Option<bool>,
+    refine_split: Option<bool>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = SegmentationOptions::default();
+    let refine_base = base.refine_options;
+    let refine_options = RefineOptions {
+        smoothness: refine_smoothness.unwrap_or(refine_base.smoothness),
+        merge: refine_merge.unwrap_or(refine_base.merge),
+        boundary: refine_boundary.unwrap_or(refine_base.boundary),
+        split: refine_split.unwrap_or(refine_base.split),
+        ..refine_base
+    };
     let options = SegmentationOptions {
         curvature: named(curvature, CurvatureName(base.curvature)).or_raise()?.0,
         histogram: histogram_spec(base.histogram, bins, lo, hi, bandwidth).or_raise()?,
@@ -151,6 +171,8 @@ fn segment<'py>(
         bounded_growth: bounded_growth.unwrap_or(base.bounded_growth),
         secondary_split: secondary_split.unwrap_or(base.secondary_split),
         crease_split: crease_split.unwrap_or(base.crease_split),
+        refine: named(refine, base.refine).or_raise()?,
+        refine_options,
     };
     let core = &*mesh;
     let topology = core.topology(py);
@@ -197,6 +219,17 @@ fn result_dict<'py>(
     let tree: Vec<Bound<'py, PyDict>> =
         result.tree.iter().map(|n| node_dict(py, n)).collect::<PyResult<_>>()?;
     d.set_item("tree", tree)?;
+    if let Some(r) = &result.refinement {
+        let kinds: Vec<&str> = r.kinds.iter().map(|k| k.name()).collect();
+        d.set_item("region_type", kinds)?;
+        d.set_item("region_fit_ratio", PyArray1::from_vec(py, r.fit_ratios.clone()))?;
+        d.set_item("noise_sigma", r.noise.sigma)?;
+        d.set_item("noise_sigma_measured", r.noise.measured)?;
+        d.set_item("noise_sigma_floor", r.noise.floor)?;
+        d.set_item("refine_merges", r.merges)?;
+        d.set_item("refine_splits", r.splits)?;
+        d.set_item("refine_moved_faces", r.moved_faces)?;
+    }
     Ok(d)
 }
 

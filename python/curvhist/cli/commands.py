@@ -52,7 +52,7 @@ def _regions(args):
     mesh = load(args.mesh)
     if args.labels:
         return mesh, read_labels(args.labels, mesh.face_count)
-    return mesh, segment(mesh)  # no regions given: find them, as `curvhist segment` does
+    return mesh, segment(mesh, refine=args.refine)  # as `curvhist segment` does
 
 
 def _histogram_options(args) -> dict:
@@ -110,6 +110,7 @@ def run_analyze(args) -> int:
             **_histogram_options(args),
             labels=labels,
             labels_source=f"labels file {Path(args.labels).name}" if args.labels else "labels",
+            refine=args.refine,
             fit_primitives=not args.primitives,
             progress=_StageHooks(progress, {"topology": preload}),
         )
@@ -177,6 +178,7 @@ def run_segment(args) -> int:
             keep_edges=args.keep_edges,
             curvature=args.curvature,
             min_region_faces=args.min_region_faces,
+            refine=args.refine,
         )
         written = write_segmentation(result, mesh, folder)
     if args.json:

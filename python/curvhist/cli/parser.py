@@ -139,6 +139,19 @@ def _add_region_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NPY",
         help="per-face region labels (.npy, int; negative = none); default: curvhist.segment",
     )
+    _add_refine_option(parser)
+
+
+def _add_refine_option(parser: argparse.ArgumentParser) -> None:
+    """The segmentation's refinement: fit-verified regions, or the paper's histogram only."""
+    default = _default(segment, "refine")
+    parser.add_argument(
+        "--refine",
+        choices=("fit", "none"),
+        default=default,
+        help="fit: regions verified, merged, split and bounded by fitted primitives; none: "
+        f"the histogram-only segmentation of the paper (default {default})",
+    )
 
 
 def _add_output(parser: argparse.ArgumentParser, **kwargs) -> None:
@@ -197,6 +210,7 @@ def _analyze(commands_: argparse._SubParsersAction) -> None:
         f"display only (default {MAX_DISPLAY_FACES})",
     )
     parser.add_argument("--no-html", action="store_true", help="do not write report.html")
+    _add_refine_option(parser)
     parser.add_argument(
         "--units",
         type=length_unit,
@@ -281,6 +295,7 @@ def _segment(commands_: argparse._SubParsersAction) -> None:
         default=faces,
         help=f"interior faces a region needs (default {faces})",
     )
+    _add_refine_option(parser)
     parser.add_argument("--json", action="store_true", help="print segments.json to stdout")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 

@@ -56,8 +56,10 @@ pub mod scale;
 mod surface;
 mod thresholds;
 
+pub use crate::refine::RefineMode;
 pub use options::{SegmentationCurvature, SegmentationOptions};
 pub use regions::DEFAULT_EROSION;
+pub(crate) use result::relabelled_region_table;
 pub use result::{NodeOutcome, Region, Segmentation, TreeNode};
 pub use scale::{choose_rings, dominant_peak_noise};
 
@@ -94,6 +96,16 @@ pub fn segment(
     result.noise_used = noise_used;
     result.values = values;
     crate::cancel::check()?;
+    if options.refine == RefineMode::Fit && !options.keep_edges {
+        crate::refine::apply(
+            mesh,
+            topology,
+            &scale.curvature,
+            &options.refine_options,
+            &mut result,
+        )?;
+        crate::cancel::check()?;
+    }
     Ok(result)
 }
 
@@ -130,6 +142,7 @@ pub fn segment_values(
         noise_one_ring: f64::NAN,
         noise_used: f64::NAN,
         values: Vec::new(),
+        refinement: None,
     })
 }
 

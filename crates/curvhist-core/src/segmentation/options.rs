@@ -3,6 +3,7 @@
 //! of each stage. Lengths are in mesh graph steps (rings, face steps), curvatures normalized by
 //! the mean edge length: nothing depends on the mesh's scale.
 
+use crate::refine::{RefineMode, RefineOptions};
 use rayon::prelude::*;
 
 use crate::curvature::Curvature;
@@ -124,6 +125,12 @@ pub struct SegmentationOptions {
     /// a crease) segmentable. No effect on the synthetic set's dense meshes at noise 0-0.3 but
     /// for the striped variant.
     pub crease_split: bool,
+    /// Verify and refine the regions by fitted primitives ([`crate::refine`]): merge, move
+    /// boundaries, split, type free forms "other". Default [`RefineMode::Fit`]; `None` is the
+    /// paper's histogram-only segmentation. Ignored with `keep_edges`.
+    pub refine: RefineMode,
+    /// Options of the refinement (merge, boundary step, split, smoothness weight).
+    pub refine_options: RefineOptions,
 }
 
 impl Default for SegmentationOptions {
@@ -145,6 +152,8 @@ impl Default for SegmentationOptions {
             bounded_growth: true,
             secondary_split: true,
             crease_split: true,
+            refine: RefineMode::Fit,
+            refine_options: RefineOptions::default(),
         }
     }
 }

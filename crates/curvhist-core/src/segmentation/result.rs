@@ -6,6 +6,7 @@ use rayon::prelude::*;
 
 use super::surface::Surface;
 use crate::mesh::Mesh;
+use crate::topology::Topology;
 use crate::vec3::{cross, norm, sub};
 
 /// Why a recursion node is a leaf or was split.
@@ -122,6 +123,9 @@ pub struct Segmentation {
     pub noise_used: f64,
     /// Per-vertex segmentation curvature used (normalized).
     pub values: Vec<f64>,
+    /// What the fit-verified refinement did (`None` with `refine: None`); its `labels` are
+    /// moved into `labels` above and left empty here.
+    pub refinement: Option<crate::refine::Refinement>,
 }
 
 /// Regions under construction: a label per face (-1: not assigned yet) and, per region in
@@ -166,6 +170,29 @@ fn regroup<T: Copy>(groups: &[Vec<usize>], values: &[T], fold: impl Fn(T, T) -> 
 
 /// Face count, area, vertex count and neighbours of every region.
 pub(super) fn region_table(surface: &Surface, partition: &Partition) -> Vec<Region> {
+    table_of(surface.mesh, surface.topology, partition)
+}
+
+/// The region table of labels made after the segmentation (the refinement's): per region its
+/// value, core face count and leaf node as given.
+pub(crate) fn relabelled_region_table(
+    mesh: &Mesh,
+    topology: &Topology,
+    labels: &[i32],
+    values: &[f64],
+    cores: &[usize],
+    nodes: &[Option<usize>],
+) -> Vec<Region> {
+    let partition = Partition {
+        labels: labels.to_vec(),
+        values: values.to_vec(),
+        cores: cores.to_vec(),
+        nodes: nodes.to_vec(),
+    };
+    table_of(mesh, topology, &partition)
+}
+
+fn table_of(mesh: &Mesh, topology: &Topology, partition: &Partition) -> Vec<Region> {
     let labels = &partition.labels;
     let mut regions: Vec<Region> = (0..partition.region_count())
         .map(|r| Region {
@@ -179,23 +206,23 @@ pub(super) fn region_table(surface: &Surface, partition: &Partition) -> Vec<Regi
             node: partition.nodes[r],
         })
         .collect();
-    let areas = face_areas(surface.mesh);
+    let areas = face_areas(mesh);
     for (f, &label) in labels.iter().enumerate().filter(|(_, &l)| l >= 0) {
         regions[label as usize].face_count += 1;
         regions[label as usize].area += areas[f];
     }
-    for (a, b) in adjacent_label_pairs(surface, labels) {
+    for (a, b) in adjacent_label_pairs(topology, labels) {
         regions[a as usize].neighbors.push(b);
     }
-    count_vertices(surface, labels, &mut regions);
+    count_vertices(topology, labels, &mut regions);
     regions
 }
 
 /// Every ordered pair of different labels sharing an edge, ascending, once each.
-fn adjacent_label_pairs(surface: &Surface, labels: &[i32]) -> Vec<(u32, u32)> {
+fn adjacent_label_pairs(topology: &Topology, labels: &[i32]) -> Vec<(u32, u32)> {
     let mut pairs: Vec<(u32, u32)> = Vec::new();
     for (f, &label) in labels.iter().enumerate().filter(|(_, &l)| l >= 0) {
-        for &g in surface.topology.face_neighbors.row(f) {
+        for &g in topology.face_neighbors.row(f) {
             let other = labels[g as usize];
             if other >= 0 && other != label {
                 pairs.push((label as u32, other as u32));
@@ -208,8 +235,8 @@ fn adjacent_label_pairs(surface: &Surface, labels: &[i32]) -> Vec<(u32, u32)> {
 }
 
 /// Vertices of each region: a vertex counts once for every region among its faces.
-fn count_vertices(surface: &Surface, labels: &[i32], regions: &mut [Region]) {
-    let vertex_faces = &surface.topology.vertex_faces;
+fn count_vertices(topology: &Topology, labels: &[i32], regions: &mut [Region]) {
+    let vertex_faces = &topology.vertex_faces;
     let mut seen: Vec<i32> = Vec::with_capacity(16);
     for v in 0..vertex_faces.len() {
         seen.clear();
