@@ -94,10 +94,16 @@ def test_ctrl_c_is_answered_inside_a_rust_stage():
 
 
 def test_no_matplotlib_warning_on_a_degenerate_mesh(tmp_path):
-    """One triangle: no curvature is defined, the histograms are empty; the run says nothing
-    but its summary (matplotlib warned about log scales before)."""
-    mesh = tmp_path / "triangle.ply"
-    write_ply(mesh, np.eye(3), np.array([[0, 1, 2]], dtype=np.int32))
+    """Two triangles (one quad, all vertices on the boundary): no curvature is defined, the
+    histograms are empty; the run says nothing but its summary (matplotlib warned about log
+    scales before). A lone triangle, which shares no edge, is refused in one line."""
+    lone = tmp_path / "triangle.ply"
+    write_ply(lone, np.eye(3), np.array([[0, 1, 2]], dtype=np.int32))
+    refused = run_cli("analyze", str(lone), "-o", str(tmp_path / "lone"), "-q")
+    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1
+    quad = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    mesh = tmp_path / "quad.ply"
+    write_ply(mesh, quad, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32))
     result = run_cli("analyze", str(mesh), "-o", str(tmp_path / "out"), "-q")
     assert result.returncode == 0 and result.stderr == ""
     result = run_cli("histogram", str(mesh), "--plot", str(tmp_path / "h.png"))
