@@ -54,6 +54,7 @@ pub(crate) fn without_gil<T: Send>(py: Python<'_>, work: impl FnOnce() -> T + Se
 }
 
 mod primitives;
+mod refine;
 mod segmentation;
 
 create_exception!(_core, MeshError, PyValueError, "The mesh cannot be processed.");
@@ -413,6 +414,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze_histogram, m)?)?;
     m.add_function(wrap_pyfunction!(fit_mixture, m)?)?;
     m.add_function(wrap_pyfunction!(segmentation::segment, m)?)?;
+    m.add_function(wrap_pyfunction!(refine::split_regions, m)?)?;
     primitives::register(m)?;
     Ok(())
 }

@@ -53,13 +53,13 @@ pub const MIN_PART_FACES: usize = 12;
 /// Share of the region's area the parts must explain for a split to stand.
 pub const EXPLAINED_SHARE: f64 = 0.9;
 /// Faces per seed patch.
-const SEED_PATCH_FACES: usize = 24;
+const SEED_PATCH_FACES: usize = 16;
 /// Seed patches scored per proposal round.
 const SEED_CANDIDATES: usize = 24;
 /// Best-scored seeds grown per proposal round (the largest part wins).
-const SEEDS_GROWN: usize = 3;
+const SEEDS_GROWN: usize = 5;
 /// Most primitives proposed in one region.
-const MAX_PARTS: usize = 6;
+const MAX_PARTS: usize = 12;
 /// Vertices (and face centroids) a fit uses at most, strided over the part.
 const MAX_FIT_POINTS: usize = 200;
 /// Growth passes per seed (each followed by a refit).
@@ -93,18 +93,36 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
         return Vec::new();
     }
     let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
-    let Some(mut shapes) = propose(&region, &noise) else {
+    let all: Vec<u32> = (0..region.len() as u32).collect();
+    if fit_members(&region, &all, None, &noise)
+        .is_some_and(|shape| fits_as_one(&region, &all, &shape, &noise))
+    {
+        debug(|| format!("{} faces: one primitive", region.len()));
+        return vec![region.faces.clone()];
+    }
+    let Some(proposed) = propose(&region, &noise) else {
+        debug(|| format!("{} faces: proposals do not cover the region", region.len()));
         return Vec::new();
     };
+    let mut shapes = proposed;
     let mut labels = assign(&region, &mut shapes, &noise);
-    let parts = connected_parts(&region, &mut labels);
-    if explained_share(&region, &labels, &shapes, &noise) < EXPLAINED_SHARE {
-        return Vec::new();
+    if merge_parts(&region, &mut labels, &mut shapes, &noise) {
+        labels = assign(&region, &mut shapes, &noise);
     }
-    let structured = parts
-        .iter()
-        .any(|part| lack_of_fit(&region, part, &shapes[labels[part[0] as usize]]) > LACK_OF_FIT);
-    if structured {
+    let parts = connected_parts(&region, &mut labels);
+    let share = explained_share(&region, &labels, &shapes, &noise);
+    let lack: Vec<f64> =
+        parts.iter().map(|p| lack_of_fit(&region, p, &shapes[labels[p[0] as usize]])).collect();
+    debug(|| {
+        format!(
+            "{} faces: {} shapes {:?}, parts {:?}, explained {share:.3}, lack of fit {lack:.2?}",
+            region.len(),
+            shapes.len(),
+            shapes.iter().map(|s| s.kind().name()).collect::<Vec<_>>(),
+            parts.iter().map(Vec::len).collect::<Vec<_>>()
+        )
+    });
+    if share < EXPLAINED_SHARE || lack.iter().any(|&r| r > LACK_OF_FIT) {
         return Vec::new();
     }
     let mut out: Vec<Vec<u32>> = parts
@@ -114,6 +132,81 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
     out.iter_mut().for_each(|p: &mut Vec<u32>| p.sort_unstable());
     out.sort_by_key(|p| p[0]);
     out
+}
+
+/// Diagnostics on standard error when `CURVHIST_SPLIT_DEBUG` is set (development aid).
+fn debug(message: impl FnOnce() -> String) {
+    if std::env::var_os("CURVHIST_SPLIT_DEBUG").is_some() {
+        eprintln!("split: {}", message());
+    }
+}
+
+/// True when `shape` explains `members` as one primitive: at least [`EXPLAINED_SHARE`] of
+/// their area within the noise and residuals without spatial structure ([`lack_of_fit`]).
+fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise: &Noise) -> bool {
+    let prepared = shape.prepared();
+    let total = region.total_area(members.iter().map(|&f| f as usize));
+    let within = region.total_area(
+        members
+            .iter()
+            .map(|&f| f as usize)
+            .filter(|&f| Residual::of(region, f, &prepared, noise).within(noise)),
+    );
+    within >= EXPLAINED_SHARE * total && lack_of_fit(region, members, shape) <= LACK_OF_FIT
+}
+
+/// Merges adjacent parts whose union one primitive explains ([`fits_as_one`]), the pair
+/// sharing most edges first, until no pair merges; the merged primitives are refitted and the
+/// unused ones dropped (labels renumbered). Returns whether anything merged.
+fn merge_parts(
+    region: &Region,
+    labels: &mut [usize],
+    shapes: &mut Vec<Shape>,
+    noise: &Noise,
+) -> bool {
+    let mut merged = false;
+    'search: loop {
+        for (a, b) in adjacent_pairs(region, labels, shapes.len()) {
+            let union: Vec<u32> = (0..region.len() as u32)
+                .filter(|&f| labels[f as usize] == a || labels[f as usize] == b)
+                .collect();
+            let Some(shape) = fit_members(region, &union, Some(shapes[a]), noise) else {
+                continue;
+            };
+            if fits_as_one(region, &union, &shape, noise) {
+                union.iter().for_each(|&f| labels[f as usize] = a);
+                shapes[a] = shape;
+                merged = true;
+                continue 'search;
+            }
+        }
+        break;
+    }
+    if merged {
+        let mut used: Vec<usize> = labels.to_vec();
+        used.sort_unstable();
+        used.dedup();
+        *shapes = used.iter().map(|&l| shapes[l]).collect();
+        labels.iter_mut().for_each(|l| *l = used.binary_search(l).unwrap_or(0));
+    }
+    merged
+}
+
+/// Pairs of labels (a < b) sharing face edges, most shared edges first.
+fn adjacent_pairs(region: &Region, labels: &[usize], k: usize) -> Vec<(usize, usize)> {
+    let mut shared = vec![0usize; k * k];
+    for f in 0..region.len() {
+        for &g in region.neighbors(f) {
+            let (a, b) = (labels[f], labels[g as usize]);
+            if a < b {
+                shared[a * k + b] += 1;
+            }
+        }
+    }
+    let mut pairs: Vec<(usize, usize, usize)> =
+        (0..k * k).filter(|&i| shared[i] > 0).map(|i| (shared[i], i / k, i % k)).collect();
+    pairs.sort_by(|x, y| y.0.cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    pairs.into_iter().map(|(_, a, b)| (a, b)).collect()
 }
 
 // ---- the region as a small graph ----------------------------------------------------------
@@ -485,27 +578,30 @@ struct Proposal {
 }
 
 /// Primitives proposed one after another: the largest grown part, then the same on the faces
-/// left, until less than [`1 - EXPLAINED_SHARE`](EXPLAINED_SHARE) of the area is left. `None`
-/// when that takes more than [`MAX_PARTS`] primitives or a rest of that size grows no part of
-/// [`MIN_PART_FACES`]: the region is not made of a few primitives (free-form).
+/// left, until under 2% of the area is left or nothing of [`MIN_PART_FACES`] grows any more.
+/// `None` when [`MAX_PARTS`] primitives leave more than [`1 - EXPLAINED_SHARE`](EXPLAINED_SHARE)
+/// of the area unexplained: the region is not made of a few primitives (free-form).
 fn propose(region: &Region, noise: &Noise) -> Option<Vec<Shape>> {
     let total = region.total_area(0..region.len());
     let mut free = vec![true; region.len()];
     let mut shapes = Vec::new();
     loop {
         let left = region.total_area((0..region.len()).filter(|&f| free[f]));
-        if left <= (1.0 - EXPLAINED_SHARE) * total {
-            return Some(shapes);
+        if left <= 0.02 * total {
+            break;
         }
         if shapes.len() == MAX_PARTS {
-            return None;
+            return (left <= (1.0 - EXPLAINED_SHARE) * total).then_some(shapes);
         }
-        let best = best_proposal(region, &free, noise)?;
+        let Some(best) = best_proposal(region, &free, noise) else {
+            break;
+        };
         for &f in &best.faces {
             free[f as usize] = false;
         }
         shapes.push(best.shape);
     }
+    (!shapes.is_empty()).then_some(shapes)
 }
 
 /// The largest part grown from the best-scored seeds.
