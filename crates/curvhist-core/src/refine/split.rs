@@ -49,7 +49,7 @@ pub struct SplitContext<'a> {
 }
 
 /// Smallest part kept on its own, faces (smaller pieces join a neighbouring part).
-pub const MIN_PART_FACES: usize = 12;
+pub const MIN_PART_FACES: usize = 40;
 /// Share of the region's area the parts must explain for a split to stand.
 pub const EXPLAINED_SHARE: f64 = 0.9;
 /// Faces per seed patch.
@@ -64,6 +64,9 @@ const MAX_PARTS: usize = 12;
 const MAX_FIT_POINTS: usize = 200;
 /// Growth passes per seed (each followed by a refit).
 const GROWTH_ROUNDS: usize = 6;
+/// Type upgrades tried per seed, and the growth an upgrade must bring (consensus ratio).
+const UPGRADES: usize = 2;
+const UPGRADE_GAIN: f64 = 1.15;
 /// Lloyd rounds of the assignment (assign, refit).
 const ASSIGN_ROUNDS: usize = 2;
 /// Sweeps of iterated conditional modes per assignment.
@@ -94,7 +97,7 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
     }
     let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
     let all: Vec<u32> = (0..region.len() as u32).collect();
-    if fit_members(&region, &all, None, &noise)
+    if fit_members(&region, &all, &[], &noise)
         .is_some_and(|shape| fits_as_one(&region, &all, &shape, &noise))
     {
         debug(|| format!("{} faces: one primitive", region.len()));
@@ -170,7 +173,7 @@ fn merge_parts(
             let union: Vec<u32> = (0..region.len() as u32)
                 .filter(|&f| labels[f as usize] == a || labels[f as usize] == b)
                 .collect();
-            let Some(shape) = fit_members(region, &union, Some(shapes[a]), noise) else {
+            let Some(shape) = fit_members(region, &union, &[shapes[a], shapes[b]], noise) else {
                 continue;
             };
             if fits_as_one(region, &union, &shape, noise) {
@@ -446,34 +449,64 @@ fn surface_normal(shape: &Prepared, p: Vec3, h: f64) -> Option<Vec3> {
 
 // ---- fitting a primitive to a set of faces --------------------------------------------------
 
-/// The primitive that explains `members` most simply: all five types fitted (simplest first,
-/// stopping once one fits at the noise level), the simplest whose clipped residual sum is not
-/// significantly above the best's (F test) chosen. `warm` (the previous fit) is an extra start.
-fn fit_members(
-    region: &Region,
-    members: &[u32],
-    warm: Option<Shape>,
-    noise: &Noise,
-) -> Option<Shape> {
-    let points = region.sample_points(members);
-    if points.len() < 8 {
-        return None;
+/// The sampled points, face centroids and normals of a set of faces, and the fit settings.
+struct FitData {
+    points: Vec<Vec3>,
+    centroids: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    size: f64,
+    options: FitOptions,
+}
+
+impl FitData {
+    fn new(region: &Region, members: &[u32], noise: &Noise) -> Option<FitData> {
+        let points = region.sample_points(members);
+        if points.len() < 8 {
+            return None;
+        }
+        let (centroids, normals) = region.sample_faces(members);
+        let (_, spread, _) = principal_axes(&points);
+        let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(noise.step);
+        let options = FitOptions {
+            robust_rounds: 2,
+            max_iterations: 12,
+            scale_floor: 1e-9 * size,
+            ..FitOptions::default()
+        };
+        Some(FitData { points, centroids, normals, size, options })
     }
-    let (centroids, normals) = region.sample_faces(members);
-    let (_, spread, _) = principal_axes(&points);
-    let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(noise.step);
-    let options = FitOptions {
-        robust_rounds: 2,
-        max_iterations: 12,
-        scale_floor: 1e-9 * size,
-        ..FitOptions::default()
-    };
+
+    /// Best fit of one type from its closed-form starts and from `warm` shapes (of that type,
+    /// or giving a torus its tube radius).
+    fn fit(
+        &self,
+        kind: PrimitiveType,
+        warm: &[Shape],
+        fits: &[(PrimitiveType, Fit)],
+    ) -> Option<Fit> {
+        let mut starts = starts_of(kind, &self.points, &self.centroids, &self.normals, fits);
+        starts.extend(warm.iter().copied().filter(|w| w.kind() == kind));
+        if kind == PrimitiveType::Torus {
+            starts.extend(
+                warm.iter()
+                    .filter_map(|w| tube_curvature(w, &self.centroids, &self.normals))
+                    .filter_map(|k| init_torus(&self.centroids, &self.normals, k)),
+            );
+        }
+        fit_best(&starts, &self.points, self.size, &self.options)
+            .filter(|f| plausible(&f.shape, self.size))
+    }
+}
+
+/// The primitive that explains `members` most simply: the five types fitted (simplest first,
+/// stopping once one fits at the noise level), the simplest whose clipped residual sum is not
+/// significantly above the best's (F test) chosen. `warm` shapes (previous fits) are extra
+/// starts.
+fn fit_members(region: &Region, members: &[u32], warm: &[Shape], noise: &Noise) -> Option<Shape> {
+    let data = FitData::new(region, members, noise)?;
     let mut fits: Vec<(PrimitiveType, Fit)> = Vec::with_capacity(5);
     for kind in PrimitiveType::FITTED {
-        let mut starts = starts_of(kind, &points, &centroids, &normals, &fits);
-        starts.extend(warm.filter(|w| w.kind() == kind));
-        let fit = fit_best(&starts, &points, size, &options).filter(|f| plausible(&f.shape, size));
-        if let Some(fit) = fit {
+        if let Some(fit) = data.fit(kind, warm, &fits) {
             let done = fit.robust_scale <= 1.2 * noise.sigma;
             fits.push((kind, fit));
             if done {
@@ -481,7 +514,7 @@ fn fit_members(
             }
         }
     }
-    select(&fits, &points, noise)
+    select(&fits, &data.points, noise)
 }
 
 /// Closed-form starts of one type; tori take their tube radius from the sphere and cylinder
@@ -609,10 +642,21 @@ fn best_proposal(region: &Region, free: &[bool], noise: &Noise) -> Option<Propos
     let seeds = seed_patches(region, free);
     let free_area = region.total_area((0..region.len()).filter(|&f| free[f]));
     let mut best: Option<Proposal> = None;
-    for patch in seeds.into_iter().take(SEEDS_GROWN) {
+    // A seed inside a part already grown this round would grow the same part again.
+    let mut covered = vec![false; region.len()];
+    let mut tried = 0;
+    for (seed, patch) in seeds {
+        if tried == SEEDS_GROWN {
+            break;
+        }
+        if covered[seed as usize] {
+            continue;
+        }
+        tried += 1;
         let Some(grown) = grow(region, free, patch, noise) else {
             continue;
         };
+        grown.faces.iter().for_each(|&f| covered[f as usize] = true);
         if best.as_ref().is_none_or(|b| grown.area > b.area) {
             let dominant = grown.area >= 0.5 * free_area;
             best = Some(grown);
@@ -628,7 +672,7 @@ fn best_proposal(region: &Region, free: &[bool], noise: &Noise) -> Option<Propos
 /// [`SEED_PATCH_FACES`] nearest free faces), best local fit first: the smaller residual RMS of
 /// a closed-form plane and sphere (a smooth patch of any primitive is nearly a quadric;
 /// patches across a boundary fit neither).
-fn seed_patches(region: &Region, free: &[bool]) -> Vec<Vec<u32>> {
+fn seed_patches(region: &Region, free: &[bool]) -> Vec<(u32, Vec<u32>)> {
     let inner: Vec<u32> = (0..region.len() as u32)
         .filter(|&f| {
             free[f as usize] && region.neighbors(f as usize).iter().all(|&g| free[g as usize])
@@ -643,7 +687,7 @@ fn seed_patches(region: &Region, free: &[bool]) -> Vec<Vec<u32>> {
     let mut scored: Vec<(f64, u32, Vec<u32>)> = Vec::new();
     for &f in pool.iter().step_by(stride) {
         let patch = flood(region, free, &[f], SEED_PATCH_FACES, |_| true);
-        if patch.len() < MIN_PART_FACES {
+        if patch.len() < SEED_PATCH_FACES / 2 {
             continue;
         }
         let points = region.sample_points(&patch);
@@ -660,31 +704,91 @@ fn seed_patches(region: &Region, free: &[bool]) -> Vec<Vec<u32>> {
         }
     }
     scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    scored.into_iter().map(|(_, _, patch)| patch).collect()
+    scored.into_iter().map(|(_, seed, patch)| (seed, patch)).collect()
 }
 
 /// Grows `patch` over the free faces within the noise of its refitted primitive until the
-/// part stops growing.
+/// part stops growing; then tries the more complex types fitted to the part (a strip of a
+/// torus fits a cylinder within the noise, but only the torus reaches the rest of it) and
+/// keeps growing with one whose consensus is clearly larger (Efficient RANSAC's criterion).
 fn grow(region: &Region, free: &[bool], patch: Vec<u32>, noise: &Noise) -> Option<Proposal> {
-    let mut members = patch;
-    let mut shape = fit_members(region, &members, None, noise)?;
-    for _ in 0..GROWTH_ROUNDS {
-        let prepared = shape.prepared();
-        let within = |f: usize| Residual::of(region, f, &prepared, noise).within(noise);
-        let seeds: Vec<u32> = members.iter().copied().filter(|&f| within(f as usize)).collect();
-        let grown = flood(region, free, &seeds, usize::MAX, within);
-        if grown.len() < MIN_PART_FACES {
-            return None;
-        }
-        let stable = grown.len() <= members.len() + members.len() / 50;
-        members = grown;
-        shape = fit_members(region, &members, Some(shape), noise).unwrap_or(shape);
-        if stable {
+    let shape = fit_members(region, &patch, &[], noise)?;
+    let (mut members, mut shape) = grow_with(region, free, patch, shape, noise)?;
+    for _ in 0..UPGRADES {
+        let Some((upgraded, larger)) = upgrade(region, free, &members, &shape, noise) else {
             break;
+        };
+        match grow_with(region, free, larger, upgraded, noise) {
+            Some((m, s)) if m.len() > members.len() => (members, shape) = (m, s),
+            _ => break,
         }
     }
     let area = region.total_area(members.iter().map(|&f| f as usize));
     Some(Proposal { shape, faces: members, area })
+}
+
+/// The free faces within the noise of `shape` connected to those of `members`.
+fn consensus(
+    region: &Region,
+    free: &[bool],
+    members: &[u32],
+    shape: &Shape,
+    noise: &Noise,
+) -> Vec<u32> {
+    let prepared = shape.prepared();
+    let within = |f: usize| Residual::of(region, f, &prepared, noise).within(noise);
+    let seeds: Vec<u32> = members.iter().copied().filter(|&f| within(f as usize)).collect();
+    flood(region, free, &seeds, usize::MAX, within)
+}
+
+/// Growth passes with refits of the same type until the part grows by under 2%.
+fn grow_with(
+    region: &Region,
+    free: &[bool],
+    mut members: Vec<u32>,
+    mut shape: Shape,
+    noise: &Noise,
+) -> Option<(Vec<u32>, Shape)> {
+    for _ in 0..GROWTH_ROUNDS {
+        let grown = consensus(region, free, &members, &shape, noise);
+        if grown.len() < SEED_PATCH_FACES / 2 {
+            return None;
+        }
+        let stable = grown.len() <= members.len() + members.len() / 50;
+        members = grown;
+        shape = refit_same_type(region, &members, shape, noise);
+        if stable {
+            break;
+        }
+    }
+    Some((members, shape))
+}
+
+/// The more complex type (fitted to `members`) whose consensus is largest, if it exceeds the
+/// part by [`UPGRADE_GAIN`].
+fn upgrade(
+    region: &Region,
+    free: &[bool],
+    members: &[u32],
+    shape: &Shape,
+    noise: &Noise,
+) -> Option<(Shape, Vec<u32>)> {
+    let data = FitData::new(region, members, noise)?;
+    let simplest = shape.kind().parameter_count();
+    let mut fits: Vec<(PrimitiveType, Fit)> = Vec::new();
+    let mut best: Option<(Shape, Vec<u32>)> = None;
+    for kind in PrimitiveType::FITTED.into_iter().filter(|k| k.parameter_count() > simplest) {
+        let Some(fit) = data.fit(kind, &[*shape], &fits) else {
+            continue;
+        };
+        fits.push((kind, fit));
+        let reached = consensus(region, free, members, &fit.shape, noise);
+        if best.as_ref().is_none_or(|(_, b)| reached.len() > b.len()) {
+            best = Some((fit.shape, reached));
+        }
+    }
+    let wanted = (members.len() as f64 * UPGRADE_GAIN) as usize;
+    best.filter(|(_, reached)| reached.len() > wanted)
 }
 
 // ---- 2. assignment ----------------------------------------------------------------------------
@@ -702,7 +806,7 @@ fn assign(region: &Region, shapes: &mut [Shape], noise: &Noise) -> Vec<usize> {
         for (k, shape) in shapes.iter_mut().enumerate() {
             let members: Vec<u32> =
                 (0..region.len() as u32).filter(|&f| labels[f as usize] == k).collect();
-            if members.len() >= MIN_PART_FACES {
+            if members.len() >= SEED_PATCH_FACES {
                 *shape = refit_same_type(region, &members, *shape, noise);
             }
         }
