@@ -57,7 +57,7 @@ const SEED_PATCH_FACES: usize = 16;
 /// Seed patches scored per proposal round.
 const SEED_CANDIDATES: usize = 24;
 /// Best-scored seeds grown per proposal round (the largest part wins).
-const SEEDS_GROWN: usize = 5;
+const SEEDS_GROWN: usize = 3;
 /// Most primitives proposed in one region.
 const MAX_PARTS: usize = 12;
 /// Vertices (and face centroids) a fit uses at most, strided over the part.
@@ -95,6 +95,7 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
     if region.len() < 2 * MIN_PART_FACES {
         return Vec::new();
     }
+    START.with(|s| s.set(Some(std::time::Instant::now())));
     let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
     let all: Vec<u32> = (0..region.len() as u32).collect();
     if fit_members(&region, &all, &[], &noise)
@@ -140,20 +141,24 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
 /// Diagnostics on standard error when `CURVHIST_SPLIT_DEBUG` is set (development aid).
 fn debug(message: impl FnOnce() -> String) {
     if std::env::var_os("CURVHIST_SPLIT_DEBUG").is_some() {
-        eprintln!("split: {}", message());
+        eprintln!("split: {} ({:?})", message(), START.with(|s| s.get().map(|t| t.elapsed())));
     }
+}
+
+thread_local! {
+    static START: std::cell::Cell<Option<std::time::Instant>> = const { std::cell::Cell::new(None) };
 }
 
 /// True when `shape` explains `members` as one primitive: at least [`EXPLAINED_SHARE`] of
 /// their area within the noise and residuals without spatial structure ([`lack_of_fit`]).
 fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise: &Noise) -> bool {
-    let prepared = shape.prepared();
+    let surface = Surface::new(shape);
     let total = region.total_area(members.iter().map(|&f| f as usize));
     let within = region.total_area(
         members
             .iter()
             .map(|&f| f as usize)
-            .filter(|&f| Residual::of(region, f, &prepared, noise).within(noise)),
+            .filter(|&f| Residual::of(region, f, &surface).within(noise)),
     );
     within >= EXPLAINED_SHARE * total && lack_of_fit(region, members, shape) <= LACK_OF_FIT
 }
@@ -373,8 +378,9 @@ struct Noise {
     /// triangle of side e has per-axis variance 2 sigma^2 / e^2.
     tilt: f64,
     distance_tolerance: f64,
-    angle_tolerance: f64,
-    /// Step of the numerical surface normal (gradient of the distance), mesh units.
+    /// Squared sine of the largest normal angle within the noise.
+    tilt_squared_tolerance: f64,
+    /// Smallest length of a fit's size, mesh units.
     step: f64,
 }
 
@@ -390,7 +396,10 @@ impl Noise {
             face_sigma,
             tilt,
             distance_tolerance: DISTANCE_SIGMAS * face_sigma,
-            angle_tolerance: (TILT_SIGMAS * tilt).clamp(8f64.to_radians(), 80f64.to_radians()),
+            tilt_squared_tolerance: (TILT_SIGMAS * tilt)
+                .clamp(8f64.to_radians(), 80f64.to_radians())
+                .sin()
+                .powi(2),
             step: 1e-3 * edge,
         }
     }
@@ -398,53 +407,77 @@ impl Noise {
 
 // ---- face residuals -------------------------------------------------------------------------
 
-/// A face against a primitive: mean signed distance of its corners, and the angle between the
-/// face normal and the surface normal at the centroid (0 for degenerate faces).
+/// A primitive ready for evaluating distances and normals.
+struct Surface {
+    shape: Shape,
+    prepared: Prepared,
+}
+
+impl Surface {
+    fn new(shape: &Shape) -> Surface {
+        Surface { shape: *shape, prepared: shape.prepared() }
+    }
+
+    /// Unit surface normal (up to sign) of the surface point nearest `p`: the gradient of the
+    /// distance function, in closed form per type.
+    fn normal(&self, p: Vec3) -> Option<Vec3> {
+        let radial = |origin: Vec3, axis: Vec3| {
+            let w = sub(p, origin);
+            sub(w, scale(axis, dot(w, axis)))
+        };
+        match self.shape {
+            Shape::Plane { normal, .. } => Some(normal),
+            Shape::Sphere { center, .. } => normalized(sub(p, center)),
+            Shape::Cylinder { axis, point, .. } => normalized(radial(point, axis)),
+            Shape::Cone { apex, axis, half_angle } => {
+                let u = normalized(radial(apex, axis))?;
+                normalized(sub(scale(u, half_angle.cos()), scale(axis, half_angle.sin())))
+            }
+            Shape::Torus { center, axis, major_radius, .. } => {
+                let u = normalized(radial(center, axis))?;
+                normalized(sub(p, add(center, scale(u, major_radius))))
+            }
+        }
+    }
+}
+
+/// A face against a primitive: mean signed distance of its corners, and the squared sine of
+/// the angle between the face normal and the surface normal at the centroid (0 for degenerate
+/// faces; the squared angle for small angles).
 #[derive(Clone, Copy)]
 struct Residual {
     distance: f64,
-    angle: f64,
+    tilt_squared: f64,
 }
 
 impl Residual {
-    fn of(region: &Region, f: usize, shape: &Prepared, noise: &Noise) -> Residual {
+    fn of(region: &Region, f: usize, surface: &Surface) -> Residual {
         let distance = region.corners[f]
             .iter()
-            .map(|&v| shape.distance(region.points[v as usize]))
+            .map(|&v| surface.prepared.distance(region.points[v as usize]))
             .sum::<f64>()
             / 3.0;
-        let angle = match region.normal[f] {
-            Some(n) => surface_normal(shape, region.centroid[f], noise.step)
-                .map_or(0.0, |m| dot(m, n).abs().min(1.0).acos()),
-            None => 0.0,
+        let tilt_squared = match (region.normal[f], surface.normal(region.centroid[f])) {
+            (Some(n), Some(m)) => (1.0 - dot(m, n).powi(2)).max(0.0),
+            _ => 0.0,
         };
-        Residual { distance, angle }
+        Residual { distance, tilt_squared }
     }
 
     fn within(&self, noise: &Noise) -> bool {
-        self.distance.abs() <= noise.distance_tolerance && self.angle <= noise.angle_tolerance
+        self.distance.abs() <= noise.distance_tolerance
+            && self.tilt_squared <= noise.tilt_squared_tolerance
     }
 
     /// Energy in squared noise units (distance: 1 degree of freedom, tilt: 2).
     fn energy(&self, noise: &Noise) -> f64 {
-        let e = (self.distance / noise.face_sigma).powi(2) + (self.angle / noise.tilt).powi(2);
+        let e = (self.distance / noise.face_sigma).powi(2) + self.tilt_squared / noise.tilt.powi(2);
         if e.is_finite() {
             e
         } else {
             f64::INFINITY
         }
     }
-}
-
-/// Unit gradient of the distance (the surface normal, up to sign) by forward differences.
-fn surface_normal(shape: &Prepared, p: Vec3, h: f64) -> Option<Vec3> {
-    let d0 = shape.distance(p);
-    let g = [0, 1, 2].map(|axis| {
-        let mut q = p;
-        q[axis] += h;
-        (shape.distance(q) - d0) / h
-    });
-    normalized(g)
 }
 
 // ---- fitting a primitive to a set of faces --------------------------------------------------
@@ -727,7 +760,9 @@ fn grow(region: &Region, free: &[bool], patch: Vec<u32>, noise: &Noise) -> Optio
     Some(Proposal { shape, faces: members, area })
 }
 
-/// The free faces within the noise of `shape` connected to those of `members`.
+/// `members` and the free faces within the noise of `shape` connected to them (only faces
+/// outside `members` are tested: the part grows, the assignment later moves faces that fit
+/// another primitive better).
 fn consensus(
     region: &Region,
     free: &[bool],
@@ -735,10 +770,9 @@ fn consensus(
     shape: &Shape,
     noise: &Noise,
 ) -> Vec<u32> {
-    let prepared = shape.prepared();
-    let within = |f: usize| Residual::of(region, f, &prepared, noise).within(noise);
-    let seeds: Vec<u32> = members.iter().copied().filter(|&f| within(f as usize)).collect();
-    flood(region, free, &seeds, usize::MAX, within)
+    let surface = Surface::new(shape);
+    let within = |f: usize| Residual::of(region, f, &surface).within(noise);
+    flood(region, free, members, usize::MAX, within)
 }
 
 /// Growth passes with refits of the same type until the part grows by under 2%.
@@ -816,10 +850,10 @@ fn assign(region: &Region, shapes: &mut [Shape], noise: &Noise) -> Vec<usize> {
 
 /// Energy of every face under every primitive, row-major (face, primitive).
 fn energies(region: &Region, shapes: &[Shape], noise: &Noise) -> Vec<f64> {
-    let prepared: Vec<Prepared> = shapes.iter().map(|s| s.prepared()).collect();
+    let surfaces: Vec<Surface> = shapes.iter().map(Surface::new).collect();
     let mut energy = Vec::with_capacity(region.len() * shapes.len());
     for f in 0..region.len() {
-        energy.extend(prepared.iter().map(|s| Residual::of(region, f, s, noise).energy(noise)));
+        energy.extend(surfaces.iter().map(|s| Residual::of(region, f, s).energy(noise)));
     }
     energy
 }
@@ -984,11 +1018,10 @@ fn lack_of_fit(region: &Region, part: &[u32], shape: &Shape) -> f64 {
 
 /// Share of the region's area whose faces lie within the noise of their part's primitive.
 fn explained_share(region: &Region, labels: &[usize], shapes: &[Shape], noise: &Noise) -> f64 {
-    let prepared: Vec<Prepared> = shapes.iter().map(|s| s.prepared()).collect();
+    let surfaces: Vec<Surface> = shapes.iter().map(Surface::new).collect();
     let total = region.total_area(0..region.len());
     let explained = region.total_area(
-        (0..region.len())
-            .filter(|&f| Residual::of(region, f, &prepared[labels[f]], noise).within(noise)),
+        (0..region.len()).filter(|&f| Residual::of(region, f, &surfaces[labels[f]]).within(noise)),
     );
     if total > 0.0 {
         explained / total
