@@ -64,7 +64,8 @@ const MAX_PARTS: usize = 12;
 const MAX_FIT_POINTS: usize = 200;
 /// Growth passes per seed (each followed by a refit).
 const GROWTH_ROUNDS: usize = 6;
-/// Type upgrades tried per seed, and the growth an upgrade must bring (consensus ratio).
+/// Type upgrades tried per seed, and the growth an upgrade must bring (consensus ratio; 1.3
+/// lost 0.05 one-primitive share at noise 0.3 on the synthetic set).
 const UPGRADES: usize = 2;
 const UPGRADE_GAIN: f64 = 1.15;
 /// Lloyd rounds of the assignment (assign, refit).
@@ -80,8 +81,15 @@ const DISTANCE_SIGMAS: f64 = 3.0;
 const TILT_SIGMAS: f64 = 3.5;
 /// Faces per patch of the lack-of-fit test.
 const LACK_OF_FIT_PATCH_FACES: usize = 12;
-/// Largest lack-of-fit ratio of a part that is one primitive (1 for pure noise).
+/// Largest lack-of-fit ratio of a part of a split (1 for pure noise).
 const LACK_OF_FIT: f64 = 3.0;
+/// Tests for "one primitive explains these faces" (the whole region, or the union of two
+/// parts to merge): share of the area within the noise (pure noise leaves about 0.5% of the
+/// faces outside) and lack-of-fit ratio. The same levels as the verdict's: 0.95 and 2.0
+/// lowered the one-primitive share of the synthetic set at noise 0.15 / 0.3 from 0.679 / 0.468
+/// to 0.661 / 0.420 (fewer merges).
+const ONE_PRIMITIVE_SHARE: f64 = 0.9;
+const ONE_PRIMITIVE_LACK_OF_FIT: f64 = 3.0;
 
 /// Split the region `faces` (face indices of `ctx.mesh`, one connected region) into parts that
 /// each fit one primitive within the noise. Returns the parts (each connected, together every
@@ -150,7 +158,8 @@ thread_local! {
 }
 
 /// True when `shape` explains `members` as one primitive: at least [`EXPLAINED_SHARE`] of
-/// their area within the noise and residuals without spatial structure ([`lack_of_fit`]).
+/// their area within the noise and residuals without spatial structure ([`lack_of_fit`]), at
+/// the levels [`ONE_PRIMITIVE_SHARE`] and [`ONE_PRIMITIVE_LACK_OF_FIT`].
 fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise: &Noise) -> bool {
     let surface = Surface::new(shape);
     let total = region.total_area(members.iter().map(|&f| f as usize));
@@ -160,7 +169,8 @@ fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise: &Noise) -
             .map(|&f| f as usize)
             .filter(|&f| Residual::of(region, f, &surface).within(noise)),
     );
-    within >= EXPLAINED_SHARE * total && lack_of_fit(region, members, shape) <= LACK_OF_FIT
+    within >= ONE_PRIMITIVE_SHARE * total
+        && lack_of_fit(region, members, shape) <= ONE_PRIMITIVE_LACK_OF_FIT
 }
 
 /// Merges adjacent parts whose union one primitive explains ([`fits_as_one`]), the pair
