@@ -52,7 +52,7 @@ def run_mesh(path: Path, truth, variant: str, args) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         mesh = curvhist.load(path)
-    seg = segment(mesh)
+    seg = segment(mesh, refine="none")  # the histogram regions, before any refinement
     labels = np.asarray(seg.labels, dtype=np.int64)
     mean_edge = mesh.mean_edge_length
     sigma = _variant_sigma(truth, variant, mean_edge)
