@@ -103,17 +103,14 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
     if region.len() < 2 * MIN_PART_FACES {
         return Vec::new();
     }
-    START.with(|s| s.set(Some(std::time::Instant::now())));
     let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
     let all: Vec<u32> = (0..region.len() as u32).collect();
     if fit_members(&region, &all, &[], &noise)
         .is_some_and(|shape| fits_as_one(&region, &all, &shape, &noise))
     {
-        debug(|| format!("{} faces: one primitive", region.len()));
         return vec![region.faces.clone()];
     }
     let Some(proposed) = propose(&region, &noise) else {
-        debug(|| format!("{} faces: proposals do not cover the region", region.len()));
         return Vec::new();
     };
     let mut shapes = proposed;
@@ -122,19 +119,9 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
         labels = assign(&region, &mut shapes, &noise);
     }
     let parts = connected_parts(&region, &mut labels);
-    let share = explained_share(&region, &labels, &shapes, &noise);
-    let lack: Vec<f64> =
-        parts.iter().map(|p| lack_of_fit(&region, p, &shapes[labels[p[0] as usize]])).collect();
-    debug(|| {
-        format!(
-            "{} faces: {} shapes {:?}, parts {:?}, explained {share:.3}, lack of fit {lack:.2?}",
-            region.len(),
-            shapes.len(),
-            shapes.iter().map(|s| s.kind().name()).collect::<Vec<_>>(),
-            parts.iter().map(Vec::len).collect::<Vec<_>>()
-        )
-    });
-    if share < EXPLAINED_SHARE || lack.iter().any(|&r| r > LACK_OF_FIT) {
+    let structured =
+        parts.iter().any(|p| lack_of_fit(&region, p, &shapes[labels[p[0] as usize]]) > LACK_OF_FIT);
+    if structured || explained_share(&region, &labels, &shapes, &noise) < EXPLAINED_SHARE {
         return Vec::new();
     }
     let mut out: Vec<Vec<u32>> = parts
@@ -144,17 +131,6 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
     out.iter_mut().for_each(|p: &mut Vec<u32>| p.sort_unstable());
     out.sort_by_key(|p| p[0]);
     out
-}
-
-/// Diagnostics on standard error when `CURVHIST_SPLIT_DEBUG` is set (development aid).
-fn debug(message: impl FnOnce() -> String) {
-    if std::env::var_os("CURVHIST_SPLIT_DEBUG").is_some() {
-        eprintln!("split: {} ({:?})", message(), START.with(|s| s.get().map(|t| t.elapsed())));
-    }
-}
-
-thread_local! {
-    static START: std::cell::Cell<Option<std::time::Instant>> = const { std::cell::Cell::new(None) };
 }
 
 /// True when `shape` explains `members` as one primitive: at least [`EXPLAINED_SHARE`] of
@@ -700,7 +676,7 @@ fn best_proposal(region: &Region, free: &[bool], noise: &Noise) -> Option<Propos
             continue;
         };
         grown.faces.iter().for_each(|&f| covered[f as usize] = true);
-        if best.as_ref().is_none_or(|b| grown.area > b.area) {
+        if best.as_ref().map_or(true, |b| grown.area > b.area) {
             let dominant = grown.area >= 0.5 * free_area;
             best = Some(grown);
             if dominant {
@@ -827,7 +803,7 @@ fn upgrade(
         };
         fits.push((kind, fit));
         let reached = consensus(region, free, members, &fit.shape, noise);
-        if best.as_ref().is_none_or(|(_, b)| reached.len() > b.len()) {
+        if best.as_ref().map_or(true, |(_, b)| reached.len() > b.len()) {
             best = Some((fit.shape, reached));
         }
     }
