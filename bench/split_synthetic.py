@@ -107,7 +107,9 @@ def _print_regions(name, labels, new_labels, failing, counts, truth, found) -> N
         mask = labels == label
         share, purity, top = _purity(mask, truth)
         parts = np.unique(new_labels[mask])
-        after = [(int(mask[new_labels == q].sum()), _purity(new_labels == q, truth)[1]) for q in parts]
+        after = [
+            (int(mask[new_labels == q].sum()), _purity(new_labels == q, truth)[1]) for q in parts
+        ]
         top_text = ", ".join(f"{truth_type(truth, u)}{u}:{s:.2f}" for s, u in top)
         print(
             f"# {name} region {label} ({kinds.get(label)}) {mask.sum()} faces, {100 * share:.1f}% "
