@@ -23,6 +23,7 @@ mod defaults;
 mod histogram;
 mod normal_filter;
 mod primitives;
+mod refine;
 mod segmentation;
 
 // ---- rayon after fork ------------------------------------------------------------------------
@@ -127,5 +128,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     segmentation::register(m)?;
     primitives::register(m)?;
     normal_filter::register(m)?;
+    m.add_function(wrap_pyfunction!(refine::split_regions, m)?)?;
     Ok(())
 }

@@ -50,21 +50,25 @@ pub struct SplitContext<'a> {
 }
 
 /// Smallest part kept on its own, faces (smaller pieces join a neighbouring part).
-pub const MIN_PART_FACES: usize = 12;
+pub const MIN_PART_FACES: usize = 40;
 /// Share of the region's area the parts must explain for a split to stand.
 pub const EXPLAINED_SHARE: f64 = 0.9;
 /// Faces per seed patch.
-const SEED_PATCH_FACES: usize = 24;
+const SEED_PATCH_FACES: usize = 16;
 /// Seed patches scored per proposal round.
 const SEED_CANDIDATES: usize = 24;
 /// Best-scored seeds grown per proposal round (the largest part wins).
 const SEEDS_GROWN: usize = 3;
 /// Most primitives proposed in one region.
-const MAX_PARTS: usize = 6;
+const MAX_PARTS: usize = 12;
 /// Vertices (and face centroids) a fit uses at most, strided over the part.
 const MAX_FIT_POINTS: usize = 200;
 /// Growth passes per seed (each followed by a refit).
 const GROWTH_ROUNDS: usize = 6;
+/// Type upgrades tried per seed, and the growth an upgrade must bring (consensus ratio; 1.3
+/// lost 0.05 one-primitive share at noise 0.3 on the synthetic set).
+const UPGRADES: usize = 2;
+const UPGRADE_GAIN: f64 = 1.15;
 /// Lloyd rounds of the assignment (assign, refit).
 const ASSIGN_ROUNDS: usize = 2;
 /// Sweeps of iterated conditional modes per assignment.
@@ -78,8 +82,15 @@ const DISTANCE_SIGMAS: f64 = 3.0;
 const TILT_SIGMAS: f64 = 3.5;
 /// Faces per patch of the lack-of-fit test.
 const LACK_OF_FIT_PATCH_FACES: usize = 12;
-/// Largest lack-of-fit ratio of a part that is one primitive (1 for pure noise).
+/// Largest lack-of-fit ratio of a part of a split (1 for pure noise).
 const LACK_OF_FIT: f64 = 3.0;
+/// Tests for "one primitive explains these faces" (the whole region, or the union of two
+/// parts to merge): share of the area within the noise (pure noise leaves about 0.5% of the
+/// faces outside) and lack-of-fit ratio. The same levels as the verdict's: 0.95 and 2.0
+/// lowered the one-primitive share of the synthetic set at noise 0.15 / 0.3 from 0.679 / 0.468
+/// to 0.661 / 0.420 (fewer merges).
+const ONE_PRIMITIVE_SHARE: f64 = 0.9;
+const ONE_PRIMITIVE_LACK_OF_FIT: f64 = 3.0;
 
 /// Split the region `faces` (face indices of `ctx.mesh`, one connected region) into parts that
 /// each fit one primitive within the noise. Returns the parts (each connected, together every
@@ -94,18 +105,24 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
         return Vec::new();
     }
     let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
-    let Some(mut shapes) = propose(&region, &noise) else {
+    let all: Vec<u32> = (0..region.len() as u32).collect();
+    if fit_members(&region, &all, &[], &noise)
+        .is_some_and(|shape| fits_as_one(&region, &all, &shape, &noise))
+    {
+        return vec![region.faces.clone()];
+    }
+    let Some(proposed) = propose(&region, &noise) else {
         return Vec::new();
     };
+    let mut shapes = proposed;
     let mut labels = assign(&region, &mut shapes, &noise);
-    let parts = connected_parts(&region, &mut labels);
-    if explained_share(&region, &labels, &shapes, &noise) < EXPLAINED_SHARE {
-        return Vec::new();
+    if merge_parts(&region, &mut labels, &mut shapes, &noise) {
+        labels = assign(&region, &mut shapes, &noise);
     }
-    let structured = parts
-        .iter()
-        .any(|part| lack_of_fit(&region, part, &shapes[labels[part[0] as usize]]) > LACK_OF_FIT);
-    if structured {
+    let parts = connected_parts(&region, &mut labels);
+    let structured =
+        parts.iter().any(|p| lack_of_fit(&region, p, &shapes[labels[p[0] as usize]]) > LACK_OF_FIT);
+    if structured || explained_share(&region, &labels, &shapes, &noise) < EXPLAINED_SHARE {
         return Vec::new();
     }
     let mut out: Vec<Vec<u32>> = parts
@@ -115,6 +132,76 @@ pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
     out.iter_mut().for_each(|p: &mut Vec<u32>| p.sort_unstable());
     out.sort_by_key(|p| p[0]);
     out
+}
+
+/// True when `shape` explains `members` as one primitive: at least [`EXPLAINED_SHARE`] of
+/// their area within the noise and residuals without spatial structure ([`lack_of_fit`]), at
+/// the levels [`ONE_PRIMITIVE_SHARE`] and [`ONE_PRIMITIVE_LACK_OF_FIT`].
+fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise: &Noise) -> bool {
+    let surface = Surface::new(shape);
+    let total = region.total_area(members.iter().map(|&f| f as usize));
+    let within = region.total_area(
+        members
+            .iter()
+            .map(|&f| f as usize)
+            .filter(|&f| Residual::of(region, f, &surface).within(noise)),
+    );
+    within >= ONE_PRIMITIVE_SHARE * total
+        && lack_of_fit(region, members, shape) <= ONE_PRIMITIVE_LACK_OF_FIT
+}
+
+/// Merges adjacent parts whose union one primitive explains ([`fits_as_one`]), the pair
+/// sharing most edges first, until no pair merges; the merged primitives are refitted and the
+/// unused ones dropped (labels renumbered). Returns whether anything merged.
+fn merge_parts(
+    region: &Region,
+    labels: &mut [usize],
+    shapes: &mut Vec<Shape>,
+    noise: &Noise,
+) -> bool {
+    let mut merged = false;
+    'search: loop {
+        for (a, b) in adjacent_pairs(region, labels, shapes.len()) {
+            let union: Vec<u32> = (0..region.len() as u32)
+                .filter(|&f| labels[f as usize] == a || labels[f as usize] == b)
+                .collect();
+            let Some(shape) = fit_members(region, &union, &[shapes[a], shapes[b]], noise) else {
+                continue;
+            };
+            if fits_as_one(region, &union, &shape, noise) {
+                union.iter().for_each(|&f| labels[f as usize] = a);
+                shapes[a] = shape;
+                merged = true;
+                continue 'search;
+            }
+        }
+        break;
+    }
+    if merged {
+        let mut used: Vec<usize> = labels.to_vec();
+        used.sort_unstable();
+        used.dedup();
+        *shapes = used.iter().map(|&l| shapes[l]).collect();
+        labels.iter_mut().for_each(|l| *l = used.binary_search(l).unwrap_or(0));
+    }
+    merged
+}
+
+/// Pairs of labels (a < b) sharing face edges, most shared edges first.
+fn adjacent_pairs(region: &Region, labels: &[usize], k: usize) -> Vec<(usize, usize)> {
+    let mut shared = vec![0usize; k * k];
+    for f in 0..region.len() {
+        for &g in region.neighbors(f) {
+            let (a, b) = (labels[f], labels[g as usize]);
+            if a < b {
+                shared[a * k + b] += 1;
+            }
+        }
+    }
+    let mut pairs: Vec<(usize, usize, usize)> =
+        (0..k * k).filter(|&i| shared[i] > 0).map(|i| (shared[i], i / k, i % k)).collect();
+    pairs.sort_by(|x, y| y.0.cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    pairs.into_iter().map(|(_, a, b)| (a, b)).collect()
 }
 
 // ---- the region as a small graph ----------------------------------------------------------
@@ -278,8 +365,9 @@ struct Noise {
     /// triangle of side e has per-axis variance 2 sigma^2 / e^2.
     tilt: f64,
     distance_tolerance: f64,
-    angle_tolerance: f64,
-    /// Step of the numerical surface normal (gradient of the distance), mesh units.
+    /// Squared sine of the largest normal angle within the noise.
+    tilt_squared_tolerance: f64,
+    /// Smallest length of a fit's size, mesh units.
     step: f64,
 }
 
@@ -295,7 +383,10 @@ impl Noise {
             face_sigma,
             tilt,
             distance_tolerance: DISTANCE_SIGMAS * face_sigma,
-            angle_tolerance: (TILT_SIGMAS * tilt).clamp(8f64.to_radians(), 80f64.to_radians()),
+            tilt_squared_tolerance: (TILT_SIGMAS * tilt)
+                .clamp(8f64.to_radians(), 80f64.to_radians())
+                .sin()
+                .powi(2),
             step: 1e-3 * edge,
         }
     }
@@ -303,36 +394,71 @@ impl Noise {
 
 // ---- face residuals -------------------------------------------------------------------------
 
-/// A face against a primitive: mean signed distance of its corners, and the angle between the
-/// face normal and the surface normal at the centroid (0 for degenerate faces).
+/// A primitive ready for evaluating distances and normals.
+struct Surface {
+    shape: Shape,
+    prepared: Prepared,
+}
+
+impl Surface {
+    fn new(shape: &Shape) -> Surface {
+        Surface { shape: *shape, prepared: shape.prepared() }
+    }
+
+    /// Unit surface normal (up to sign) of the surface point nearest `p`: the gradient of the
+    /// distance function, in closed form per type.
+    fn normal(&self, p: Vec3) -> Option<Vec3> {
+        let radial = |origin: Vec3, axis: Vec3| {
+            let w = sub(p, origin);
+            sub(w, scale(axis, dot(w, axis)))
+        };
+        match self.shape {
+            Shape::Plane { normal, .. } => Some(normal),
+            Shape::Sphere { center, .. } => normalized(sub(p, center)),
+            Shape::Cylinder { axis, point, .. } => normalized(radial(point, axis)),
+            Shape::Cone { apex, axis, half_angle } => {
+                let u = normalized(radial(apex, axis))?;
+                normalized(sub(scale(u, half_angle.cos()), scale(axis, half_angle.sin())))
+            }
+            Shape::Torus { center, axis, major_radius, .. } => {
+                let u = normalized(radial(center, axis))?;
+                normalized(sub(p, add(center, scale(u, major_radius))))
+            }
+        }
+    }
+}
+
+/// A face against a primitive: mean signed distance of its corners, and the squared sine of
+/// the angle between the face normal and the surface normal at the centroid (0 for degenerate
+/// faces; the squared angle for small angles).
 #[derive(Clone, Copy)]
 struct Residual {
     distance: f64,
-    angle: f64,
+    tilt_squared: f64,
 }
 
 impl Residual {
-    fn of(region: &Region, f: usize, shape: &Prepared, noise: &Noise) -> Residual {
+    fn of(region: &Region, f: usize, surface: &Surface) -> Residual {
         let distance = region.corners[f]
             .iter()
-            .map(|&v| shape.distance(region.points[v as usize]))
+            .map(|&v| surface.prepared.distance(region.points[v as usize]))
             .sum::<f64>()
             / 3.0;
-        let angle = match region.normal[f] {
-            Some(n) => surface_normal(shape, region.centroid[f], noise.step)
-                .map_or(0.0, |m| dot(m, n).abs().min(1.0).acos()),
-            None => 0.0,
+        let tilt_squared = match (region.normal[f], surface.normal(region.centroid[f])) {
+            (Some(n), Some(m)) => (1.0 - dot(m, n).powi(2)).max(0.0),
+            _ => 0.0,
         };
-        Residual { distance, angle }
+        Residual { distance, tilt_squared }
     }
 
     fn within(&self, noise: &Noise) -> bool {
-        self.distance.abs() <= noise.distance_tolerance && self.angle <= noise.angle_tolerance
+        self.distance.abs() <= noise.distance_tolerance
+            && self.tilt_squared <= noise.tilt_squared_tolerance
     }
 
     /// Energy in squared noise units (distance: 1 degree of freedom, tilt: 2).
     fn energy(&self, noise: &Noise) -> f64 {
-        let e = (self.distance / noise.face_sigma).powi(2) + (self.angle / noise.tilt).powi(2);
+        let e = (self.distance / noise.face_sigma).powi(2) + self.tilt_squared / noise.tilt.powi(2);
         if e.is_finite() {
             e
         } else {
@@ -341,47 +467,66 @@ impl Residual {
     }
 }
 
-/// Unit gradient of the distance (the surface normal, up to sign) by forward differences.
-fn surface_normal(shape: &Prepared, p: Vec3, h: f64) -> Option<Vec3> {
-    let d0 = shape.distance(p);
-    let g = [0, 1, 2].map(|axis| {
-        let mut q = p;
-        q[axis] += h;
-        (shape.distance(q) - d0) / h
-    });
-    normalized(g)
-}
-
 // ---- fitting a primitive to a set of faces --------------------------------------------------
 
-/// The primitive that explains `members` most simply: all five types fitted (simplest first,
-/// stopping once one fits at the noise level), the simplest whose clipped residual sum is not
-/// significantly above the best's (F test) chosen. `warm` (the previous fit) is an extra start.
-fn fit_members(
-    region: &Region,
-    members: &[u32],
-    warm: Option<Shape>,
-    noise: &Noise,
-) -> Option<Shape> {
-    let points = region.sample_points(members);
-    if points.len() < 8 {
-        return None;
+/// The sampled points, face centroids and normals of a set of faces, and the fit settings.
+struct FitData {
+    points: Vec<Vec3>,
+    centroids: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    size: f64,
+    options: FitOptions,
+}
+
+impl FitData {
+    fn new(region: &Region, members: &[u32], noise: &Noise) -> Option<FitData> {
+        let points = region.sample_points(members);
+        if points.len() < 8 {
+            return None;
+        }
+        let (centroids, normals) = region.sample_faces(members);
+        let (_, spread, _) = principal_axes(&points);
+        let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(noise.step);
+        let options = FitOptions {
+            robust_rounds: 2,
+            max_iterations: 12,
+            scale_floor: 1e-9 * size,
+            ..FitOptions::default()
+        };
+        Some(FitData { points, centroids, normals, size, options })
     }
-    let (centroids, normals) = region.sample_faces(members);
-    let (_, spread, _) = principal_axes(&points);
-    let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(noise.step);
-    let options = FitOptions {
-        robust_rounds: 2,
-        max_iterations: 12,
-        scale_floor: 1e-9 * size,
-        ..FitOptions::default()
-    };
+
+    /// Best fit of one type from its closed-form starts and from `warm` shapes (of that type,
+    /// or giving a torus its tube radius).
+    fn fit(
+        &self,
+        kind: PrimitiveType,
+        warm: &[Shape],
+        fits: &[(PrimitiveType, Fit)],
+    ) -> Option<Fit> {
+        let mut starts = starts_of(kind, &self.points, &self.centroids, &self.normals, fits);
+        starts.extend(warm.iter().copied().filter(|w| w.kind() == kind));
+        if kind == PrimitiveType::Torus {
+            starts.extend(
+                warm.iter()
+                    .filter_map(|w| tube_curvature(w, &self.centroids, &self.normals))
+                    .filter_map(|k| init_torus(&self.centroids, &self.normals, k)),
+            );
+        }
+        fit_best(&starts, &self.points, self.size, &self.options)
+            .filter(|f| plausible(&f.shape, self.size))
+    }
+}
+
+/// The primitive that explains `members` most simply: the five types fitted (simplest first,
+/// stopping once one fits at the noise level), the simplest whose clipped residual sum is not
+/// significantly above the best's (F test) chosen. `warm` shapes (previous fits) are extra
+/// starts.
+fn fit_members(region: &Region, members: &[u32], warm: &[Shape], noise: &Noise) -> Option<Shape> {
+    let data = FitData::new(region, members, noise)?;
     let mut fits: Vec<(PrimitiveType, Fit)> = Vec::with_capacity(5);
     for kind in PrimitiveType::FITTED {
-        let mut starts = starts_of(kind, &points, &centroids, &normals, &fits);
-        starts.extend(warm.filter(|w| w.kind() == kind));
-        let fit = fit_best(&starts, &points, size, &options).filter(|f| plausible(&f.shape, size));
-        if let Some(fit) = fit {
+        if let Some(fit) = data.fit(kind, warm, &fits) {
             let done = fit.robust_scale <= 1.2 * noise.sigma;
             fits.push((kind, fit));
             if done {
@@ -389,7 +534,7 @@ fn fit_members(
             }
         }
     }
-    select(&fits, &points, noise)
+    select(&fits, &data.points, noise)
 }
 
 /// Closed-form starts of one type; tori take their tube radius from the sphere and cylinder
@@ -486,27 +631,30 @@ struct Proposal {
 }
 
 /// Primitives proposed one after another: the largest grown part, then the same on the faces
-/// left, until less than [`1 - EXPLAINED_SHARE`](EXPLAINED_SHARE) of the area is left. `None`
-/// when that takes more than [`MAX_PARTS`] primitives or a rest of that size grows no part of
-/// [`MIN_PART_FACES`]: the region is not made of a few primitives (free-form).
+/// left, until under 2% of the area is left or nothing of [`MIN_PART_FACES`] grows any more.
+/// `None` when [`MAX_PARTS`] primitives leave more than [`1 - EXPLAINED_SHARE`](EXPLAINED_SHARE)
+/// of the area unexplained: the region is not made of a few primitives (free-form).
 fn propose(region: &Region, noise: &Noise) -> Option<Vec<Shape>> {
     let total = region.total_area(0..region.len());
     let mut free = vec![true; region.len()];
     let mut shapes = Vec::new();
     loop {
         let left = region.total_area((0..region.len()).filter(|&f| free[f]));
-        if left <= (1.0 - EXPLAINED_SHARE) * total {
-            return Some(shapes);
+        if left <= 0.02 * total {
+            break;
         }
         if shapes.len() == MAX_PARTS {
-            return None;
+            return (left <= (1.0 - EXPLAINED_SHARE) * total).then_some(shapes);
         }
-        let best = best_proposal(region, &free, noise)?;
+        let Some(best) = best_proposal(region, &free, noise) else {
+            break;
+        };
         for &f in &best.faces {
             free[f as usize] = false;
         }
         shapes.push(best.shape);
     }
+    (!shapes.is_empty()).then_some(shapes)
 }
 
 /// The largest part grown from the best-scored seeds.
@@ -514,10 +662,21 @@ fn best_proposal(region: &Region, free: &[bool], noise: &Noise) -> Option<Propos
     let seeds = seed_patches(region, free);
     let free_area = region.total_area((0..region.len()).filter(|&f| free[f]));
     let mut best: Option<Proposal> = None;
-    for patch in seeds.into_iter().take(SEEDS_GROWN) {
+    // A seed inside a part already grown this round would grow the same part again.
+    let mut covered = vec![false; region.len()];
+    let mut tried = 0;
+    for (seed, patch) in seeds {
+        if tried == SEEDS_GROWN {
+            break;
+        }
+        if covered[seed as usize] {
+            continue;
+        }
+        tried += 1;
         let Some(grown) = grow(region, free, patch, noise) else {
             continue;
         };
+        grown.faces.iter().for_each(|&f| covered[f as usize] = true);
         if best.as_ref().map_or(true, |b| grown.area > b.area) {
             let dominant = grown.area >= 0.5 * free_area;
             best = Some(grown);
@@ -533,7 +692,7 @@ fn best_proposal(region: &Region, free: &[bool], noise: &Noise) -> Option<Propos
 /// [`SEED_PATCH_FACES`] nearest free faces), best local fit first: the smaller residual RMS of
 /// a closed-form plane and sphere (a smooth patch of any primitive is nearly a quadric;
 /// patches across a boundary fit neither).
-fn seed_patches(region: &Region, free: &[bool]) -> Vec<Vec<u32>> {
+fn seed_patches(region: &Region, free: &[bool]) -> Vec<(u32, Vec<u32>)> {
     let inner: Vec<u32> = (0..region.len() as u32)
         .filter(|&f| {
             free[f as usize] && region.neighbors(f as usize).iter().all(|&g| free[g as usize])
@@ -548,7 +707,7 @@ fn seed_patches(region: &Region, free: &[bool]) -> Vec<Vec<u32>> {
     let mut scored: Vec<(f64, u32, Vec<u32>)> = Vec::new();
     for &f in pool.iter().step_by(stride) {
         let patch = flood(region, free, &[f], SEED_PATCH_FACES, |_| true);
-        if patch.len() < MIN_PART_FACES {
+        if patch.len() < SEED_PATCH_FACES / 2 {
             continue;
         }
         let points = region.sample_points(&patch);
@@ -565,31 +724,92 @@ fn seed_patches(region: &Region, free: &[bool]) -> Vec<Vec<u32>> {
         }
     }
     scored.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    scored.into_iter().map(|(_, _, patch)| patch).collect()
+    scored.into_iter().map(|(_, seed, patch)| (seed, patch)).collect()
 }
 
 /// Grows `patch` over the free faces within the noise of its refitted primitive until the
-/// part stops growing.
+/// part stops growing; then tries the more complex types fitted to the part (a strip of a
+/// torus fits a cylinder within the noise, but only the torus reaches the rest of it) and
+/// keeps growing with one whose consensus is clearly larger (Efficient RANSAC's criterion).
 fn grow(region: &Region, free: &[bool], patch: Vec<u32>, noise: &Noise) -> Option<Proposal> {
-    let mut members = patch;
-    let mut shape = fit_members(region, &members, None, noise)?;
-    for _ in 0..GROWTH_ROUNDS {
-        let prepared = shape.prepared();
-        let within = |f: usize| Residual::of(region, f, &prepared, noise).within(noise);
-        let seeds: Vec<u32> = members.iter().copied().filter(|&f| within(f as usize)).collect();
-        let grown = flood(region, free, &seeds, usize::MAX, within);
-        if grown.len() < MIN_PART_FACES {
-            return None;
-        }
-        let stable = grown.len() <= members.len() + members.len() / 50;
-        members = grown;
-        shape = fit_members(region, &members, Some(shape), noise).unwrap_or(shape);
-        if stable {
+    let shape = fit_members(region, &patch, &[], noise)?;
+    let (mut members, mut shape) = grow_with(region, free, patch, shape, noise)?;
+    for _ in 0..UPGRADES {
+        let Some((upgraded, larger)) = upgrade(region, free, &members, &shape, noise) else {
             break;
+        };
+        match grow_with(region, free, larger, upgraded, noise) {
+            Some((m, s)) if m.len() > members.len() => (members, shape) = (m, s),
+            _ => break,
         }
     }
     let area = region.total_area(members.iter().map(|&f| f as usize));
     Some(Proposal { shape, faces: members, area })
+}
+
+/// `members` and the free faces within the noise of `shape` connected to them (only faces
+/// outside `members` are tested: the part grows, the assignment later moves faces that fit
+/// another primitive better).
+fn consensus(
+    region: &Region,
+    free: &[bool],
+    members: &[u32],
+    shape: &Shape,
+    noise: &Noise,
+) -> Vec<u32> {
+    let surface = Surface::new(shape);
+    let within = |f: usize| Residual::of(region, f, &surface).within(noise);
+    flood(region, free, members, usize::MAX, within)
+}
+
+/// Growth passes with refits of the same type until the part grows by under 2%.
+fn grow_with(
+    region: &Region,
+    free: &[bool],
+    mut members: Vec<u32>,
+    mut shape: Shape,
+    noise: &Noise,
+) -> Option<(Vec<u32>, Shape)> {
+    for _ in 0..GROWTH_ROUNDS {
+        let grown = consensus(region, free, &members, &shape, noise);
+        if grown.len() < SEED_PATCH_FACES / 2 {
+            return None;
+        }
+        let stable = grown.len() <= members.len() + members.len() / 50;
+        members = grown;
+        shape = refit_same_type(region, &members, shape, noise);
+        if stable {
+            break;
+        }
+    }
+    Some((members, shape))
+}
+
+/// The more complex type (fitted to `members`) whose consensus is largest, if it exceeds the
+/// part by [`UPGRADE_GAIN`].
+fn upgrade(
+    region: &Region,
+    free: &[bool],
+    members: &[u32],
+    shape: &Shape,
+    noise: &Noise,
+) -> Option<(Shape, Vec<u32>)> {
+    let data = FitData::new(region, members, noise)?;
+    let simplest = shape.kind().parameter_count();
+    let mut fits: Vec<(PrimitiveType, Fit)> = Vec::new();
+    let mut best: Option<(Shape, Vec<u32>)> = None;
+    for kind in PrimitiveType::FITTED.into_iter().filter(|k| k.parameter_count() > simplest) {
+        let Some(fit) = data.fit(kind, &[*shape], &fits) else {
+            continue;
+        };
+        fits.push((kind, fit));
+        let reached = consensus(region, free, members, &fit.shape, noise);
+        if best.as_ref().map_or(true, |(_, b)| reached.len() > b.len()) {
+            best = Some((fit.shape, reached));
+        }
+    }
+    let wanted = (members.len() as f64 * UPGRADE_GAIN) as usize;
+    best.filter(|(_, reached)| reached.len() > wanted)
 }
 
 // ---- 2. assignment ----------------------------------------------------------------------------
@@ -607,7 +827,7 @@ fn assign(region: &Region, shapes: &mut [Shape], noise: &Noise) -> Vec<usize> {
         for (k, shape) in shapes.iter_mut().enumerate() {
             let members: Vec<u32> =
                 (0..region.len() as u32).filter(|&f| labels[f as usize] == k).collect();
-            if members.len() >= MIN_PART_FACES {
+            if members.len() >= SEED_PATCH_FACES {
                 *shape = refit_same_type(region, &members, *shape, noise);
             }
         }
@@ -617,10 +837,10 @@ fn assign(region: &Region, shapes: &mut [Shape], noise: &Noise) -> Vec<usize> {
 
 /// Energy of every face under every primitive, row-major (face, primitive).
 fn energies(region: &Region, shapes: &[Shape], noise: &Noise) -> Vec<f64> {
-    let prepared: Vec<Prepared> = shapes.iter().map(|s| s.prepared()).collect();
+    let surfaces: Vec<Surface> = shapes.iter().map(Surface::new).collect();
     let mut energy = Vec::with_capacity(region.len() * shapes.len());
     for f in 0..region.len() {
-        energy.extend(prepared.iter().map(|s| Residual::of(region, f, s, noise).energy(noise)));
+        energy.extend(surfaces.iter().map(|s| Residual::of(region, f, s).energy(noise)));
     }
     energy
 }
@@ -785,11 +1005,10 @@ fn lack_of_fit(region: &Region, part: &[u32], shape: &Shape) -> f64 {
 
 /// Share of the region's area whose faces lie within the noise of their part's primitive.
 fn explained_share(region: &Region, labels: &[usize], shapes: &[Shape], noise: &Noise) -> f64 {
-    let prepared: Vec<Prepared> = shapes.iter().map(|s| s.prepared()).collect();
+    let surfaces: Vec<Surface> = shapes.iter().map(Surface::new).collect();
     let total = region.total_area(0..region.len());
     let explained = region.total_area(
-        (0..region.len())
-            .filter(|&f| Residual::of(region, f, &prepared[labels[f]], noise).within(noise)),
+        (0..region.len()).filter(|&f| Residual::of(region, f, &surfaces[labels[f]]).within(noise)),
     );
     if total > 0.0 {
         explained / total
