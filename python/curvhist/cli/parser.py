@@ -16,6 +16,7 @@ from ..primitives import DEFAULT_RINGS as FIT_RINGS
 from ..report.display import MAX_DISPLAY_FACES
 from ..segment import DRIVERS, segment
 from . import commands
+from .inspect_command import add_inspect
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -337,7 +338,16 @@ def _evaluate(commands_: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", action="store_true", help="print the scores as JSON")
 
 
-SUBCOMMANDS = (_analyze, _curvature, _histogram, _segment, _primitives, _quality, _evaluate)
+SUBCOMMANDS = (
+    _analyze,
+    _curvature,
+    _histogram,
+    _segment,
+    _primitives,
+    _quality,
+    _evaluate,
+    add_inspect,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

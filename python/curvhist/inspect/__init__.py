@@ -1,0 +1,114 @@
+"""Quality control of a scanned part (paper Section 5.5, issue 11): a measurement sheet of its
+primitives and their relations, optionally against a nominal (a mesh, aligned without an
+initial pose), with tolerances and ISO 14253-1 decisions. See docs/inspect.md.
+
+Modules: :mod:`.fit` (least-squares fits and their covariance), :mod:`.measure` (per region
+and per pair features), :mod:`.sheet` (one measured part), :mod:`.tolerances` (ISO 2768 tables,
+the TOML file, decisions), :mod:`.align` (registration, deviations), :mod:`.compare` (features
+against the nominal), :mod:`.report` (``inspect.json`` and the files beside it).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .report import INSPECT_SCHEMA_VERSION, build_document, judge, sheet_rows, write_outputs
+from .sheet import Sheet, measure_part
+from .tolerances import Tolerances, read_tolerances
+
+__all__ = [
+    "INSPECT_SCHEMA_VERSION",
+    "Sheet",
+    "Tolerances",
+    "inspect_part",
+    "measure_part",
+    "read_tolerances",
+]
+
+
+def _surface_band(tolerances: Tolerances, nominal: Sheet) -> float:
+    """+- band of the deviation map: the TOML's ``surface_band``, else the ISO 2768-1
+    linear tolerance of the nominal's bounding-box diagonal."""
+    from .tolerances import linear_tolerance
+
+    if tolerances.surface_band is not None:
+        return float(tolerances.surface_band)
+    size = float(np.linalg.norm(np.ptp(nominal.mesh.vertices, axis=0)))
+    return linear_tolerance(min(size, 3999.0), tolerances.linear_class)
+
+
+def inspect_part(scan_mesh, nominal_mesh=None, tolerances: Tolerances | None = None, out_dir=None):
+    """Measure ``scan_mesh``; against ``nominal_mesh`` when given. Returns the
+    ``inspect.json`` document (and writes it with its files into ``out_dir`` when given)."""
+    tolerances = tolerances or Tolerances()
+    scan = measure_part(scan_mesh)
+    if nominal_mesh is None:
+        rows = sheet_rows(scan, tolerances)
+        document = build_document(scan, rows, tolerances)
+        if out_dir is not None:
+            write_outputs(out_dir, document, scan.labels)
+        return document
+    return _against_nominal(scan, nominal_mesh, tolerances, out_dir)
+
+
+def _against_nominal(scan: Sheet, nominal_mesh, tolerances: Tolerances, out_dir):
+    from .align import Surface, align
+    from .compare import (
+        diverging_colours,
+        extra_regions,
+        feature_rows,
+        match_regions,
+        region_deviation_stats,
+    )
+
+    nominal = measure_part(nominal_mesh)
+    start = time.perf_counter()
+    surface = Surface(nominal_mesh)
+    alignment = align(scan, nominal, surface)
+    aligned = alignment.apply(np.asarray(scan.mesh.vertices, float))
+    deviation, nearest_face = surface.closest(aligned)
+    scan.timings["align"] = time.perf_counter() - start
+    match = match_regions(scan, nominal, nearest_face)
+    rows, missing = feature_rows(scan, nominal, match)
+    rows = [judge(row, tolerances) for row in rows]
+    band = _surface_band(tolerances, nominal)
+    faces = np.asarray(scan.mesh.faces)
+    sections = {
+        "alignment": alignment.to_dict(),
+        "nominal": {
+            "vertices": nominal_mesh.vertex_count,
+            "faces": nominal_mesh.face_count,
+            "timings": nominal.timings,
+        },
+        "region_matches": [{"nominal": k, "scan": v} for k, v in sorted(match.items())],
+        "missing": missing,
+        "extra": extra_regions(scan, match),
+        "surface": {
+            "band": band,
+            "band_source": "tolerance file"
+            if tolerances.surface_band
+            else "ISO 2768-1 of the nominal's bounding-box diagonal",
+            "mean": float(deviation.mean()),
+            "std": float(deviation.std()),
+            "quantiles": dict(
+                zip(("p1", "p50", "p99"), np.quantile(deviation, [0.01, 0.5, 0.99]).tolist())
+            ),
+            "outside_share": float(np.mean(np.abs(deviation) > band)),
+            "regions": region_deviation_stats(scan.labels, faces, deviation, band),
+        },
+    }
+    document = build_document(scan, rows, tolerances, **sections)
+    if out_dir is not None:
+        colours = diverging_colours(deviation, band)
+
+        def deviations_ply(path):
+            from ..io import write_ply
+
+            props = {"deviation": deviation.astype(np.float32)}
+            props |= {name: colours[:, i] for i, name in enumerate(("red", "green", "blue"))}
+            write_ply(path, aligned, faces, vertex_properties=props)
+
+        write_outputs(out_dir, document, scan.labels, {"deviations.ply": deviations_ply})
+    return document

@@ -1,0 +1,219 @@
+"""Alignment of a scan to its nominal, and the signed deviation of every scan vertex.
+
+Coarse (no initial pose needed): rotation hypotheses from pairs of primitive directions (plane
+normals, which are oriented outward, and axes, taken with both signs) whose angle matches a
+pair of the nominal's within :data:`PAIR_ANGLE_DEG`; each hypothesis starts a short trimmed
+ICP from the centroids, and the one with the smallest trimmed residual wins. Fine: point-to-
+plane ICP (linearised, 6x6 normal equations) with a trimmed loss: only residuals within
+:data:`TRIM_SIGMAS` robust sigmas count, so a partial scan (every scan point has a counterpart
+on the nominal; the nominal's unscanned surface simply receives none) or extra material
+does not pull the fit. Plain numpy/scipy (cKDTree); see docs/inspect.md for the choice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+PAIR_ANGLE_DEG = 3.0
+TRIM_SIGMAS = 3.0
+COARSE_POINTS, FINE_POINTS = 1500, 20000
+COARSE_KEEP = 0.7  # share of the smallest residuals kept while the pose is still coarse
+
+
+@dataclass
+class Alignment:
+    """``transform`` (4x4, scan to nominal), the RMS of the inlier point-to-surface distances
+    (mm), the inlier share, the hypotheses tried."""
+
+    transform: np.ndarray
+    rms: float
+    inlier_share: float
+    hypotheses: int
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        return points @ self.transform[:3, :3].T + self.transform[:3, 3]
+
+    def to_dict(self) -> dict:
+        return {
+            "rms": self.rms,
+            "transform": self.transform.tolist(),
+            "inlier_share": self.inlier_share,
+            "hypotheses": self.hypotheses,
+            "method": "primitive-direction hypotheses + trimmed point-to-plane ICP "
+            f"(inliers within {TRIM_SIGMAS} robust sigmas)",
+        }
+
+
+class Surface:
+    """The nominal surface for nearest-point queries: vertices, vertex normals, faces."""
+
+    def __init__(self, mesh):
+        from scipy.spatial import cKDTree
+
+        self.vertices = np.asarray(mesh.vertices, float)
+        self.faces = np.asarray(mesh.faces)
+        self.normals = np.asarray(mesh.vertex_normals())
+        self.face_normals = np.asarray(mesh.face_normals())
+        self.tree = cKDTree(self.vertices)
+        self._incident = _incident_faces(self.faces, len(self.vertices))
+
+    def closest(self, points: np.ndarray):
+        """(signed distance, nearest face) of every point to the triangles around its nearest
+        vertex (exact closest points, trimesh.triangles.closest_point)."""
+        from trimesh.triangles import closest_point
+
+        _, nearest = self.tree.query(points)
+        candidates = self._incident[nearest]  # (n, m), -1 padded
+        valid = candidates >= 0
+        rows, cols = np.nonzero(valid)
+        faces = candidates[rows, cols]
+        found = closest_point(self.vertices[self.faces[faces]], points[rows])
+        gap = np.full(candidates.shape, np.inf)
+        gap[rows, cols] = np.linalg.norm(points[rows] - found, axis=1)
+        best = np.argmin(gap, axis=1)
+        face = candidates[np.arange(len(points)), best]
+        side = np.einsum(
+            "ij,ij->i", points - self.vertices[self.faces[face, 0]], self.face_normals[face]
+        )
+        return np.copysign(gap[np.arange(len(points)), best], side), face
+
+
+def _incident_faces(faces: np.ndarray, count: int) -> np.ndarray:
+    """(V, m) the faces around each vertex, padded with -1."""
+    flat = faces.ravel()
+    order = np.argsort(flat, kind="stable")
+    valence = np.bincount(flat, minlength=count)
+    table = np.full((count, max(int(valence.max()), 1)), -1, np.int64)
+    starts = np.r_[0, np.cumsum(valence)[:-1]]
+    position = np.arange(len(flat)) - np.repeat(starts, valence)
+    table[flat[order], position] = order // 3
+    return table
+
+
+def _sample(points: np.ndarray, count: int) -> np.ndarray:
+    return points[:: max(1, int(math.ceil(len(points) / count)))]
+
+
+def _robust_sigma(values: np.ndarray) -> float:
+    return float(1.4826 * np.median(np.abs(values - np.median(values))))
+
+
+def _step(points, rotation, translation, surface: Surface, keep: float | None):
+    """One point-to-plane ICP step; returns the new pose and the kept residuals."""
+    moved = points @ rotation.T + translation
+    _, nearest = surface.tree.query(moved)
+    normals = surface.normals[nearest]
+    residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], normals)
+    if keep is not None:
+        chosen = np.abs(residual) <= np.quantile(np.abs(residual), keep)
+    else:
+        chosen = np.abs(residual) <= TRIM_SIGMAS * max(_robust_sigma(residual), 1e-9)
+    a = np.hstack([np.cross(moved[chosen], normals[chosen]), normals[chosen]])
+    b = -residual[chosen]
+    try:
+        x = np.linalg.solve(a.T @ a + 1e-9 * np.eye(6), a.T @ b)
+    except np.linalg.LinAlgError:
+        return rotation, translation, residual[chosen]
+    small = _rotation_vector(x[:3])
+    return small @ rotation, small @ translation + x[3:], residual[chosen]
+
+
+def _rotation_vector(omega: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(omega))
+    if angle < 1e-15:
+        return np.eye(3)
+    k = omega / angle
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * cross + (1 - math.cos(angle)) * cross @ cross
+
+
+def icp(points, surface: Surface, rotation, translation, *, iterations: int, keep=None):
+    """Trimmed point-to-plane ICP; returns (rotation, translation, kept residuals)."""
+    residual = np.zeros(1)
+    for _ in range(iterations):
+        rotation, translation, residual = _step(points, rotation, translation, surface, keep)
+    return rotation, translation, residual
+
+
+def _directions(regions) -> list[tuple[np.ndarray, bool, float]]:
+    """(direction, signed, area) of the largest planes and axes of a measured part."""
+    found = []
+    for region in sorted(regions.values(), key=lambda r: -r.area)[:10]:
+        if region.type == "plane":
+            found.append((np.asarray(region.fit.params["normal"]), True, region.area))
+        elif region.axis is not None:
+            found.append((np.asarray(region.axis), False, region.area))
+    return found
+
+
+def _triad(a1, a2) -> np.ndarray:
+    e1 = a1 / np.linalg.norm(a1)
+    e2 = np.cross(a1, a2)
+    e2 /= np.linalg.norm(e2)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+
+
+def rotation_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
+    """Rotations mapping a pair of scan directions onto a pair of nominal directions."""
+    scan, nominal = _directions(scan_regions), _directions(nominal_regions)
+    hypotheses = [np.eye(3)]
+    for i, (s1, signed1, _) in enumerate(scan):
+        for s2, signed2, _ in scan[i + 1 :]:
+            angle = math.degrees(math.acos(np.clip(s1 @ s2, -1, 1)))
+            if not 15 < angle < 165:
+                continue
+            for n1, nsigned1, _ in nominal:
+                for n2, nsigned2, _ in nominal:
+                    if n1 is n2 or (signed1, signed2) != (nsigned1, nsigned2):
+                        continue
+                    for sign1 in (1, -1) if not signed1 else (1,):
+                        for sign2 in (1, -1) if not signed2 else (1,):
+                            m1, m2 = sign1 * n1, sign2 * n2
+                            nominal_angle = math.degrees(math.acos(np.clip(m1 @ m2, -1, 1)))
+                            if abs(nominal_angle - angle) < PAIR_ANGLE_DEG:
+                                hypotheses.append(_triad(m1, m2) @ _triad(s1, s2).T)
+    return _distinct(hypotheses)
+
+
+def _distinct(rotations, min_angle_deg: float = 5.0) -> list[np.ndarray]:
+    kept: list[np.ndarray] = []
+    for rotation in rotations:
+        if all(_rotation_angle(rotation @ k.T) > min_angle_deg for k in kept):
+            kept.append(rotation)
+    return kept
+
+
+def _rotation_angle(rotation) -> float:
+    return math.degrees(math.acos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)))
+
+
+def align(scan_sheet, nominal_sheet, surface: Surface) -> Alignment:
+    """Scan-to-nominal alignment (module docstring)."""
+    scan_points = np.asarray(scan_sheet.mesh.vertices, float)
+    coarse = _sample(scan_points, COARSE_POINTS)
+    centre_scan, centre_nominal = scan_points.mean(axis=0), surface.vertices.mean(axis=0)
+    hypotheses = rotation_hypotheses(scan_sheet.regions, nominal_sheet.regions)
+    best = None
+    for rotation in hypotheses:
+        translation = centre_nominal - rotation @ centre_scan
+        rotation, translation, residual = icp(
+            coarse, surface, rotation, translation, iterations=15, keep=COARSE_KEEP
+        )
+        score = float(np.sqrt(np.mean(residual**2)))
+        if best is None or score < best[0]:
+            best = (score, rotation, translation)
+    _, rotation, translation = best
+    fine = _sample(scan_points, FINE_POINTS)
+    rotation, translation, _ = icp(
+        fine, surface, rotation, translation, iterations=5, keep=COARSE_KEEP
+    )
+    rotation, translation, _ = icp(fine, surface, rotation, translation, iterations=15)
+    transform = np.eye(4)
+    transform[:3, :3], transform[:3, 3] = rotation, translation
+    distance, _ = surface.closest(fine @ rotation.T + translation)
+    inliers = np.abs(distance) <= TRIM_SIGMAS * max(_robust_sigma(distance), 1e-9)
+    rms = float(np.sqrt(np.mean(distance[inliers] ** 2)))
+    return Alignment(transform, rms, float(inliers.mean()), len(hypotheses))

@@ -1,0 +1,127 @@
+"""A scan against its nominal: regions matched through the aligned surface, every feature of the
+nominal's sheet measured again on the matched scan regions, per-vertex deviations."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .measure import pair_feature, region_features
+from .sheet import Sheet, feature_id
+
+#: A scan region matches the nominal region holding this share of its aligned vertices (and
+#: of the same primitive type).
+MATCH_SHARE = 0.5
+
+
+def match_regions(scan: Sheet, nominal: Sheet, nominal_face_of_vertex: np.ndarray) -> dict:
+    """``{nominal label: scan label}``: each scan region votes with its vertices for the
+    nominal region of their nearest nominal face; the majority (>= MATCH_SHARE, same type)
+    wins, and each nominal region keeps its largest scan region."""
+    faces = np.asarray(scan.mesh.faces)
+    nominal_labels = np.asarray(nominal.labels)[nominal_face_of_vertex]
+    matches: dict[int, tuple[float, int]] = {}
+    for label, region in scan.regions.items():
+        vertices = np.unique(faces[scan.labels == label].ravel())
+        votes = nominal_labels[vertices]
+        votes = votes[votes >= 0]
+        if len(votes) == 0:
+            continue
+        values, counts = np.unique(votes, return_counts=True)
+        winner = int(values[np.argmax(counts)])
+        share = counts.max() / len(vertices)
+        target = nominal.regions.get(winner)
+        if share < MATCH_SHARE or target is None or target.type != region.type:
+            continue
+        if winner not in matches or matches[winner][0] < region.area:
+            matches[winner] = (region.area, label)
+    return {k: v[1] for k, v in matches.items()}
+
+
+def _measure_like(feature: dict, scan: Sheet, match: dict):
+    """The scan's value of a nominal feature (same kind, matched regions), or None."""
+    nominal_regions = feature["region_measures"]
+    try:
+        regions = [scan.regions[match[r.label]] for r in nominal_regions]
+    except KeyError:
+        return None
+    if len(regions) == 1:
+        same = [f for f in region_features(regions[0]) if f["kind"] == feature["kind"]]
+        return same[0] if same else None
+    return pair_feature(feature["kind"], regions[0], regions[1])
+
+
+def feature_rows(scan: Sheet, nominal: Sheet, match: dict) -> tuple[list[dict], list[dict]]:
+    """(rows of matched features, missing features) with the nominal's ids (``N`` labels)."""
+    rows, missing = [], []
+    for feature in nominal.features:
+        labels = [r.label for r in feature["region_measures"]]
+        fid = feature_id(feature["kind"], labels, prefix="N")
+        measured = _measure_like(feature, scan, match)
+        if measured is None:
+            missing.append({"id": fid, "kind": feature["kind"], "nominal_regions": labels})
+            continue
+        scan_labels = [r.label for r in measured["region_measures"]]
+        nominal_value = feature["measured"] if _is_size(feature["kind"]) else 0.0
+        row = {
+            "id": fid,
+            "kind": feature["kind"],
+            "iso1101": feature["iso1101"],
+            "regions": scan_labels,
+            "nominal_regions": labels,
+            "nominal": nominal_value,
+            "measured": measured["measured"],
+            "unit": measured["unit"],
+            "u": measured["u"],
+            "U": measured["U"],
+            "length": feature["length"],
+        }
+        if "form" in measured:
+            row["form"] = measured["form"]
+        rows.append(row)
+    return rows, missing
+
+
+def _is_size(kind: str) -> bool:
+    from .tolerances import SIDES
+
+    return SIDES[kind] == "size"
+
+
+def extra_regions(scan: Sheet, match: dict) -> list[dict]:
+    """Scan regions with a primitive that match no nominal region."""
+    used = set(match.values())
+    return [
+        {"label": label, "type": r.type, "area": r.area}
+        for label, r in sorted(scan.regions.items())
+        if label not in used
+    ]
+
+
+def region_deviation_stats(labels: np.ndarray, faces, deviation, band: float) -> list[dict]:
+    """Per scan region: mean, std, min, max of its vertices' signed deviations and the share
+    outside +- ``band``."""
+    stats = []
+    for label in np.unique(labels[labels >= 0]):
+        values = deviation[np.unique(faces[labels == label].ravel())]
+        stats.append(
+            {
+                "label": int(label),
+                "mean": float(values.mean()),
+                "std": float(values.std()),
+                "min": float(values.min()),
+                "max": float(values.max()),
+                "outside_share": float(np.mean(np.abs(values) > band)),
+            }
+        )
+    return stats
+
+
+def diverging_colours(deviation: np.ndarray, band: float) -> np.ndarray:
+    """(n, 3) uint8 blue-white-red colours, saturated at +- 2 ``band``."""
+    t = np.clip(deviation / (2 * band), -1, 1)
+    white = np.array([247, 247, 247], float)
+    red, blue = np.array([178, 24, 43], float), np.array([33, 102, 172], float)
+    colour = np.where(
+        t[:, None] >= 0, white + t[:, None] * (red - white), white - t[:, None] * (blue - white)
+    )
+    return np.round(colour).astype(np.uint8)

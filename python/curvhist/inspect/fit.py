@@ -1,0 +1,252 @@
+"""Least-squares (Gaussian) fits of the five primitives, as metrology software does them
+(ISO 10360-6 tests these fits), with the covariance of their parameters.
+
+Each fit minimises the sum of squared orthogonal distances of the points to the surface. The
+parameters live in a local, non-redundant chart around a start (the pipeline's fit): a unit
+axis ``a = normalize(a0 + alpha u + beta v)`` with ``u, v`` perpendicular to ``a0``, an axis
+point moved only across ``a0``. The covariance is ``s^2 (J^T J)^-1`` with ``s`` the residual
+standard deviation (``sqrt(SSR / (n - p))``), so every derived value (a diameter, an angle
+between two fits) gets its standard uncertainty by linear propagation (:func:`uncertainty`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Points used by one fit at most (a deterministic stride); the covariance is scaled back to
+#: the whole region (standard errors fall as 1/sqrt(points)).
+MAX_FIT_POINTS = 20000
+
+
+def _frame(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A unit axis and two unit vectors perpendicular to it and to each other."""
+    a = np.asarray(axis, float)
+    a = a / np.linalg.norm(a)
+    helper = np.eye(3)[int(np.argmin(np.abs(a)))]
+    u = np.cross(a, helper)
+    u /= np.linalg.norm(u)
+    return a, u, np.cross(a, u)
+
+
+def _axis(frame, alpha, beta) -> np.ndarray:
+    a0, u, v = frame
+    a = a0 + alpha * u + beta * v
+    return a / np.linalg.norm(a)
+
+
+def _radial(points, point, axis):
+    """Height along the axis and distance from it of every point."""
+    w = points - point
+    h = w @ axis
+    rho = np.linalg.norm(w - h[:, None] * axis, axis=1)
+    return h, rho
+
+
+# ---- one chart per type: theta -> params, params -> theta0, signed distance -----------------
+
+
+class _Plane:
+    size = 3
+
+    def __init__(self, start):
+        self.frame = _frame(start["normal"])
+
+    def start(self, params):
+        return np.array([0.0, 0.0, float(params["offset"])])
+
+    def params(self, theta):
+        n = _axis(self.frame, theta[0], theta[1])
+        return {"normal": n, "offset": float(theta[2]), "point": n * theta[2]}
+
+    @staticmethod
+    def distance(params, points):
+        return points @ params["normal"] - params["offset"]
+
+
+class _Sphere:
+    size = 4
+
+    def __init__(self, start):
+        pass
+
+    def start(self, params):
+        return np.array([*params["center"], params["radius"]], float)
+
+    def params(self, theta):
+        return {"center": np.asarray(theta[:3], float), "radius": float(theta[3])}
+
+    @staticmethod
+    def distance(params, points):
+        return np.linalg.norm(points - params["center"], axis=1) - params["radius"]
+
+
+class _Cylinder:
+    size = 5
+
+    def __init__(self, start):
+        self.frame = _frame(start["axis"])
+        self.origin = np.asarray(start["point"], float)
+
+    def start(self, params):
+        return np.array([0.0, 0.0, 0.0, 0.0, float(params["radius"])])
+
+    def params(self, theta):
+        _, u, v = self.frame
+        return {
+            "axis": _axis(self.frame, theta[0], theta[1]),
+            "point": self.origin + theta[2] * u + theta[3] * v,
+            "radius": float(theta[4]),
+        }
+
+    @staticmethod
+    def distance(params, points):
+        _, rho = _radial(points, params["point"], params["axis"])
+        return rho - params["radius"]
+
+
+class _Cone:
+    size = 6
+
+    def __init__(self, start):
+        self.frame = _frame(start["axis"])
+
+    def start(self, params):
+        return np.array([*params["apex"], 0.0, 0.0, float(params["half_angle"])])
+
+    def params(self, theta):
+        angle = float(theta[5])
+        return {
+            "apex": np.asarray(theta[:3], float),
+            "axis": _axis(self.frame, theta[3], theta[4]),
+            "half_angle": angle,
+            "half_angle_deg": float(np.degrees(angle)),
+        }
+
+    @staticmethod
+    def distance(params, points):
+        h, rho = _radial(points, params["apex"], params["axis"])
+        angle = params["half_angle"]
+        return rho * np.cos(angle) - h * np.sin(angle)
+
+
+class _Torus:
+    size = 7
+
+    def __init__(self, start):
+        self.frame = _frame(start["axis"])
+
+    def start(self, params):
+        major, minor = float(params["major_radius"]), float(params["minor_radius"])
+        return np.array([*params["center"], 0.0, 0.0, major, minor])
+
+    def params(self, theta):
+        return {
+            "center": np.asarray(theta[:3], float),
+            "axis": _axis(self.frame, theta[3], theta[4]),
+            "major_radius": float(theta[5]),
+            "minor_radius": float(theta[6]),
+        }
+
+    @staticmethod
+    def distance(params, points):
+        h, rho = _radial(points, params["center"], params["axis"])
+        return np.hypot(rho - params["major_radius"], h) - params["minor_radius"]
+
+
+CHARTS = {
+    "plane": _Plane,
+    "sphere": _Sphere,
+    "cylinder": _Cylinder,
+    "cone": _Cone,
+    "torus": _Torus,
+}
+
+
+def signed_distance(kind: str, params: dict, points: np.ndarray) -> np.ndarray:
+    """Signed orthogonal distance of ``points`` to the primitive (positive away from the axis
+    or centre; along the normal for planes)."""
+    return CHARTS[kind].distance(params, np.asarray(points, float))
+
+
+@dataclass
+class Fit:
+    """A least-squares fit: ``params`` (the README's keys), the chart's ``theta`` and its
+    covariance ``cov``, the residual standard deviation ``sigma`` and the point count."""
+
+    kind: str
+    params: dict
+    theta: np.ndarray
+    cov: np.ndarray
+    sigma: float
+    count: int
+    chart: object
+
+    def params_at(self, theta) -> dict:
+        return self.chart.params(theta)
+
+
+def _stride(points: np.ndarray) -> np.ndarray:
+    step = max(1, int(np.ceil(len(points) / MAX_FIT_POINTS)))
+    return points[::step]
+
+
+def _jacobian(chart, theta, points, base, step=1e-7):
+    scale = np.maximum(1.0, np.abs(theta))
+    columns = []
+    for i in range(len(theta)):
+        moved = theta.copy()
+        moved[i] += step * scale[i]
+        columns.append((chart.distance(chart.params(moved), points) - base) / (step * scale[i]))
+    return np.stack(columns, axis=1)
+
+
+def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
+    """The Gaussian (least-squares) fit of ``kind`` to ``points`` from the parameters
+    ``start``; raises ``ValueError`` with too few points or a singular problem."""
+    from scipy.optimize import least_squares
+
+    chart = CHARTS[kind](start)
+    points = np.asarray(points, float)
+    if len(points) <= chart.size + 1:
+        raise ValueError(f"{kind} fit needs more than {chart.size + 1} points")
+    sample = _stride(points)
+    solution = least_squares(
+        lambda t: chart.distance(chart.params(t), sample),
+        chart.start(start),
+        method="lm",
+        x_scale="jac",
+        xtol=1e-12,
+        ftol=1e-12,
+    )
+    theta = solution.x
+    residuals = chart.distance(chart.params(theta), points)
+    dof = max(len(points) - chart.size, 1)
+    sigma = float(np.sqrt(residuals @ residuals / dof))
+    jac = _jacobian(chart, theta, sample, chart.distance(chart.params(theta), sample))
+    normal = jac.T @ jac * (len(points) / len(sample))
+    cov = sigma**2 * np.linalg.pinv(normal)
+    return Fit(kind, chart.params(theta), theta, cov, sigma, len(points), chart)
+
+
+#: Draws of the Monte Carlo propagation (GUM Supplement 1): enough for a standard uncertainty
+#: within ~6 % (1/sqrt(2 * 128)), and it stays right where a linearisation does not (an angle
+#: or a distance near zero, e.g. parallelism or coaxiality).
+PROPAGATION_DRAWS = 128
+
+
+def uncertainty(function, *fits: Fit) -> float:
+    """Standard uncertainty of ``function(params_1, params_2, ...)``: its standard deviation
+    over parameters drawn from the fits' Gaussian covariances (independent fits), seeded so
+    that the result is reproducible."""
+    generator = np.random.default_rng(0)
+    draws = [
+        generator.multivariate_normal(f.theta, f.cov, PROPAGATION_DRAWS, method="eigh")
+        for f in fits
+    ]
+    values = [
+        function(*(f.params_at(d[i]) for f, d in zip(fits, draws)))
+        for i in range(PROPAGATION_DRAWS)
+    ]
+    return float(np.std(values, ddof=1))

@@ -1,0 +1,371 @@
+"""The measurement sheet of one part: per region its size, form error, area and point count;
+per pair of related regions their angles, orientation zones and distances (ISO 1101 terms).
+
+Form error net of scan noise (issue 11, item 6), per region:
+
+* residuals ``r`` to the least-squares fit; each smoothed by the mean over its
+  :data:`SMOOTHING_NEIGHBOURS` nearest region vertices (``s``);
+* noise sigma = std(r - s) * sqrt(k / (k - 1)) (what smoothing removes is noise; a bend or
+  a taper survives it), reported per region;
+* RMS form = sqrt(rms(r)^2 - sigma^2) (noise removed in quadrature);
+* peak-to-valley form = the 0.5 % .. 99.5 % quantile range of ``s`` (0.5 % trimmed each side),
+  with the range pure smoothed noise would give, 2 z_0.995 sigma / sqrt(k), removed in
+  quadrature. Its standard uncertainty: sqrt(2) sigma / sqrt(k) (two extremes of the smoothed
+  residual).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fit import Fit, least_squares_fit, signed_distance, uncertainty
+
+#: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
+SMOOTHING_NEIGHBOURS = 32
+#: Share trimmed from each end of the smoothed residuals for the peak-to-valley.
+PV_TRIM = 0.005
+#: Residuals beyond this many robust sigmas are outliers (region borders) and refitted without.
+OUTLIER_SIGMAS = 3.0
+#: Two directions are parallel (or perpendicular) for the choice of relations within this.
+RELATION_ANGLE_DEG = 2.0
+#: Expansion factor of the reported uncertainties (ISO 14253-1 uses U = k u).
+COVERAGE = 2.0
+
+FORM_KINDS = {
+    "plane": ("flatness", "flatness"),
+    "cylinder": ("cylindricity", "cylindricity"),
+    "sphere": ("sphericity", "profile of a surface"),
+    "cone": ("conicity", "profile of a surface"),
+    "torus": ("torus_form", "profile of a surface"),
+}
+AXIS_TYPES = ("cylinder", "cone", "torus")
+
+
+@dataclass
+class RegionMeasure:
+    """One region's least-squares fit and the quantities measured on it."""
+
+    label: int
+    type: str
+    fit: Fit
+    area: float
+    points: np.ndarray = field(repr=False)
+    length: float
+    width: float
+    noise_sigma: float
+    form: dict
+
+    @property
+    def axis(self):
+        return None if self.type not in AXIS_TYPES else self.fit.params["axis"]
+
+
+def interior_vertices(faces: np.ndarray, labels: np.ndarray, label: int) -> np.ndarray:
+    """Vertices all of whose faces carry ``label`` (the region's border touches others)."""
+    inside = labels == label
+    ids = np.unique(faces[inside].ravel())
+    touched = np.unique(faces[~inside].ravel())
+    interior = np.setdiff1d(ids, touched, assume_unique=True)
+    return interior if len(interior) >= 20 else ids
+
+
+def _robust_sigma(values: np.ndarray) -> float:
+    return float(1.4826 * np.median(np.abs(values - np.median(values))))
+
+
+def fit_region(kind: str, points: np.ndarray, start: dict) -> tuple[Fit, np.ndarray]:
+    """Least-squares fit, refitted once without the points beyond OUTLIER_SIGMAS robust
+    sigmas; returns the fit and the points it rests on."""
+    fit = least_squares_fit(kind, points, start)
+    residuals = signed_distance(kind, fit.params, points)
+    keep = np.abs(residuals) <= OUTLIER_SIGMAS * max(_robust_sigma(residuals), 1e-12)
+    if keep.sum() > 20 and not keep.all():
+        points = points[keep]
+        fit = least_squares_fit(kind, points, fit.params)
+    return fit, points
+
+
+def form_error(kind: str, fit: Fit, points: np.ndarray) -> tuple[dict, float]:
+    """Form error net of noise (module docstring) and the region's noise sigma."""
+    from scipy.spatial import cKDTree
+    from scipy.stats import norm
+
+    residuals = signed_distance(kind, fit.params, points)
+    k = int(min(SMOOTHING_NEIGHBOURS, max(2, len(points) // 4)))
+    _, neighbours = cKDTree(points).query(points, k=k)
+    smoothed = residuals[neighbours].mean(axis=1)
+    sigma = float(np.std(residuals - smoothed) * math.sqrt(k / (k - 1)))
+    rms = float(np.sqrt(np.mean(residuals**2)))
+    low, high = np.quantile(smoothed, [PV_TRIM, 1 - PV_TRIM])
+    floor = 2 * norm.ppf(1 - PV_TRIM) * sigma / math.sqrt(k)
+    pv = float(math.sqrt(max((high - low) ** 2 - floor**2, 0.0)))
+    name, iso = FORM_KINDS[kind]
+    form = {
+        "kind": name,
+        "iso1101": iso,
+        "value": pv,
+        "u": math.sqrt(2) * sigma / math.sqrt(k),
+        "rms": float(math.sqrt(max(rms**2 - sigma**2, 0.0))),
+        "rms_raw": rms,
+        "peak_to_valley_raw": float(residuals.max() - residuals.min()),
+        "method": f"{k}-neighbour mean of the residuals, {PV_TRIM:.1%} trimmed each side, "
+        "noise floor removed in quadrature",
+    }
+    return form, sigma
+
+
+def _extent(kind: str, fit: Fit, points: np.ndarray) -> tuple[float, float]:
+    """(length, width) of the region: its two largest spans in the plane, or its span along
+    the axis and its diameter."""
+    if kind == "plane":
+        centred = points - points.mean(axis=0)
+        centred -= np.outer(centred @ fit.params["normal"], fit.params["normal"])
+        _, _, vt = np.linalg.svd(centred[:: max(1, len(points) // 5000)], full_matrices=False)
+        spans = np.ptp(centred @ vt[:2].T, axis=0)
+        return float(spans.max()), float(spans.min())
+    if kind == "sphere":
+        return 2 * fit.params["radius"], 2 * fit.params["radius"]
+    origin = fit.params.get("point", fit.params.get("apex", fit.params.get("center")))
+    h = (points - origin) @ fit.params["axis"]
+    radial = np.linalg.norm(points - origin - np.outer(h, fit.params["axis"]), axis=1)
+    return float(np.ptp(h)), float(2 * radial.max())
+
+
+def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
+    """A region's measurement, or None when it has no fitted primitive (type other)."""
+    kind, label = primitive["type"], int(primitive["label"])
+    if kind not in FORM_KINDS or not primitive.get("params"):
+        return None
+    points = mesh.vertices[interior_vertices(mesh.faces, labels, label)]
+    try:
+        fit, points = fit_region(kind, points, primitive["params"])
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    form, sigma = form_error(kind, fit, points)
+    length, width = _extent(kind, fit, points)
+    area = float(mesh.face_areas()[labels == label].sum())
+    return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form)
+
+
+# ---- single-region features ---------------------------------------------------------------
+
+
+def _value(function, *regions) -> tuple[float, float]:
+    fits = [r.fit for r in regions]
+    return float(function(*(f.params for f in fits))), uncertainty(function, *fits)
+
+
+SIZE_FUNCTIONS = {
+    "cylinder": {"diameter": lambda p: 2 * p["radius"]},
+    "sphere": {"diameter": lambda p: 2 * p["radius"]},
+    "cone": {"half_angle": lambda p: math.degrees(p["half_angle"])},
+    "torus": {
+        "major_radius": lambda p: p["major_radius"],
+        "minor_radius": lambda p: p["minor_radius"],
+    },
+}
+UNITS = {"half_angle": "deg", "angle": "deg"}
+
+
+def region_features(region: RegionMeasure) -> list[dict]:
+    """Size and form features of one region."""
+    features = []
+    for kind, function in SIZE_FUNCTIONS.get(region.type, {}).items():
+        value, u = _value(function, region)
+        features.append(_feature(kind, kind, (region,), value, u, region.length))
+    form = region.form
+    features.append(
+        _feature(form["kind"], form["iso1101"], (region,), form["value"], form["u"], region.length)
+    )
+    features[-1]["form"] = {k: form[k] for k in ("rms", "rms_raw", "peak_to_valley_raw", "method")}
+    return features
+
+
+def _feature(kind, iso, regions, value, u, length) -> dict:
+    return {
+        "kind": kind,
+        "iso1101": iso,
+        "region_measures": tuple(regions),
+        "measured": float(value),
+        "u": float(u),
+        "U": COVERAGE * float(u),
+        "unit": UNITS.get(kind, "mm"),
+        "length": float(length),
+    }
+
+
+# ---- pair features ------------------------------------------------------------------------
+
+
+def _angle(a, b) -> float:
+    """Angle between two vectors, degrees in [0, 180]."""
+    return math.degrees(math.atan2(np.linalg.norm(np.cross(a, b)), float(np.dot(a, b))))
+
+
+def _line_angle(a, b) -> float:
+    """Angle between two lines (sign-free), degrees in [0, 90]."""
+    angle = _angle(a, b)
+    return min(angle, 180 - angle)
+
+
+def _axis_origin(kind: str, params: dict) -> np.ndarray:
+    return np.asarray(params.get("point", params.get("apex", params.get("center"))), float)
+
+
+def _distance_to_line(points, origin, axis) -> np.ndarray:
+    w = np.atleast_2d(points) - origin
+    return np.linalg.norm(w - np.outer(w @ axis, axis), axis=1)
+
+
+def _axis_ends(region: RegionMeasure, params: dict) -> np.ndarray:
+    """The two ends of the region's axis segment (its points' span along the axis)."""
+    origin, axis = _axis_origin(region.type, params), params["axis"]
+    h = (region.points - origin) @ axis
+    return origin + np.outer([h.min(), h.max()], axis)
+
+
+def pair_kinds(a: RegionMeasure, b: RegionMeasure, adjacent: bool) -> list[str]:
+    """Which relations of the pair are reported (decided on the nominal when there is one)."""
+    near = RELATION_ANGLE_DEG
+    if a.type == "plane" and b.type == "plane":
+        angle = _line_angle(a.fit.params["normal"], b.fit.params["normal"])
+        if angle < near:
+            return ["parallelism", "distance"]
+        kinds = ["angle"] if adjacent else []
+        return kinds + (["perpendicularity"] if adjacent and abs(angle - 90) < near else [])
+    if a.axis is not None and b.axis is not None:
+        if _line_angle(a.axis, b.axis) >= near:
+            return ["angle"] if adjacent else []
+        gap = _distance_to_line(
+            _axis_ends(b, b.fit.params), _axis_origin(a.type, a.fit.params), a.axis
+        )
+        small = 0.05 * min(a.width, b.width)
+        return ["coaxiality"] if gap.max() < small else ["distance"]
+    if {a.type, b.type} & {"plane"} and (a.axis is not None or b.axis is not None):
+        plane, other = (a, b) if a.type == "plane" else (b, a)
+        angle = _line_angle(plane.fit.params["normal"], other.axis)
+        if angle > 90 - near:
+            return ["distance"]
+        if not adjacent:
+            return []
+        return ["angle"] + (["perpendicularity"] if angle < near else [])
+    return []
+
+
+def _pair_function(kind: str, a: RegionMeasure, b: RegionMeasure):
+    """``(function of (params_a, params_b), iso name, length)`` of one pair relation; ``a`` is
+    the datum."""
+    if a.type == "plane" and b.type == "plane":
+        return _plane_pair(kind, a, b)
+    if a.axis is not None and b.axis is not None:
+        return _axis_pair(kind, a, b)
+    return _axis_plane(kind, a, b)
+
+
+def _plane_pair(kind, a, b):
+    centre_a, centre_b = a.points.mean(axis=0), b.points.mean(axis=0)
+    if kind == "angle":
+        return (lambda p, q: _angle(p["normal"], q["normal"])), "angle", min(a.length, b.length)
+    if kind == "perpendicularity":
+        span = float(np.ptp(b.points @ a.fit.params["normal"]))
+
+        def zone(p, q):
+            cos = abs(float(p["normal"] @ q["normal"]))
+            return span * cos / math.sqrt(max(1 - cos**2, 1e-12))
+
+        return zone, "perpendicularity", min(a.length, b.length)
+    if kind == "parallelism":
+        return (
+            (lambda p, q: b.length * math.sin(math.radians(_line_angle(p["normal"], q["normal"])))),
+            "parallelism",
+            b.length,
+        )
+
+    def distance(p, q):
+        one = abs(float(p["normal"] @ centre_b) - p["offset"])
+        two = abs(float(q["normal"] @ centre_a) - q["offset"])
+        return 0.5 * (one + two)
+
+    return distance, "distance (plane to plane)", 0.0
+
+
+def _axis_pair(kind, a, b):
+    if kind == "angle":
+        return (lambda p, q: _line_angle(p["axis"], q["axis"])), "angle", min(a.length, b.length)
+    centre_b = b.points.mean(axis=0)
+    if kind == "coaxiality":
+
+        def coaxial(p, q):
+            ends = _axis_ends(b, q)
+            return 2 * float(_distance_to_line(ends, _axis_origin(a.type, p), p["axis"]).max())
+
+        return coaxial, "coaxiality", b.length
+
+    def distance(p, q):
+        origin, axis = _axis_origin(b.type, q), q["axis"]
+        foot = origin + axis * float((centre_b - origin) @ axis)
+        return float(_distance_to_line(foot, _axis_origin(a.type, p), p["axis"])[0])
+
+    return distance, "distance (axis to axis)", 0.0
+
+
+def _axis_plane(kind, a, b):
+    swap = a.type != "plane"
+    plane, other = (b, a) if swap else (a, b)
+
+    def ordered(function):
+        return (lambda p, q: function(q, p)) if swap else function
+
+    if kind == "angle":
+        return (
+            ordered(lambda p, q: 90 - _line_angle(p["normal"], q["axis"])),
+            ("angle (axis to plane)"),
+            min(plane.length, other.length),
+        )
+    if kind == "perpendicularity":
+        return (
+            ordered(
+                lambda p, q: (
+                    other.length * math.sin(math.radians(_line_angle(p["normal"], q["axis"])))
+                )
+            ),
+            "perpendicularity (axis to plane)",
+            min(plane.length, other.length),
+        )
+    centre = other.points.mean(axis=0)
+
+    def distance(p, q):
+        origin, axis = _axis_origin(other.type, q), q["axis"]
+        foot = origin + axis * float((centre - origin) @ axis)
+        return abs(float(p["normal"] @ foot) - p["offset"])
+
+    return ordered(distance), "distance (axis to plane)", 0.0
+
+
+def pair_feature(kind: str, a: RegionMeasure, b: RegionMeasure) -> dict:
+    """One relation of two regions (``a`` the datum), with its uncertainty."""
+    function, iso, length = _pair_function(kind, a, b)
+    value, u = _value(function, a, b)
+    if kind == "distance":
+        length = value
+    return _feature(kind, iso, (a, b), value, u, length)
+
+
+def datum_first(a: RegionMeasure, b: RegionMeasure) -> tuple[RegionMeasure, RegionMeasure]:
+    """The pair ordered datum first: the larger region (ties by label)."""
+    return (a, b) if (a.area, -a.label) >= (b.area, -b.label) else (b, a)
+
+
+def related_pairs(regions: dict, neighbours: dict):
+    """``(datum, other, kinds)`` for every pair of regions with a relation to report."""
+    labels = sorted(regions)
+    for i, la in enumerate(labels):
+        for lb in labels[i + 1 :]:
+            a, b = datum_first(regions[la], regions[lb])
+            adjacent = lb in neighbours.get(la, ()) or la in neighbours.get(lb, ())
+            kinds = pair_kinds(a, b, adjacent)
+            if kinds:
+                yield a, b, kinds

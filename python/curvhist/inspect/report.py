@@ -1,0 +1,111 @@
+"""``inspect.json``: the features with nominal, measured, deviation, tolerance and the ISO 14253-1
+decision, the verdict, the alignment; and the files written beside it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..jsonsafe import json_safe
+from .sheet import Sheet, feature_id, region_summary
+from .tolerances import SIDES, Tolerances, decide
+
+INSPECT_SCHEMA_VERSION = "1.0"
+
+
+def judge(row: dict, tolerances: Tolerances) -> dict:
+    """Fill ``tolerance``, ``decision`` and ``pass`` of one feature row (which has ``id``,
+    ``kind``, ``nominal``, ``measured``, ``U`` and ``length``)."""
+    nominal = row["nominal"]
+    if nominal is None and SIDES[row["kind"]] == "zone":
+        nominal = 0.0
+    row["nominal"] = nominal
+    if nominal is None:
+        row.update(deviation=None, tolerance=None, tolerance_source=None)
+        row.update(decision="not judged (no nominal)", **{"pass": None})
+        return row
+    row["deviation"] = row["measured"] - nominal
+    tolerance, source = tolerances.tolerance(row["id"], row["kind"], nominal, row["length"])
+    decision = decide(row["kind"], row["deviation"], row["U"], tolerance)
+    row.update(tolerance=tolerance, tolerance_source=source, decision=decision)
+    row["pass"] = {"pass": True, "fail": False}.get(decision)
+    return row
+
+
+def verdict(rows: list[dict]) -> str:
+    """``fail`` if any feature fails, else ``undecided`` if any is undecided, else ``pass``."""
+    decisions = {row["decision"] for row in rows}
+    if "fail" in decisions:
+        return "fail"
+    return "undecided" if "undecided" in decisions else "pass"
+
+
+def sheet_rows(sheet: Sheet, tolerances: Tolerances) -> list[dict]:
+    """Feature rows of a part measured alone: form and orientation judged against zero,
+    sizes reported without a nominal."""
+    rows = []
+    for feature in sheet.features:
+        labels = [r.label for r in feature["region_measures"]]
+        row = _row(feature, feature_id(feature["kind"], labels), labels, None)
+        rows.append(judge(row, tolerances))
+    return rows
+
+
+def _row(feature: dict, fid: str, labels, nominal) -> dict:
+    return {
+        "id": fid,
+        "kind": feature["kind"],
+        "iso1101": feature["iso1101"],
+        "regions": [int(label) for label in labels],
+        "nominal": nominal,
+        "measured": feature["measured"],
+        "unit": feature["unit"],
+        "u": feature["u"],
+        "U": feature["U"],
+        "length": feature["length"],
+        **({"form": feature["form"]} if "form" in feature else {}),
+    }
+
+
+def build_document(sheet: Sheet, rows: list[dict], tolerances: Tolerances, **sections) -> dict:
+    """The whole ``inspect.json``."""
+    failed = [row["id"] for row in rows if row["decision"] == "fail"]
+    document = {
+        "schema_version": INSPECT_SCHEMA_VERSION,
+        "verdict": verdict(rows),
+        "failed": failed,
+        "units": {"length": "mm", "angle": "deg"},
+        "uncertainty": "u: standard uncertainty of the least-squares fit (residual sigma, "
+        "point count) propagated by Monte Carlo; U = 2 u (k = 2)",
+        "tolerances": tolerances.describe(),
+        "noise_sigma": sheet.noise_sigma,
+        "mesh": {"vertices": sheet.mesh.vertex_count, "faces": sheet.mesh.face_count},
+        "alignment": None,
+        "features": rows,
+        "regions": [region_summary(sheet.regions[k]) for k in sorted(sheet.regions)],
+        "timings": sheet.timings,
+    }
+    document.update(sections)
+    return json_safe(document)
+
+
+def write_outputs(out_dir, document: dict, labels: np.ndarray, extra=None) -> dict:
+    """``labels.npy`` (int32, one per scan face), the extra files (``{name: writer(path)}``)
+    and ``inspect.json`` last, each atomically."""
+    from ..io import atomic_path
+    from ..report.files import write_label_array
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = {"labels": out / "labels.npy"}
+    write_label_array(written["labels"], np.asarray(labels, np.int32))
+    for name, writer in (extra or {}).items():
+        written[name] = out / name
+        with atomic_path(written[name]) as tmp:
+            writer(tmp)
+    written["inspect"] = out / "inspect.json"
+    with atomic_path(written["inspect"]) as tmp:
+        tmp.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
+    return written

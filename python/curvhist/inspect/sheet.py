@@ -1,0 +1,120 @@
+"""The measurement sheet of one part: the pipeline's regions and primitives, each region refitted
+by least squares and measured (:mod:`.measure`), every related pair measured."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .measure import RegionMeasure, measure_region, pair_feature, region_features, related_pairs
+
+
+@dataclass
+class Sheet:
+    """A measured part: its mesh, per-face labels, region measures (by label), neighbours
+    (by label), features, the pooled noise sigma of the pipeline and the stage timings."""
+
+    mesh: object
+    labels: np.ndarray
+    regions: dict[int, RegionMeasure]
+    neighbours: dict[int, tuple]
+    features: list[dict]
+    noise_sigma: float
+    timings: dict = field(default_factory=dict)
+
+
+def _timed(timings: dict, stage: str, function, *args, **kwargs):
+    start = time.perf_counter()
+    result = function(*args, **kwargs)
+    timings[stage] = timings.get(stage, 0.0) + time.perf_counter() - start
+    return result
+
+
+def region_primitives(mesh, timings: dict, labels=None):
+    """(labels, primitive dicts, neighbours) from the pipeline: segmentation (or ``labels``)
+    then the primitives on the 3-ring curvature."""
+    from ..pipeline import label_regions
+    from ..primitives import primitives
+    from ..segment import segment
+
+    if labels is None:
+        segmentation = _timed(timings, "segmentation", segment, mesh)
+    else:
+        segmentation = label_regions(mesh, labels, "labels")
+    found = _timed(timings, "primitives", primitives, mesh, segmentation)
+    neighbours = {
+        int(r.label): tuple(getattr(r, "neighbours", ()) or ()) for r in segmentation.regions
+    }
+    if not any(neighbours.values()):
+        neighbours = face_adjacency_neighbours(mesh, found.labels)
+    return (
+        np.asarray(found.labels),
+        [p.to_dict() | {"params": p.params} for p in found],
+        (
+            neighbours,
+            found.noise_sigma,
+        ),
+    )
+
+
+def face_adjacency_neighbours(mesh, labels: np.ndarray) -> dict[int, tuple]:
+    """Regions sharing a vertex, from the labels alone (when the segmentation gave none)."""
+    faces = mesh.faces
+    pairs = set()
+    order = np.argsort(faces.ravel(), kind="stable")
+    vertex = faces.ravel()[order]
+    label = np.repeat(labels, 3)[order]
+    starts = np.flatnonzero(np.r_[True, vertex[1:] != vertex[:-1]])
+    for group in np.split(label, starts[1:]):
+        present = np.unique(group[group >= 0])
+        for i, a in enumerate(present):
+            for b in present[i + 1 :]:
+                pairs.add((int(a), int(b)))
+    neighbours: dict[int, list] = {}
+    for a, b in pairs:
+        neighbours.setdefault(a, []).append(b)
+        neighbours.setdefault(b, []).append(a)
+    return {k: tuple(sorted(v)) for k, v in neighbours.items()}
+
+
+def measure_part(mesh, labels=None) -> Sheet:
+    """Segment (unless ``labels``), fit, refit and measure every region and related pair."""
+    timings: dict = {}
+    labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels)
+    start = time.perf_counter()
+    regions = {}
+    for primitive in found:
+        measured = measure_region(mesh, labels, primitive)
+        if measured is not None:
+            regions[measured.label] = measured
+    timings["refit"] = time.perf_counter() - start
+    start = time.perf_counter()
+    features = []
+    for label in sorted(regions):
+        features += region_features(regions[label])
+    for a, b, kinds in related_pairs(regions, neighbours):
+        features += [pair_feature(kind, a, b) for kind in kinds]
+    timings["measure"] = time.perf_counter() - start
+    return Sheet(mesh, labels, regions, neighbours, features, noise, timings)
+
+
+def feature_id(kind: str, labels, prefix: str = "R") -> str:
+    return f"{kind}:" + "-".join(f"{prefix}{int(label)}" for label in labels)
+
+
+def region_summary(region: RegionMeasure) -> dict:
+    """The region's row of ``inspect.json``: type, fitted parameters, area, points, noise."""
+    return {
+        "label": region.label,
+        "type": region.type,
+        "params": {k: np.asarray(v).tolist() for k, v in region.fit.params.items()},
+        "area": region.area,
+        "point_count": region.fit.count,
+        "length": region.length,
+        "width": region.width,
+        "fit_sigma": region.fit.sigma,
+        "noise_sigma": region.noise_sigma,
+        "form": {k: region.form[k] for k in ("kind", "value", "rms", "rms_raw", "method")},
+    }

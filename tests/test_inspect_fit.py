@@ -1,0 +1,180 @@
+"""ISO 10360-6-style checks of the inspection's least-squares fits: reference point sets whose
+least-squares answer is known exactly, fitted from a perturbed start.
+
+Each set is pairs of points offset by +e and -e along the surface normal at the same foot
+point: the residual vector is then orthogonal to every column of the Jacobian (the gradient of
+the orthogonal distance with respect to the parameters is the same at both points of a pair),
+so the generating parameters are the least-squares solution, whatever the offsets e.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from curvhist.inspect.fit import least_squares_fit, signed_distance, uncertainty
+from support import random_rotation, rng
+
+SIZE = 40.0  # mm, the extent of every reference set
+
+
+def _paired(points: np.ndarray, normals: np.ndarray, seed: int) -> np.ndarray:
+    """Each point twice, at +e and -e along its normal (|e| up to 0.5 % of SIZE)."""
+    e = rng(seed).uniform(0.0, 0.005 * SIZE, len(points))[:, None]
+    return np.concatenate([points + e * normals, points - e * normals])
+
+
+def _place(points, normals, seed):
+    rotation = random_rotation(seed)
+    shift = rng(seed + 1).uniform(-100, 100, 3)
+    return points @ rotation.T + shift, normals @ rotation.T, rotation, shift
+
+
+def plane_set(seed):
+    u, v = rng(seed).uniform(-SIZE / 2, SIZE / 2, (2, 300))
+    points, normals, rotation, shift = _place(
+        np.stack([u, v, np.zeros_like(u)], 1), np.tile([0.0, 0, 1], (300, 1)), seed
+    )
+    normal = rotation[:, 2]
+    return _paired(points, normals, seed), {"normal": normal, "offset": float(normal @ shift)}
+
+
+def sphere_set(seed):
+    radius = 12.5
+    theta = rng(seed).uniform(0.2, 1.4, 300)  # a cap, not the whole sphere
+    phi = rng(seed + 2).uniform(0, 2 * math.pi, 300)
+    n = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], 1)
+    points, normals, _, shift = _place(radius * n, n, seed)
+    return _paired(points, normals, seed), {"center": shift, "radius": radius}
+
+
+def _axial(radial_point, seed):
+    """Points and normals of a surface of revolution about z from (rho(t), h(t), normal)."""
+    t = rng(seed).uniform(0, 1, 300)
+    phi = rng(seed + 2).uniform(0, 1.5 * math.pi, 300)  # 270 degrees of the surface
+    rho, h, n_rho, n_h = radial_point(t)
+    c, s = np.cos(phi), np.sin(phi)
+    points = np.stack([rho * c, rho * s, h], 1)
+    normals = np.stack([n_rho * c, n_rho * s, n_h], 1)
+    return _place(points, normals, seed)
+
+
+def cylinder_set(seed):
+    radius = 8.0
+    points, normals, rotation, shift = _axial(
+        lambda t: (np.full_like(t, radius), SIZE * t, np.ones_like(t), np.zeros_like(t)), seed
+    )
+    return _paired(points, normals, seed), {
+        "axis": rotation[:, 2],
+        "point": shift,
+        "radius": radius,
+    }
+
+
+def cone_set(seed):
+    angle = math.radians(25.0)
+    points, normals, rotation, shift = _axial(
+        lambda t: (
+            (5 + SIZE * t) * math.tan(angle),
+            5 + SIZE * t,
+            np.full_like(t, math.cos(angle)),
+            np.full_like(t, -math.sin(angle)),
+        ),
+        seed,
+    )
+    truth = {"apex": shift, "axis": rotation[:, 2], "half_angle": angle}
+    return _paired(points, normals, seed), truth
+
+
+def torus_set(seed):
+    major, minor = 15.0, 4.0
+    points, normals, rotation, shift = _axial(
+        lambda t: (
+            major + minor * np.cos(2 * math.pi * t),
+            minor * np.sin(2 * math.pi * t),
+            np.cos(2 * math.pi * t),
+            np.sin(2 * math.pi * t),
+        ),
+        seed,
+    )
+    truth = {"center": shift, "axis": rotation[:, 2], "major_radius": major, "minor_radius": minor}
+    return _paired(points, normals, seed), truth
+
+
+def _perturbed(truth: dict, seed: int) -> dict:
+    """A start 1 % off in sizes, ~2 degrees off in directions, 0.2 mm off in positions."""
+    generator = rng(seed + 7)
+    start = {}
+    for key, value in truth.items():
+        value = np.asarray(value, float)
+        if key in ("normal", "axis"):
+            moved = value + generator.normal(0, 0.03, 3)
+            start[key] = moved / np.linalg.norm(moved)
+        elif value.ndim:
+            start[key] = value + generator.normal(0, 0.2, 3)
+        else:
+            start[key] = float(value) * 1.01
+    if "normal" in start:
+        start["offset"] = float(truth["offset"]) + 0.2
+    return start
+
+
+def _parameter_error(kind, fit, truth) -> float:
+    """Largest error: sizes and positions in mm, directions as sin of the angle x SIZE."""
+    p = fit.params
+    errors = []
+    for key, value in truth.items():
+        value = np.asarray(value, float)
+        if key in ("normal", "axis"):
+            errors.append(SIZE * np.linalg.norm(np.cross(p[key], value)))
+        elif key == "point":  # any point on the axis: distance to the true axis
+            w = p["point"] - value
+            errors.append(np.linalg.norm(w - (w @ truth["axis"]) * truth["axis"]))
+        elif key == "half_angle":
+            errors.append(SIZE * abs(p[key] - float(value)))
+        else:
+            errors.append(float(np.max(np.abs(np.asarray(p[key]) - value))))
+    return max(errors)
+
+
+SETS = {
+    "plane": plane_set,
+    "sphere": sphere_set,
+    "cylinder": cylinder_set,
+    "cone": cone_set,
+    "torus": torus_set,
+}
+
+
+@pytest.mark.parametrize("kind", sorted(SETS))
+@pytest.mark.parametrize("seed", [1, 2])
+def test_least_squares_fit_finds_the_reference_answer(kind, seed):
+    points, truth = SETS[kind](seed)
+    fit = least_squares_fit(kind, points, _perturbed(truth, seed))
+    assert _parameter_error(kind, fit, truth) < 1e-7
+    # The residuals are the generating offsets: the fit's sigma is their RMS.
+    offsets = signed_distance(kind, {**truth}, points) if kind != "plane" else None
+    if offsets is not None:
+        assert fit.sigma == pytest.approx(
+            np.sqrt(offsets @ offsets / (len(points) - len(fit.theta))), rel=1e-6
+        )
+
+
+def test_uncertainty_of_a_diameter_shrinks_as_one_over_root_n():
+    generator = rng(3)
+    spread = []
+    for count in (400, 1600):
+        phi = generator.uniform(0, 2 * math.pi, count)
+        z = generator.uniform(0, 20, count)
+        points = np.stack([5 * np.cos(phi), 5 * np.sin(phi), z], 1)
+        points[:, :2] *= (1 + generator.normal(0, 0.01, count) / 5)[:, None]
+        fit = least_squares_fit(
+            "cylinder", points, {"axis": [0, 0, 1], "point": [0, 0, 0], "radius": 5.2}
+        )
+        spread.append(uncertainty(lambda p: 2 * p["radius"], fit))
+    # sigma 0.01 mm on a radius: u(diameter) ~ 2 * 0.01 * sqrt(2 / n) (the radius is one of
+    # five parameters; 2/n for a full circle of points).
+    assert spread[0] == pytest.approx(2 * 0.01 * math.sqrt(1 / 400), rel=0.5)
+    assert spread[0] / spread[1] == pytest.approx(2.0, rel=0.25)
