@@ -34,18 +34,26 @@ def add_inspect(subcommands: argparse._SubParsersAction) -> None:
         metavar="TOML",
         help="tolerances per feature id or kind (default ISO 2768-1 m, ISO 2768-2 K)",
     )
+    parser.add_argument(
+        "--labels",
+        metavar="NPY",
+        help="per-face regions of the scan (.npy, int; negative = none) instead of the "
+        "segmentation",
+    )
     parser.add_argument("--json", action="store_true", help="print inspect.json to stdout")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing")
 
 
 def run_inspect(args) -> int:
     from ..inspect import inspect_part, read_tolerances
+    from ..labels import read_labels
     from ..mesh import load
 
     tolerances = read_tolerances(args.tolerances)
+    labels = read_labels(args.labels) if args.labels else None
     scan = load(args.mesh)
     nominal = load(args.nominal) if args.nominal else None
-    document = inspect_part(scan, nominal, tolerances, out_dir=args.output)
+    document = inspect_part(scan, nominal, tolerances, out_dir=args.output, scan_labels=labels)
     if args.json:
         print((Path(args.output) / "inspect.json").read_text(), end="")
     elif not args.quiet:

@@ -39,21 +39,31 @@ def _surface_band(tolerances: Tolerances, nominal: Sheet) -> float:
     return linear_tolerance(min(size, 3999.0), tolerances.linear_class)
 
 
-def inspect_part(scan_mesh, nominal_mesh=None, tolerances: Tolerances | None = None, out_dir=None):
+def inspect_part(
+    scan_mesh,
+    nominal_mesh=None,
+    tolerances: Tolerances | None = None,
+    out_dir=None,
+    *,
+    scan_labels=None,
+    nominal_labels=None,
+):
     """Measure ``scan_mesh``; against ``nominal_mesh`` when given. Returns the
-    ``inspect.json`` document (and writes it with its files into ``out_dir`` when given)."""
+    ``inspect.json`` document (and writes it with its files into ``out_dir`` when given).
+    ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation."""
     tolerances = tolerances or Tolerances()
-    scan = measure_part(scan_mesh)
+    scan = measure_part(scan_mesh, scan_labels)
     if nominal_mesh is None:
         rows = sheet_rows(scan, tolerances)
         document = build_document(scan, rows, tolerances)
         if out_dir is not None:
             write_outputs(out_dir, document, scan.labels)
         return document
-    return _against_nominal(scan, nominal_mesh, tolerances, out_dir)
+    nominal = measure_part(nominal_mesh, nominal_labels)
+    return _against_nominal(scan, nominal, tolerances, out_dir)
 
 
-def _against_nominal(scan: Sheet, nominal_mesh, tolerances: Tolerances, out_dir):
+def _against_nominal(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir):
     from .align import Surface, align
     from .compare import (
         diverging_colours,
@@ -63,7 +73,7 @@ def _against_nominal(scan: Sheet, nominal_mesh, tolerances: Tolerances, out_dir)
         region_deviation_stats,
     )
 
-    nominal = measure_part(nominal_mesh)
+    nominal_mesh = nominal.mesh
     start = time.perf_counter()
     surface = Surface(nominal_mesh)
     alignment = align(scan, nominal, surface)

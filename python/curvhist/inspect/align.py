@@ -19,7 +19,10 @@ import numpy as np
 
 PAIR_ANGLE_DEG = 3.0
 TRIM_SIGMAS = 3.0
-COARSE_POINTS, FINE_POINTS = 1500, 20000
+COARSE_POINTS, FINE_POINTS = 800, 20000
+#: Rotation hypotheses refined by ICP: those explaining the most scan direction area.
+TRIED_HYPOTHESES = 6
+TRIED_ROTATIONS = 12
 COARSE_KEEP = 0.7  # share of the smallest residuals kept while the pose is still coarse
 
 
@@ -116,9 +119,9 @@ def _step(points, rotation, translation, surface: Surface, keep: float | None):
     try:
         x = np.linalg.solve(a.T @ a + 1e-9 * np.eye(6), a.T @ b)
     except np.linalg.LinAlgError:
-        return rotation, translation, residual[chosen]
+        return rotation, translation, residual
     small = _rotation_vector(x[:3])
-    return small @ rotation, small @ translation + x[3:], residual[chosen]
+    return small @ rotation, small @ translation + x[3:], residual
 
 
 def _rotation_vector(omega: np.ndarray) -> np.ndarray:
@@ -131,7 +134,8 @@ def _rotation_vector(omega: np.ndarray) -> np.ndarray:
 
 
 def icp(points, surface: Surface, rotation, translation, *, iterations: int, keep=None):
-    """Trimmed point-to-plane ICP; returns (rotation, translation, kept residuals)."""
+    """Trimmed point-to-plane ICP; returns (rotation, translation, the residuals of every
+    point at the last step)."""
     residual = np.zeros(1)
     for _ in range(iterations):
         rotation, translation, residual = _step(points, rotation, translation, surface, keep)
@@ -175,7 +179,25 @@ def rotation_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
                             nominal_angle = math.degrees(math.acos(np.clip(m1 @ m2, -1, 1)))
                             if abs(nominal_angle - angle) < PAIR_ANGLE_DEG:
                                 hypotheses.append(_triad(m1, m2) @ _triad(s1, s2).T)
-    return _distinct(hypotheses)
+    return _best_explained(_distinct(hypotheses), scan, nominal)[:TRIED_ROTATIONS]
+
+
+def _best_explained(rotations, scan, nominal) -> list[np.ndarray]:
+    """The TRIED_HYPOTHESES rotations under which the largest scan area has its direction
+    within PAIR_ANGLE_DEG of a nominal direction (planes signed, axes sign-free)."""
+    cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
+
+    def explained(rotation):
+        total = 0.0
+        for direction, signed, area in scan:
+            turned = rotation @ direction
+            dots = [turned @ n if signed else abs(turned @ n) for n, _, _ in nominal]
+            total += area * (max(dots, default=-1) >= cos_limit)
+        return total
+
+    scores = [explained(r) for r in rotations]
+    order = sorted(range(len(rotations)), key=lambda i: (-scores[i], i))
+    return [rotations[i] for i in order]
 
 
 def _distinct(rotations, min_angle_deg: float = 5.0) -> list[np.ndarray]:
@@ -190,19 +212,91 @@ def _rotation_angle(rotation) -> float:
     return math.degrees(math.acos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)))
 
 
+def _planes(regions) -> list[tuple[np.ndarray, float, float]]:
+    """(normal, offset, area) of the planes, largest first."""
+    planes = [r for r in regions.values() if r.type == "plane"]
+    planes.sort(key=lambda r: -r.area)
+    return [
+        (np.asarray(r.fit.params["normal"]), float(r.fit.params["offset"]), r.area) for r in planes
+    ]
+
+
+def _independent(planes, rotation, count: int = 3):
+    """Up to ``count`` of the scan planes (rotated) whose normals are mutually >= 30 deg
+    from the span of those chosen before."""
+    chosen = []
+    for normal, offset, _ in planes:
+        turned = rotation @ normal
+        if chosen:
+            basis = np.linalg.qr(np.stack([c[0] for c in chosen], 1))[0]
+            if np.linalg.norm(turned - basis @ (basis.T @ turned)) < math.sin(math.radians(30)):
+                continue
+        chosen.append((turned, offset))
+        if len(chosen) == count:
+            break
+    return chosen
+
+
+def translation_hypotheses(rotation, scan_planes, nominal_planes, fallback) -> list[np.ndarray]:
+    """Translations putting up to three independent scan planes onto nominal planes of the same
+    (rotated) normal: m . t = d_nominal - d_scan for each, every combination of candidates;
+    directions no plane constrains keep the centroid translation ``fallback``."""
+    import itertools
+
+    cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
+    chosen = _independent(scan_planes, rotation)
+    options = [
+        [d_nominal - offset for n, d_nominal, _ in nominal_planes if n @ normal >= cos_limit][:4]
+        for normal, offset in chosen
+    ]
+    hypotheses = [fallback]
+    if not chosen or not all(options):
+        return hypotheses
+    rows = np.stack([normal for normal, _ in chosen])
+    for values in itertools.product(*options):
+        # least squares with a weak pull to the fallback for the unconstrained directions
+        a = np.vstack([rows, 1e-3 * np.eye(3)])
+        b = np.concatenate([np.asarray(values), 1e-3 * fallback])
+        hypotheses.append(np.linalg.lstsq(a, b, rcond=None)[0])
+    return hypotheses
+
+
+def _truncated_score(points, rotation, translation, surface, cap) -> float:
+    """Mean truncated squared point-to-plane residual over all points: a pose that leaves a
+    small feature (a chamfer) off the surface pays the full cap for it, which trimming hides."""
+    moved = points @ rotation.T + translation
+    _, nearest = surface.tree.query(moved)
+    residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], surface.normals[nearest])
+    return float(np.mean(np.minimum(residual**2, cap**2)))
+
+
+def _coarse_poses(scan_sheet, nominal_sheet, surface, coarse, cap) -> list:
+    """Every (rotation, translation) hypothesis, scored before any ICP, best first."""
+    centre_scan = np.asarray(scan_sheet.mesh.vertices, float).mean(axis=0)
+    centre_nominal = surface.vertices.mean(axis=0)
+    scan_planes, nominal_planes = _planes(scan_sheet.regions), _planes(nominal_sheet.regions)
+    poses = []
+    for rotation in rotation_hypotheses(scan_sheet.regions, nominal_sheet.regions):
+        fallback = centre_nominal - rotation @ centre_scan
+        for translation in translation_hypotheses(rotation, scan_planes, nominal_planes, fallback):
+            score = _truncated_score(coarse, rotation, translation, surface, cap)
+            poses.append((score, len(poses), rotation, translation))
+    poses.sort(key=lambda pose: pose[:2])
+    return poses
+
+
 def align(scan_sheet, nominal_sheet, surface: Surface) -> Alignment:
     """Scan-to-nominal alignment (module docstring)."""
     scan_points = np.asarray(scan_sheet.mesh.vertices, float)
     coarse = _sample(scan_points, COARSE_POINTS)
-    centre_scan, centre_nominal = scan_points.mean(axis=0), surface.vertices.mean(axis=0)
-    hypotheses = rotation_hypotheses(scan_sheet.regions, nominal_sheet.regions)
+    cap = float(nominal_sheet.mesh.mean_edge_length)
+    poses = _coarse_poses(scan_sheet, nominal_sheet, surface, coarse, cap)
     best = None
-    for rotation in hypotheses:
-        translation = centre_nominal - rotation @ centre_scan
-        rotation, translation, residual = icp(
-            coarse, surface, rotation, translation, iterations=15, keep=COARSE_KEEP
+    for _, _, rotation, translation in poses[:TRIED_HYPOTHESES]:
+        rotation, translation, _ = icp(
+            coarse, surface, rotation, translation, iterations=12, keep=COARSE_KEEP
         )
-        score = float(np.sqrt(np.mean(residual**2)))
+        score = _truncated_score(coarse, rotation, translation, surface, cap)
         if best is None or score < best[0]:
             best = (score, rotation, translation)
     _, rotation, translation = best
@@ -216,4 +310,4 @@ def align(scan_sheet, nominal_sheet, surface: Surface) -> Alignment:
     distance, _ = surface.closest(fine @ rotation.T + translation)
     inliers = np.abs(distance) <= TRIM_SIGMAS * max(_robust_sigma(distance), 1e-9)
     rms = float(np.sqrt(np.mean(distance[inliers] ** 2)))
-    return Alignment(transform, rms, float(inliers.mean()), len(hypotheses))
+    return Alignment(transform, rms, float(inliers.mean()), len(poses))

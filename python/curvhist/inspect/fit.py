@@ -17,7 +17,7 @@ import numpy as np
 
 #: Points used by one fit at most (a deterministic stride); the covariance is scaled back to
 #: the whole region (standard errors fall as 1/sqrt(points)).
-MAX_FIT_POINTS = 20000
+MAX_FIT_POINTS = 6000
 
 
 def _frame(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

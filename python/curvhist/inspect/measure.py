@@ -59,17 +59,40 @@ class RegionMeasure:
     form: dict
 
     @property
+    def extremes(self) -> np.ndarray:
+        """The two points of the region farthest apart along its fitted axis."""
+        if not hasattr(self, "_extremes"):
+            params = self.fit.params
+            h = (self.points - _axis_origin(self.type, params)) @ params["axis"]
+            self._extremes = self.points[[int(np.argmin(h)), int(np.argmax(h))]]
+        return self._extremes
+
+    @property
     def axis(self):
         return None if self.type not in AXIS_TYPES else self.fit.params["axis"]
 
 
+#: Rings of border vertices left out of a region's fit: segment borders on tangent-continuous
+#: blends (a fillet meeting a plane) are uncertain by about a ring, and a second ring keeps the
+#: flat run-out of the plane out of the fillet's radius.
+BORDER_RINGS = 2
+
+
 def interior_vertices(faces: np.ndarray, labels: np.ndarray, label: int) -> np.ndarray:
-    """Vertices all of whose faces carry ``label`` (the region's border touches others)."""
+    """The region's vertices at least BORDER_RINGS rings from any other region's faces (fewer
+    rings when that would leave under 30 % of them, or under 20)."""
     inside = labels == label
     ids = np.unique(faces[inside].ravel())
-    touched = np.unique(faces[~inside].ravel())
-    interior = np.setdiff1d(ids, touched, assume_unique=True)
-    return interior if len(interior) >= 20 else ids
+    excluded = np.unique(faces[~inside].ravel())
+    own = faces[inside]
+    kept = ids
+    for _ in range(BORDER_RINGS):
+        interior = np.setdiff1d(ids, excluded, assume_unique=True)
+        if len(interior) < max(20, 0.3 * len(ids)):
+            break
+        kept = interior
+        excluded = np.union1d(excluded, own[np.isin(own, excluded).any(axis=1)].ravel())
+    return kept
 
 
 def _robust_sigma(values: np.ndarray) -> float:
@@ -134,14 +157,44 @@ def _extent(kind: str, fit: Fit, points: np.ndarray) -> tuple[float, float]:
     return float(np.ptp(h)), float(2 * radial.max())
 
 
+#: A curved fit whose radius exceeds this many region extents is measured as a plane: a
+#: slightly bent face is a plane with a flatness error on any drawing, not a huge cylinder.
+FLAT_RADIUS_RATIO = 10.0
+
+
+def _nearly_flat(kind: str, params: dict, points: np.ndarray) -> bool:
+    """Is the smaller principal curvature radius over FLAT_RADIUS_RATIO region extents?"""
+    if len(points) < 3:
+        return False
+    if kind == "cone":
+        axis, apex = np.asarray(params["axis"]), np.asarray(params["apex"])
+        centre = points.mean(axis=0) - apex
+        rho = float(np.linalg.norm(centre - (centre @ axis) * axis))
+        radius = rho / max(math.cos(params["half_angle"]), 1e-12)
+    else:
+        radius = params.get("radius", params.get("minor_radius"))
+    extent = float(np.linalg.norm(np.ptp(points, axis=0)))
+    return radius is not None and radius > FLAT_RADIUS_RATIO * extent
+
+
+def _plane_start(points: np.ndarray) -> dict:
+    centre = points.mean(axis=0)
+    normal = np.linalg.svd(points - centre, full_matrices=False)[2][2]
+    return {"normal": normal, "offset": float(normal @ centre)}
+
+
 def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     """A region's measurement, or None when it has no fitted primitive (type other)."""
     kind, label = primitive["type"], int(primitive["label"])
     if kind not in FORM_KINDS or not primitive.get("params"):
         return None
     points = mesh.vertices[interior_vertices(mesh.faces, labels, label)]
+    if kind != "plane" and _nearly_flat(kind, primitive["params"], points):
+        kind, start = "plane", _plane_start(points)
+    else:
+        start = primitive["params"]
     try:
-        fit, points = fit_region(kind, points, primitive["params"])
+        fit, points = fit_region(kind, points, start)
     except (ValueError, np.linalg.LinAlgError):
         return None
     form, sigma = form_error(kind, fit, points)
@@ -221,10 +274,11 @@ def _distance_to_line(points, origin, axis) -> np.ndarray:
 
 
 def _axis_ends(region: RegionMeasure, params: dict) -> np.ndarray:
-    """The two ends of the region's axis segment (its points' span along the axis)."""
+    """The two ends of the region's axis segment: the feet on the axis of its two extreme
+    points along the fitted axis (chosen once, so that a draw of ``params`` costs nothing)."""
     origin, axis = _axis_origin(region.type, params), params["axis"]
-    h = (region.points - origin) @ axis
-    return origin + np.outer([h.min(), h.max()], axis)
+    extremes = region.extremes
+    return origin + np.outer((extremes - origin) @ axis, axis)
 
 
 def pair_kinds(a: RegionMeasure, b: RegionMeasure, adjacent: bool) -> list[str]:
