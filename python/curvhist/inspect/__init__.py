@@ -23,6 +23,7 @@ __all__ = [
     "Sheet",
     "Tolerances",
     "inspect_part",
+    "inspect_sheets",
     "measure_part",
     "read_tolerances",
 ]
@@ -60,10 +61,12 @@ def inspect_part(
             write_outputs(out_dir, document, scan.labels)
         return document
     nominal = measure_part(nominal_mesh, nominal_labels)
-    return _against_nominal(scan, nominal, tolerances, out_dir)
+    return inspect_sheets(scan, nominal, tolerances, out_dir)
 
 
-def _against_nominal(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir):
+def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=None):
+    """A measured scan against a measured nominal (the second half of :func:`inspect_part`;
+    a nominal measured once serves many scans)."""
     from .align import Surface, align
     from .compare import (
         diverging_colours,
