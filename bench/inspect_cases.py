@@ -73,6 +73,27 @@ def _plane_normals_parallel_to(gt, axis):
     return [np.asarray(p["params"]["normal"]) for p in planes]
 
 
+def _away_from_parallel_axis(gt, pid):
+    """Across the hole's axis, away from the largest other cylinder with a parallel axis (a
+    bolt hole moved radially), so that the axis-to-axis distance changes by the full amount."""
+    hole = gt["primitives"][pid]["params"]
+    axis, point = np.asarray(hole["axis"]), np.asarray(hole["point"])
+    others = [
+        p
+        for p in gt["primitives"]
+        if p["type"] == "cylinder"
+        and p["id"] != pid
+        and abs(np.dot(p["params"]["axis"], axis)) > 0.999
+    ]
+    others.sort(key=lambda p: -p["area"])
+    for other in others:
+        w = point - np.asarray(other["params"]["point"])
+        w -= (w @ axis) * axis
+        if np.linalg.norm(w) > 1.0:  # not coaxial
+            return w / np.linalg.norm(w)
+    return np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0]
+
+
 def _tilt(vertices, ids, gt, primitive, amount_deg):
     normal = np.asarray(primitive["params"]["normal"])
     neighbours = [gt["primitives"][k] for k in primitive["neighbors"]]
@@ -122,7 +143,8 @@ def change_part(vertices, faces, labels, gt, change):
     if change == "moved":
         pid = _pick(gt, "cylinder", convex=False)
         axis = np.asarray(gt["primitives"][pid]["params"]["axis"])
-        direction = _plane_normals_parallel_to(gt, axis)[0]
+        planes = _plane_normals_parallel_to(gt, axis)
+        direction = planes[0] if planes else _away_from_parallel_axis(gt, pid)
         vertices[_vertex_set(faces, _faces_of(labels, pid))] += amount * direction
         return vertices, pid, {"direction": direction.tolist()}
     rank = 2 if change == "tilt" else 1

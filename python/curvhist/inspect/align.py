@@ -23,6 +23,7 @@ COARSE_POINTS, FINE_POINTS = 800, 20000
 #: Rotation hypotheses refined by ICP: those explaining the most scan direction area.
 TRIED_HYPOTHESES = 6
 TRIED_ROTATIONS = 12
+AXIS_STEP_DEG = 30.0
 COARSE_KEEP = 0.7  # share of the smallest residuals kept while the pose is still coarse
 
 
@@ -179,7 +180,40 @@ def rotation_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
                             nominal_angle = math.degrees(math.acos(np.clip(m1 @ m2, -1, 1)))
                             if abs(nominal_angle - angle) < PAIR_ANGLE_DEG:
                                 hypotheses.append(_triad(m1, m2) @ _triad(s1, s2).T)
+    hypotheses += _about_axis_hypotheses(scan, nominal)
     return _best_explained(_distinct(hypotheses), scan, nominal)[:TRIED_ROTATIONS]
+
+
+def _minimal_rotation(a, b) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` onto unit vector ``b``."""
+    axis = np.cross(a, b)
+    sine, cosine = float(np.linalg.norm(axis)), float(a @ b)
+    if sine < 1e-12:
+        if cosine > 0:
+            return np.eye(3)
+        helper = np.eye(3)[int(np.argmin(np.abs(a)))]
+        axis = np.cross(a, helper)
+        return _rotation_vector(math.pi * axis / np.linalg.norm(axis))
+    return _rotation_vector(math.atan2(sine, cosine) * axis / sine)
+
+
+def _about_axis_hypotheses(scan, nominal) -> list[np.ndarray]:
+    """For parts whose directions are (nearly) all parallel (turned parts: discs, shafts),
+    pairs give no rotation: the scan's largest direction onto each nominal direction of the
+    same kind, turned about it in AXIS_STEP_DEG steps (ICP resolves the rest)."""
+    if not scan:
+        return []
+    s1, signed1, _ = scan[0]
+    found = []
+    for n1, nsigned, _ in nominal:
+        if nsigned != signed1:
+            continue
+        for sign in (1,) if signed1 else (1, -1):
+            onto = _minimal_rotation(s1, sign * n1)
+            for step in range(int(360 / AXIS_STEP_DEG)):
+                turn = _rotation_vector(math.radians(step * AXIS_STEP_DEG) * sign * n1)
+                found.append(turn @ onto)
+    return found
 
 
 def _best_explained(rotations, scan, nominal) -> list[np.ndarray]:
@@ -237,26 +271,61 @@ def _independent(planes, rotation, count: int = 3):
     return chosen
 
 
-def translation_hypotheses(rotation, scan_planes, nominal_planes, fallback) -> list[np.ndarray]:
+def _cylinders(regions) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(axis, axis point, radius) of the cylinders, largest first."""
+    found = [r for r in regions.values() if r.type == "cylinder"]
+    found.sort(key=lambda r: -r.area)
+    return [
+        (
+            np.asarray(r.fit.params["axis"]),
+            np.asarray(r.fit.params["point"]),
+            r.fit.params["radius"],
+        )
+        for r in found
+    ]
+
+
+def _axis_constraints(rotation, scan_cylinders, nominal_cylinders, cos_limit):
+    """Candidate (rows, values) putting the scan's largest cylinder axis onto a nominal
+    cylinder axis of the same direction and radius (within 10 %): two rows across the axis."""
+    if not scan_cylinders:
+        return []
+    axis, point, radius = scan_cylinders[0]
+    turned, moved = rotation @ axis, rotation @ point
+    across = np.linalg.svd(np.eye(3) - np.outer(turned, turned))[0][:, :2].T
+    found = []
+    for n_axis, n_point, n_radius in nominal_cylinders:
+        if abs(n_axis @ turned) >= cos_limit and abs(n_radius - radius) <= 0.1 * n_radius:
+            found.append((across, across @ (n_point - moved)))
+    return found[:6]
+
+
+def translation_hypotheses(rotation, scan, nominal, fallback) -> list[np.ndarray]:
     """Translations putting up to three independent scan planes onto nominal planes of the same
-    (rotated) normal: m . t = d_nominal - d_scan for each, every combination of candidates;
-    directions no plane constrains keep the centroid translation ``fallback``."""
+    (rotated) normal, m . t = d_nominal - d_scan for each, and the largest scan cylinder's axis
+    onto a nominal axis; every combination of candidates; directions nothing constrains keep
+    the centroid translation ``fallback``. ``scan``, ``nominal``: (planes, cylinders)."""
     import itertools
 
     cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
-    chosen = _independent(scan_planes, rotation)
+    chosen = _independent(scan[0], rotation)
     options = [
-        [d_nominal - offset for n, d_nominal, _ in nominal_planes if n @ normal >= cos_limit][:4]
+        [
+            (normal[None], np.array([d_nominal - offset]))
+            for n, d_nominal, _ in nominal[0]
+            if n @ normal >= cos_limit
+        ][:4]
         for normal, offset in chosen
     ]
+    options = [o for o in options if o]
+    axis_options = _axis_constraints(rotation, scan[1], nominal[1], cos_limit)
+    if axis_options:
+        options.append(axis_options)
     hypotheses = [fallback]
-    if not chosen or not all(options):
-        return hypotheses
-    rows = np.stack([normal for normal, _ in chosen])
-    for values in itertools.product(*options):
+    for combination in itertools.product(*options) if options else ():
         # least squares with a weak pull to the fallback for the unconstrained directions
-        a = np.vstack([rows, 1e-3 * np.eye(3)])
-        b = np.concatenate([np.asarray(values), 1e-3 * fallback])
+        a = np.vstack([rows for rows, _ in combination] + [1e-3 * np.eye(3)])
+        b = np.concatenate([values for _, values in combination] + [1e-3 * fallback])
         hypotheses.append(np.linalg.lstsq(a, b, rcond=None)[0])
     return hypotheses
 
@@ -274,11 +343,12 @@ def _coarse_poses(scan_sheet, nominal_sheet, surface, coarse, cap) -> list:
     """Every (rotation, translation) hypothesis, scored before any ICP, best first."""
     centre_scan = np.asarray(scan_sheet.mesh.vertices, float).mean(axis=0)
     centre_nominal = surface.vertices.mean(axis=0)
-    scan_planes, nominal_planes = _planes(scan_sheet.regions), _planes(nominal_sheet.regions)
+    scan = (_planes(scan_sheet.regions), _cylinders(scan_sheet.regions))
+    nominal = (_planes(nominal_sheet.regions), _cylinders(nominal_sheet.regions))
     poses = []
     for rotation in rotation_hypotheses(scan_sheet.regions, nominal_sheet.regions):
         fallback = centre_nominal - rotation @ centre_scan
-        for translation in translation_hypotheses(rotation, scan_planes, nominal_planes, fallback):
+        for translation in translation_hypotheses(rotation, scan, nominal, fallback):
             score = _truncated_score(coarse, rotation, translation, surface, cap)
             poses.append((score, len(poses), rotation, translation))
     poses.sort(key=lambda pose: pose[:2])
