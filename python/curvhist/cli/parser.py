@@ -18,6 +18,7 @@ from ..report.display import MAX_DISPLAY_FACES
 from ..segment import DRIVERS, segment
 from . import commands
 from .batch_command import run_batch
+from .inspect_command import add_inspect
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -415,6 +416,7 @@ SUBCOMMANDS = (
     _quality,
     _evaluate,
     _batch,
+    add_inspect,
 )
 
 

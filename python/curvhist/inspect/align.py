@@ -1,0 +1,383 @@
+"""Alignment of a scan to its nominal, and the signed deviation of every scan vertex.
+
+Coarse (no initial pose needed): rotation hypotheses from pairs of primitive directions (plane
+normals, which are oriented outward, and axes, taken with both signs) whose angle matches a
+pair of the nominal's within :data:`PAIR_ANGLE_DEG`; each hypothesis starts a short trimmed
+ICP from the centroids, and the one with the smallest trimmed residual wins. Fine: point-to-
+plane ICP (linearised, 6x6 normal equations) with a trimmed loss: only residuals within
+:data:`TRIM_SIGMAS` robust sigmas count, so a partial scan (every scan point has a counterpart
+on the nominal; the nominal's unscanned surface simply receives none) or extra material
+does not pull the fit. Plain numpy/scipy (cKDTree); see docs/inspect.md for the choice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+PAIR_ANGLE_DEG = 3.0
+TRIM_SIGMAS = 3.0
+COARSE_POINTS, FINE_POINTS = 800, 20000
+#: Rotation hypotheses refined by ICP: those explaining the most scan direction area.
+TRIED_HYPOTHESES = 6
+TRIED_ROTATIONS = 12
+AXIS_STEP_DEG = 30.0
+COARSE_KEEP = 0.7  # share of the smallest residuals kept while the pose is still coarse
+
+
+@dataclass
+class Alignment:
+    """``transform`` (4x4, scan to nominal), the RMS of the inlier point-to-surface distances
+    (mm), the inlier share, the hypotheses tried."""
+
+    transform: np.ndarray
+    rms: float
+    inlier_share: float
+    hypotheses: int
+
+    def apply(self, points: np.ndarray) -> np.ndarray:
+        return points @ self.transform[:3, :3].T + self.transform[:3, 3]
+
+    def to_dict(self) -> dict:
+        return {
+            "rms": self.rms,
+            "transform": self.transform.tolist(),
+            "inlier_share": self.inlier_share,
+            "hypotheses": self.hypotheses,
+            "method": "primitive-direction hypotheses + trimmed point-to-plane ICP "
+            f"(inliers within {TRIM_SIGMAS} robust sigmas)",
+        }
+
+
+class Surface:
+    """The nominal surface for nearest-point queries: vertices, vertex normals, faces."""
+
+    def __init__(self, mesh):
+        from scipy.spatial import cKDTree
+
+        self.vertices = np.asarray(mesh.vertices, float)
+        self.faces = np.asarray(mesh.faces)
+        self.normals = np.asarray(mesh.vertex_normals())
+        self.face_normals = np.asarray(mesh.face_normals())
+        self.tree = cKDTree(self.vertices)
+        self._incident = _incident_faces(self.faces, len(self.vertices))
+
+    def closest(self, points: np.ndarray):
+        """(signed distance, nearest face) of every point to the triangles around its nearest
+        vertex (exact closest points, trimesh.triangles.closest_point)."""
+        from trimesh.triangles import closest_point
+
+        _, nearest = self.tree.query(points)
+        candidates = self._incident[nearest]  # (n, m), -1 padded
+        valid = candidates >= 0
+        rows, cols = np.nonzero(valid)
+        faces = candidates[rows, cols]
+        found = closest_point(self.vertices[self.faces[faces]], points[rows])
+        gap = np.full(candidates.shape, np.inf)
+        gap[rows, cols] = np.linalg.norm(points[rows] - found, axis=1)
+        best = np.argmin(gap, axis=1)
+        face = candidates[np.arange(len(points)), best]
+        side = np.einsum(
+            "ij,ij->i", points - self.vertices[self.faces[face, 0]], self.face_normals[face]
+        )
+        return np.copysign(gap[np.arange(len(points)), best], side), face
+
+
+def _incident_faces(faces: np.ndarray, count: int) -> np.ndarray:
+    """(V, m) the faces around each vertex, padded with -1."""
+    flat = faces.ravel()
+    order = np.argsort(flat, kind="stable")
+    valence = np.bincount(flat, minlength=count)
+    table = np.full((count, max(int(valence.max()), 1)), -1, np.int64)
+    starts = np.r_[0, np.cumsum(valence)[:-1]]
+    position = np.arange(len(flat)) - np.repeat(starts, valence)
+    table[flat[order], position] = order // 3
+    return table
+
+
+def _sample(points: np.ndarray, count: int) -> np.ndarray:
+    return points[:: max(1, int(math.ceil(len(points) / count)))]
+
+
+def _robust_sigma(values: np.ndarray) -> float:
+    return float(1.4826 * np.median(np.abs(values - np.median(values))))
+
+
+def _step(points, rotation, translation, surface: Surface, keep: float | None):
+    """One point-to-plane ICP step; returns the new pose and the kept residuals."""
+    moved = points @ rotation.T + translation
+    _, nearest = surface.tree.query(moved)
+    normals = surface.normals[nearest]
+    residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], normals)
+    if keep is not None:
+        chosen = np.abs(residual) <= np.quantile(np.abs(residual), keep)
+    else:
+        chosen = np.abs(residual) <= TRIM_SIGMAS * max(_robust_sigma(residual), 1e-9)
+    a = np.hstack([np.cross(moved[chosen], normals[chosen]), normals[chosen]])
+    b = -residual[chosen]
+    try:
+        x = np.linalg.solve(a.T @ a + 1e-9 * np.eye(6), a.T @ b)
+    except np.linalg.LinAlgError:
+        return rotation, translation, residual
+    small = _rotation_vector(x[:3])
+    return small @ rotation, small @ translation + x[3:], residual
+
+
+def _rotation_vector(omega: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(omega))
+    if angle < 1e-15:
+        return np.eye(3)
+    k = omega / angle
+    cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * cross + (1 - math.cos(angle)) * cross @ cross
+
+
+def icp(points, surface: Surface, rotation, translation, *, iterations: int, keep=None):
+    """Trimmed point-to-plane ICP; returns (rotation, translation, the residuals of every
+    point at the last step)."""
+    residual = np.zeros(1)
+    for _ in range(iterations):
+        rotation, translation, residual = _step(points, rotation, translation, surface, keep)
+    return rotation, translation, residual
+
+
+def _directions(regions) -> list[tuple[np.ndarray, bool, float]]:
+    """(direction, signed, area) of the largest planes and axes of a measured part."""
+    found = []
+    for region in sorted(regions.values(), key=lambda r: -r.area)[:10]:
+        if region.type == "plane":
+            found.append((np.asarray(region.fit.params["normal"]), True, region.area))
+        elif region.axis is not None:
+            found.append((np.asarray(region.axis), False, region.area))
+    return found
+
+
+def _triad(a1, a2) -> np.ndarray:
+    e1 = a1 / np.linalg.norm(a1)
+    e2 = np.cross(a1, a2)
+    e2 /= np.linalg.norm(e2)
+    return np.stack([e1, e2, np.cross(e1, e2)], axis=1)
+
+
+def rotation_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
+    """Rotations mapping a pair of scan directions onto a pair of nominal directions."""
+    scan, nominal = _directions(scan_regions), _directions(nominal_regions)
+    hypotheses = [np.eye(3)]
+    for i, (s1, signed1, _) in enumerate(scan):
+        for s2, signed2, _ in scan[i + 1 :]:
+            angle = math.degrees(math.acos(np.clip(s1 @ s2, -1, 1)))
+            if not 15 < angle < 165:
+                continue
+            for n1, nsigned1, _ in nominal:
+                for n2, nsigned2, _ in nominal:
+                    if n1 is n2 or (signed1, signed2) != (nsigned1, nsigned2):
+                        continue
+                    for sign1 in (1, -1) if not signed1 else (1,):
+                        for sign2 in (1, -1) if not signed2 else (1,):
+                            m1, m2 = sign1 * n1, sign2 * n2
+                            nominal_angle = math.degrees(math.acos(np.clip(m1 @ m2, -1, 1)))
+                            if abs(nominal_angle - angle) < PAIR_ANGLE_DEG:
+                                hypotheses.append(_triad(m1, m2) @ _triad(s1, s2).T)
+    hypotheses += _about_axis_hypotheses(scan, nominal)
+    return _best_explained(_distinct(hypotheses), scan, nominal)[:TRIED_ROTATIONS]
+
+
+def _minimal_rotation(a, b) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` onto unit vector ``b``."""
+    axis = np.cross(a, b)
+    sine, cosine = float(np.linalg.norm(axis)), float(a @ b)
+    if sine < 1e-12:
+        if cosine > 0:
+            return np.eye(3)
+        helper = np.eye(3)[int(np.argmin(np.abs(a)))]
+        axis = np.cross(a, helper)
+        return _rotation_vector(math.pi * axis / np.linalg.norm(axis))
+    return _rotation_vector(math.atan2(sine, cosine) * axis / sine)
+
+
+def _about_axis_hypotheses(scan, nominal) -> list[np.ndarray]:
+    """For parts whose directions are (nearly) all parallel (turned parts: discs, shafts),
+    pairs give no rotation: the scan's largest direction onto each nominal direction of the
+    same kind, turned about it in AXIS_STEP_DEG steps (ICP resolves the rest)."""
+    if not scan:
+        return []
+    s1, signed1, _ = scan[0]
+    found = []
+    for n1, nsigned, _ in nominal:
+        if nsigned != signed1:
+            continue
+        for sign in (1,) if signed1 else (1, -1):
+            onto = _minimal_rotation(s1, sign * n1)
+            for step in range(int(360 / AXIS_STEP_DEG)):
+                turn = _rotation_vector(math.radians(step * AXIS_STEP_DEG) * sign * n1)
+                found.append(turn @ onto)
+    return found
+
+
+def _best_explained(rotations, scan, nominal) -> list[np.ndarray]:
+    """The TRIED_HYPOTHESES rotations under which the largest scan area has its direction
+    within PAIR_ANGLE_DEG of a nominal direction (planes signed, axes sign-free)."""
+    cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
+
+    def explained(rotation):
+        total = 0.0
+        for direction, signed, area in scan:
+            turned = rotation @ direction
+            dots = [turned @ n if signed else abs(turned @ n) for n, _, _ in nominal]
+            total += area * (max(dots, default=-1) >= cos_limit)
+        return total
+
+    scores = [explained(r) for r in rotations]
+    order = sorted(range(len(rotations)), key=lambda i: (-scores[i], i))
+    return [rotations[i] for i in order]
+
+
+def _distinct(rotations, min_angle_deg: float = 5.0) -> list[np.ndarray]:
+    kept: list[np.ndarray] = []
+    for rotation in rotations:
+        if all(_rotation_angle(rotation @ k.T) > min_angle_deg for k in kept):
+            kept.append(rotation)
+    return kept
+
+
+def _rotation_angle(rotation) -> float:
+    return math.degrees(math.acos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)))
+
+
+def _planes(regions) -> list[tuple[np.ndarray, float, float]]:
+    """(normal, offset, area) of the planes, largest first."""
+    planes = [r for r in regions.values() if r.type == "plane"]
+    planes.sort(key=lambda r: -r.area)
+    return [
+        (np.asarray(r.fit.params["normal"]), float(r.fit.params["offset"]), r.area) for r in planes
+    ]
+
+
+def _independent(planes, rotation, count: int = 3):
+    """Up to ``count`` of the scan planes (rotated) whose normals are mutually >= 30 deg
+    from the span of those chosen before."""
+    chosen = []
+    for normal, offset, _ in planes:
+        turned = rotation @ normal
+        if chosen:
+            basis = np.linalg.qr(np.stack([c[0] for c in chosen], 1))[0]
+            if np.linalg.norm(turned - basis @ (basis.T @ turned)) < math.sin(math.radians(30)):
+                continue
+        chosen.append((turned, offset))
+        if len(chosen) == count:
+            break
+    return chosen
+
+
+def _cylinders(regions) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """(axis, axis point, radius) of the cylinders, largest first."""
+    found = [r for r in regions.values() if r.type == "cylinder"]
+    found.sort(key=lambda r: -r.area)
+    return [
+        (
+            np.asarray(r.fit.params["axis"]),
+            np.asarray(r.fit.params["point"]),
+            r.fit.params["radius"],
+        )
+        for r in found
+    ]
+
+
+def _axis_constraints(rotation, scan_cylinders, nominal_cylinders, cos_limit):
+    """Candidate (rows, values) putting the scan's largest cylinder axis onto a nominal
+    cylinder axis of the same direction and radius (within 10 %): two rows across the axis."""
+    if not scan_cylinders:
+        return []
+    axis, point, radius = scan_cylinders[0]
+    turned, moved = rotation @ axis, rotation @ point
+    across = np.linalg.svd(np.eye(3) - np.outer(turned, turned))[0][:, :2].T
+    found = []
+    for n_axis, n_point, n_radius in nominal_cylinders:
+        if abs(n_axis @ turned) >= cos_limit and abs(n_radius - radius) <= 0.1 * n_radius:
+            found.append((across, across @ (n_point - moved)))
+    return found[:6]
+
+
+def translation_hypotheses(rotation, scan, nominal, fallback) -> list[np.ndarray]:
+    """Translations putting up to three independent scan planes onto nominal planes of the same
+    (rotated) normal, m . t = d_nominal - d_scan for each, and the largest scan cylinder's axis
+    onto a nominal axis; every combination of candidates; directions nothing constrains keep
+    the centroid translation ``fallback``. ``scan``, ``nominal``: (planes, cylinders)."""
+    import itertools
+
+    cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
+    chosen = _independent(scan[0], rotation)
+    options = [
+        [
+            (normal[None], np.array([d_nominal - offset]))
+            for n, d_nominal, _ in nominal[0]
+            if n @ normal >= cos_limit
+        ][:4]
+        for normal, offset in chosen
+    ]
+    options = [o for o in options if o]
+    axis_options = _axis_constraints(rotation, scan[1], nominal[1], cos_limit)
+    if axis_options:
+        options.append(axis_options)
+    hypotheses = [fallback]
+    for combination in itertools.product(*options) if options else ():
+        # least squares with a weak pull to the fallback for the unconstrained directions
+        a = np.vstack([rows for rows, _ in combination] + [1e-3 * np.eye(3)])
+        b = np.concatenate([values for _, values in combination] + [1e-3 * fallback])
+        hypotheses.append(np.linalg.lstsq(a, b, rcond=None)[0])
+    return hypotheses
+
+
+def _truncated_score(points, rotation, translation, surface, cap) -> float:
+    """Mean truncated squared point-to-plane residual over all points: a pose that leaves a
+    small feature (a chamfer) off the surface pays the full cap for it, which trimming hides."""
+    moved = points @ rotation.T + translation
+    _, nearest = surface.tree.query(moved)
+    residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], surface.normals[nearest])
+    return float(np.mean(np.minimum(residual**2, cap**2)))
+
+
+def _coarse_poses(scan_sheet, nominal_sheet, surface, coarse, cap) -> list:
+    """Every (rotation, translation) hypothesis, scored before any ICP, best first."""
+    centre_scan = np.asarray(scan_sheet.mesh.vertices, float).mean(axis=0)
+    centre_nominal = surface.vertices.mean(axis=0)
+    scan = (_planes(scan_sheet.regions), _cylinders(scan_sheet.regions))
+    nominal = (_planes(nominal_sheet.regions), _cylinders(nominal_sheet.regions))
+    poses = []
+    for rotation in rotation_hypotheses(scan_sheet.regions, nominal_sheet.regions):
+        fallback = centre_nominal - rotation @ centre_scan
+        for translation in translation_hypotheses(rotation, scan, nominal, fallback):
+            score = _truncated_score(coarse, rotation, translation, surface, cap)
+            poses.append((score, len(poses), rotation, translation))
+    poses.sort(key=lambda pose: pose[:2])
+    return poses
+
+
+def align(scan_sheet, nominal_sheet, surface: Surface) -> Alignment:
+    """Scan-to-nominal alignment (module docstring)."""
+    scan_points = np.asarray(scan_sheet.mesh.vertices, float)
+    coarse = _sample(scan_points, COARSE_POINTS)
+    cap = float(nominal_sheet.mesh.mean_edge_length)
+    poses = _coarse_poses(scan_sheet, nominal_sheet, surface, coarse, cap)
+    best = None
+    for _, _, rotation, translation in poses[:TRIED_HYPOTHESES]:
+        rotation, translation, _ = icp(
+            coarse, surface, rotation, translation, iterations=12, keep=COARSE_KEEP
+        )
+        score = _truncated_score(coarse, rotation, translation, surface, cap)
+        if best is None or score < best[0]:
+            best = (score, rotation, translation)
+    _, rotation, translation = best
+    fine = _sample(scan_points, FINE_POINTS)
+    rotation, translation, _ = icp(
+        fine, surface, rotation, translation, iterations=5, keep=COARSE_KEEP
+    )
+    rotation, translation, _ = icp(fine, surface, rotation, translation, iterations=15)
+    transform = np.eye(4)
+    transform[:3, :3], transform[:3, 3] = rotation, translation
+    distance, _ = surface.closest(fine @ rotation.T + translation)
+    inliers = np.abs(distance) <= TRIM_SIGMAS * max(_robust_sigma(distance), 1e-9)
+    rms = float(np.sqrt(np.mean(distance[inliers] ** 2)))
+    return Alignment(transform, rms, float(inliers.mean()), len(poses))
