@@ -180,11 +180,14 @@ def test_box_is_exact_at_every_scale():
 
 def test_capsule_needs_the_secondary_curvature():
     """A sphere and a cylinder of one radius share their largest curvature 1 / r; the other
-    principal curvature (1 / r against 0) separates them."""
+    principal curvature (1 / r against 0) separates them in the histogram stage; without it,
+    the fit-verified split finds the three primitives from the one mixed region."""
     vertices, faces, truth = capsule()
     mesh = curvhist.Mesh(vertices, faces)
-    assert segment(mesh, curvature="signedmax", secondary_split=False).region_count == 1
-    result = segment(mesh, curvature="signedmax")
+    histogram_only = segment(mesh, curvature="signedmax", secondary_split=False, refine="none")
+    assert histogram_only.region_count == 1
+    assert segment(mesh, curvature="signedmax", secondary_split=False).region_count == 3
+    result = segment(mesh, curvature="signedmax", refine="none")
     assert result.region_count == 3
     assert result.tree[0]["secondary"]
     assert np.all(_purities(result.labels, truth) == 1.0)

@@ -75,6 +75,4 @@ def test_cli_refine_option(tmp_path, capsys):
         out = tmp_path / mode
         assert main(["segment", str(path), "-o", str(out), "--refine", mode, "-q"]) == 0
         assert (out / "labels.npy").exists()
-    with pytest.raises(SystemExit) as error:
-        main(["segment", str(path), "-o", str(tmp_path / "x"), "--refine", "bad"])
-    assert error.value.code == 2
+    assert main(["segment", str(path), "-o", str(tmp_path / "x"), "--refine", "bad"]) == 2
