@@ -66,6 +66,7 @@ def main() -> None:
         topology_s = time.perf_counter() - start
         auto_s, auto = median_seconds(lambda m=mesh: segment(m), args.runs)
         auto_cpu = cpu_seconds(lambda m=mesh: segment(m))
+        histogram_only_s, _ = median_seconds(lambda m=mesh: segment(m, refine="none"), args.runs)
         rings = auto.rings
         fixed_s, _ = median_seconds(lambda m=mesh, r=rings: segment(m, rings=r), args.runs)
         one_s, one = median_seconds(lambda m=mesh: segment(m, rings=1), args.runs)
@@ -78,6 +79,8 @@ def main() -> None:
                 "topology_s": round(topology_s, 4),
                 "segment_auto_s": round(auto_s, 4),
                 "segment_auto_cpu_s": round(auto_cpu, 4),
+                "segment_histogram_only_s": round(histogram_only_s, 4),
+                "refinement_share": round(1 - histogram_only_s / auto_s, 3),
                 "rings_chosen": rings,
                 "segment_fixed_rings_s": round(fixed_s, 4),
                 "segment_rings1_s": round(one_s, 4),
@@ -96,7 +99,8 @@ def main() -> None:
             "runs_per_figure": args.runs,
             "note": "segment_* include the curvature (twice when the scale is chosen: one "
             "ring to measure the noise, then the chosen rings); topology is built once "
-            "before and not included.",
+            "before and not included; segment_histogram_only_s is refine='none' (no fit-verified "
+            "refinement), refinement_share the share of segment_auto_s the refinement takes.",
             "rows": rows,
         },
         indent=1,
