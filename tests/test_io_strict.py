@@ -380,3 +380,20 @@ def test_labels_files_are_read_in_plain_words(tmp_path):
 def test_all_degenerate_faces_are_called_degenerate_not_empty(tmp_path):
     write_ply(tmp_path / "flat.ply", np.zeros((4, 3)), np.array([[0, 1, 2], [1, 2, 3]]))
     assert "all 2 faces are degenerate" in load_error(tmp_path / "flat.ply")
+
+
+def test_cli_weld_tolerance_flag_welds_a_far_soup(tmp_path, sphere):
+    """``--weld-tolerance`` reaches the loader: refused in one line by default, welded with it,
+    and an out-of-range value is a one-line usage error."""
+    from support import run_cli
+
+    path = write(tmp_path, "far.obj", jittered_soup_obj(*sphere, 1e-6))
+    refused = run_cli("segment", str(path), "-o", str(tmp_path / "a"), "-q")
+    assert refused.returncode == 2 and "weld_tolerance" in refused.stderr
+    welded = run_cli(
+        "segment", str(path), "-o", str(tmp_path / "b"), "-q", "--weld-tolerance", "1e-5"
+    )
+    assert welded.returncode == 0, welded.stderr
+    assert np.load(tmp_path / "b" / "labels.npy").shape == (80,)
+    bad = run_cli("curvature", str(path), "-o", str(tmp_path / "c.npz"), "--weld-tolerance", "2")
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1

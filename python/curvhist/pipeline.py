@@ -24,7 +24,7 @@ import numpy as np
 from .curvature import CURVATURE_NAMES, Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE, Histogram, histogram
 from .labels import as_labels
-from .mesh import Mesh, as_mesh
+from .mesh import Mesh, as_mesh, load
 
 
 @dataclass
@@ -94,6 +94,7 @@ def analyze(
     labels_source: str = "labels",
     segment_regions: bool = True,
     refine: str | None = None,
+    weld_tolerance: float | None = None,
     fit_primitives: bool = True,
     progress=None,
 ) -> PipelineResult:
@@ -105,7 +106,8 @@ def analyze(
     ``segment_regions`` is off (``refine``: as for :func:`curvhist.segment`, its default when
     None); then, unless
     ``fit_primitives`` is off, :func:`curvhist.primitives` and :func:`curvhist.quality` on
-    those regions. ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
+    those regions. ``weld_tolerance``: as for :func:`curvhist.load`, when ``source`` is a path.
+    ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
     """
     from .primitives import DEFAULT_RINGS as FIT_RINGS
     from .primitives import primitives
@@ -113,7 +115,12 @@ def analyze(
     from .segment import segment
 
     watch = _Stopwatch(progress)
-    mesh = source if isinstance(source, Mesh) else watch.run("load", as_mesh, source)
+    if isinstance(source, Mesh):
+        mesh = source
+    elif isinstance(source, (str, os.PathLike)):
+        mesh = watch.run("load", load, source, weld_tolerance=weld_tolerance)
+    else:
+        mesh = watch.run("load", as_mesh, source)
     watch.run("topology", lambda: mesh.topology)
     curv = watch.run("curvature", curvature, mesh, rings=rings)
     histograms = watch.run(

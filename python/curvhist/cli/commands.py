@@ -49,7 +49,7 @@ def _regions(args):
     from ..mesh import load
     from ..segment import segment
 
-    mesh = load(args.mesh)
+    mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
     if args.labels:
         return mesh, read_labels(args.labels, mesh.face_count)
     return mesh, segment(mesh, refine=args.refine)  # as `curvhist segment` does
@@ -106,6 +106,7 @@ def run_analyze(args) -> int:
         # matplotlib and plotly import during the Rust stages (which release the GIL)
         result = analyze(
             args.mesh,
+            weld_tolerance=args.weld_tolerance,
             rings=args.rings,
             **_histogram_options(args),
             labels=labels,
@@ -139,7 +140,7 @@ def run_curvature(args) -> int:
     from ..pipeline import PipelineResult
     from ..report import write_curvature
 
-    mesh = load(args.mesh)
+    mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
     curv = curvature(mesh, rings=args.rings)
     write_curvature(args.output, PipelineResult(mesh, curv, histograms={}))
     return EXIT_OK
@@ -152,7 +153,7 @@ def run_histogram(args) -> int:
     from ..plots import save_histogram_figure
     from ..report import dumps
 
-    curv = curvature(load(args.mesh), rings=args.rings)
+    curv = curvature(load(args.mesh, weld_tolerance=args.weld_tolerance), rings=args.rings)
     options = _histogram_options(args)
     chosen = histogram(
         curv.normalized(args.curvature), options["bins"], options["range"], options["bandwidth"]
@@ -171,7 +172,7 @@ def run_segment(args) -> int:
     from ..segment import segment, write_segmentation
 
     with OutputFolder(args.output) as folder:  # checked and locked before the work
-        mesh = load(args.mesh)
+        mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
         result = segment(
             mesh,
             rings=args.rings,

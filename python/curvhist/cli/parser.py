@@ -12,6 +12,7 @@ from pathlib import Path
 from .. import __version__
 from ..curvature import CURVATURE_NAMES
 from ..histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE
+from ..mesh import DEFAULT_WELD_TOLERANCE
 from ..pipeline import analyze
 from ..primitives import DEFAULT_RINGS as FIT_RINGS
 from ..report.display import MAX_DISPLAY_FACES
@@ -71,6 +72,17 @@ def curvature_file(text: str) -> str:
     return text
 
 
+def weld_tolerance(text: str) -> float:
+    """An argparse type: a share of the bounding-box diagonal in [0, 1)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1), got {value:g}")
+    return value
+
+
 def output_folder(text: str) -> str:
     """An argparse type: a folder, or a path where none exists yet."""
     path = Path(text)
@@ -99,12 +111,24 @@ def _default(function, name: str):
 
 def _add_mesh_argument(parser: argparse.ArgumentParser, *, rings: int | None = None) -> None:
     parser.add_argument("mesh", help=MESH_HELP)
+    _add_weld_option(parser)
     rings = _default(analyze, "rings") if rings is None else rings
     parser.add_argument(
         "--rings",
         type=at_least(1),
         default=rings,
         help=f"curvature neighbourhood in graph rings (default {rings})",
+    )
+
+
+def _add_weld_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--weld-tolerance",
+        type=weld_tolerance,
+        default=None,
+        metavar="SHARE",
+        help="weld vertices closer than SHARE x the bounding-box diagonal (default "
+        f"{DEFAULT_WELD_TOLERANCE:g}; 0: bit-identical copies only); see docs/loading.md",
     )
 
 
@@ -270,6 +294,7 @@ def _segment(commands_: argparse._SubParsersAction) -> None:
         "segments.json (regions, adjacency, recursion tree) into DIR.",
     )
     parser.add_argument("mesh", help=MESH_HELP)
+    _add_weld_option(parser)
     _add_output(parser, type=output_folder, metavar="DIR", help="output folder")
     parser.add_argument(
         "--keep-edges",
