@@ -485,14 +485,7 @@ impl FitData {
             return None;
         }
         let (centroids, normals) = region.sample_faces(members);
-        let (_, spread, _) = principal_axes(&points);
-        let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(noise.step);
-        let options = FitOptions {
-            robust_rounds: 2,
-            max_iterations: 12,
-            scale_floor: 1e-9 * size,
-            ..FitOptions::default()
-        };
+        let (size, options) = fit_size_and_options(&points, noise);
         Some(FitData { points, centroids, normals, size, options })
     }
 
@@ -879,7 +872,14 @@ fn smooth(region: &Region, energy: &[f64], k: usize) -> Vec<usize> {
 /// Robust refit of `shape` on `members`, keeping its type (falls back to `shape`).
 fn refit_same_type(region: &Region, members: &[u32], shape: Shape, noise: &Noise) -> Shape {
     let points = region.sample_points(members);
-    let (_, spread, _) = principal_axes(&points);
+    let (size, options) = fit_size_and_options(&points, noise);
+    refine(shape, &points, size, &options).map_or(shape, |f| f.shape)
+}
+
+/// The size of a point set (twice its RMS spread, at least the noise step) and the light
+/// robust fit the split uses while it grows parts (2 robust rounds, 12 iterations).
+fn fit_size_and_options(points: &[Vec3], noise: &Noise) -> (f64, FitOptions) {
+    let (_, spread, _) = principal_axes(points);
     let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(noise.step);
     let options = FitOptions {
         robust_rounds: 2,
@@ -887,7 +887,7 @@ fn refit_same_type(region: &Region, members: &[u32], shape: Shape, noise: &Noise
         scale_floor: 1e-9 * size,
         ..FitOptions::default()
     };
-    refine(shape, &points, size, &options).map_or(shape, |f| f.shape)
+    (size, options)
 }
 
 // ---- 3. clean-up and 4. verdict ----------------------------------------------------------------
