@@ -94,20 +94,72 @@ def test_ctrl_c_is_answered_inside_a_rust_stage():
 
 
 def test_no_matplotlib_warning_on_a_degenerate_mesh(tmp_path):
-    """Two triangles (one quad, all vertices on the boundary): no curvature is defined, the
-    histograms are empty; the run says nothing but its summary (matplotlib warned about log
-    scales before). A lone triangle, which shares no edge, is refused in one line."""
-    lone = tmp_path / "triangle.ply"
-    write_ply(lone, np.eye(3), np.array([[0, 1, 2]], dtype=np.int32))
-    refused = run_cli("analyze", str(lone), "-o", str(tmp_path / "lone"), "-q")
-    assert refused.returncode == 2 and len(refused.stderr.strip().splitlines()) == 1
-    quad = np.array([[0.0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
-    mesh = tmp_path / "quad.ply"
-    write_ply(mesh, quad, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32))
+    """A tetrahedron (closed, four vertices): its Gaussian curvature lies outside the
+    histogram's range, so that histogram is empty; the run says nothing but its summary
+    (matplotlib warned about log scales of empty histograms before). This test used a lone
+    quad, which is now refused (no vertex surrounded by faces, see the next test)."""
+    corners = np.array([[1.0, 1, 1], [-1, -1, 1], [-1, 1, -1], [1, -1, -1]])
+    mesh = tmp_path / "tetra.ply"
+    write_ply(mesh, corners, np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], np.int32))
     result = run_cli("analyze", str(mesh), "-o", str(tmp_path / "out"), "-q")
     assert result.returncode == 0 and result.stderr == ""
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert report["histograms"]["gauss"]["mean"] is None  # its 4 values lie out of range
     result = run_cli("histogram", str(mesh), "--plot", str(tmp_path / "h.png"))
     assert result.returncode == 0 and result.stderr == ""
+
+
+def _strip(columns: int) -> tuple[np.ndarray, np.ndarray]:
+    """A flat strip one quad high and ``columns`` quads long: every vertex on the boundary."""
+    x = np.arange(columns + 1, dtype=float)
+    vertices = np.concatenate([np.c_[x, 0 * x, 0 * x], np.c_[x, 1 + 0 * x, 0 * x]])
+    low, high = np.arange(columns), np.arange(columns) + columns + 1
+    faces = np.concatenate([np.c_[low, low + 1, high + 1], np.c_[low, high + 1, high]])
+    return vertices, faces.astype(np.int32)
+
+
+@pytest.mark.parametrize("columns", [1, 5])
+def test_a_mesh_without_an_interior_vertex_is_refused(tmp_path, columns):
+    """A lone quad (two triangles) or a strip of quads: no vertex is surrounded by faces, so
+    no curvature is defined (before, the quad gave exit 0 and a report of a 2-vertex
+    histogram and null noise figures). Exit 2, one line naming the file and the reason, no
+    output folder; ``analyze`` of the in-memory mesh raises the same error. A lone triangle
+    (no shared edge) and collinear points (every face degenerate) are refused too."""
+    vertices, faces = _strip(columns)
+    path = tmp_path / "strip.ply"
+    write_ply(path, vertices, faces)
+    for command, target in (("analyze", "-o"), ("segment", "-o"), ("histogram", "--plot")):
+        out = tmp_path / command
+        result = run_cli(command, str(path), target, str(out))
+        assert result.returncode == 2, (command, result.stderr)
+        assert result.stderr.strip() == (
+            f"curvhist: error: strip.ply: no curvature is defined: all {len(vertices)} "
+            f"vertices of its {len(faces)} triangles lie on the surface's boundary, none is "
+            "surrounded by faces"
+        )
+        assert not out.exists()
+    with pytest.raises(curvhist.MeshError, match="the mesh: no curvature is defined"):
+        curvhist.analyze(curvhist.Mesh(vertices, faces))
+    lone = tmp_path / "triangle.ply"
+    write_ply(lone, np.eye(3), np.array([[0, 1, 2]], dtype=np.int32))
+    collinear = tmp_path / "collinear.ply"
+    write_ply(collinear, np.c_[np.arange(4.0), np.zeros(4), np.zeros(4)],
+              np.array([[0, 1, 2], [1, 2, 3]], dtype=np.int32))
+    for path, reason in ((lone, "share an edge"), (collinear, "degenerate")):
+        refused = run_cli("analyze", str(path), "-o", str(tmp_path / "refused"), "-q")
+        assert refused.returncode == 2 and reason in refused.stderr
+        assert len(refused.stderr.strip().splitlines()) == 1
+
+
+def test_one_interior_vertex_is_enough(tmp_path):
+    """A hexagonal fan around one vertex: that vertex is surrounded, the mesh is analysed."""
+    angles = np.linspace(0, 2 * np.pi, 7)[:-1]
+    vertices = np.vstack([[0, 0, 0], np.c_[np.cos(angles), np.sin(angles), 0 * angles]])
+    faces = np.array([[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)], np.int32)
+    path = tmp_path / "fan.ply"
+    write_ply(path, vertices, faces)
+    result = run_cli("analyze", str(path), "-o", str(tmp_path / "out"), "-q", "--no-html")
+    assert result.returncode == 0, result.stderr
 
 
 def without_timings(path) -> dict:

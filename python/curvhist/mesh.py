@@ -300,7 +300,8 @@ def load(
     del raw  # the file's arrays: free them before the mesh's topology is built
     report = RepairReport(**report, weld_tolerance=tolerance)
     if _worth_warning(report, is_soup):
-        warnings.warn(f"{name}: {report.describe()}", UserWarning, stacklevel=2)
+        hint = _cut_short_hint(path, report)
+        warnings.warn(f"{name}: {report.describe()}{hint}", UserWarning, stacklevel=2)
     face_origin = face_origin.astype(np.int64)
     identity = len(face_origin) == file_face_count
     mesh = Mesh(
@@ -313,7 +314,18 @@ def load(
         _core_mesh=core_mesh,
     )
     _check_usable(mesh, name)
+    check_curvature_defined(mesh)
     return mesh
+
+
+def _cut_short_hint(path, report: RepairReport) -> str:
+    """For an OBJ with vertices no face uses: it may have been cut short. OBJ states no
+    counts and has no end marker, so a file cut at the end of a line is a valid OBJ; the one
+    trace a cut in the face list leaves is the vertices only the lost faces used (see
+    docs/loading.md, "Files cut short")."""
+    if Path(path).suffix.lower() != ".obj" or not report.unreferenced_vertices:
+        return ""
+    return " (an OBJ states no counts: if the file was cut short, its last faces are missing)"
 
 
 def _weld_tolerance(value) -> float:
@@ -349,6 +361,29 @@ def _check_usable(mesh: Mesh, name: str) -> None:
     if boundary < 3 * mesh.face_count:
         return
     raise MeshError(f"{name}: {_separate_triangles_reason(mesh)}")
+
+
+def check_curvature_defined(mesh: Mesh) -> None:
+    """Raise :class:`MeshError` when no vertex of ``mesh`` is surrounded by faces: every
+    referenced vertex lies on the boundary (a lone quad, a strip or fan of triangles), so the
+    curvature of eq. 1 is fitted, if at all, from one-sided samples and the histograms, regions
+    and noise would describe nothing. The message names the file (``mesh.source``).
+
+    Cheap for a real mesh: every boundary vertex touches a boundary edge and an edge has two
+    ends, so fewer than half as many boundary edges as vertices leaves an interior vertex
+    without building the topology."""
+    boundary_edges = mesh.repairs.boundary_edges if mesh.repairs.components else None
+    if boundary_edges is not None and 2 * boundary_edges < mesh.vertex_count:
+        return
+    referenced = np.zeros(mesh.vertex_count, bool)
+    referenced[mesh.faces.ravel()] = True
+    if np.any(referenced & ~mesh.boundary_vertices):
+        return
+    name = Path(mesh.source).name if mesh.source else "the mesh"
+    raise MeshError(
+        f"{name}: no curvature is defined: all {int(referenced.sum())} vertices of its "
+        f"{mesh.face_count} triangles lie on the surface's boundary, none is surrounded by faces"
+    )
 
 
 def _separate_triangles_reason(mesh: Mesh) -> str:

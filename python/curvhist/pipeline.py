@@ -24,7 +24,7 @@ import numpy as np
 from .curvature import CURVATURE_NAMES, Curvature, curvature
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE, Histogram, histogram
 from .labels import as_labels
-from .mesh import Mesh, as_mesh, load
+from .mesh import Mesh, as_mesh, check_curvature_defined, load
 
 
 @dataclass
@@ -122,6 +122,7 @@ def analyze(
     else:
         mesh = watch.run("load", as_mesh, source)
     watch.run("topology", lambda: mesh.topology)
+    check_curvature_defined(mesh)
     curv = watch.run("curvature", curvature, mesh, rings=rings)
     histograms = watch.run(
         "histograms",

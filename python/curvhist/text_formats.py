@@ -651,9 +651,7 @@ def read_ascii_stl(data: bytes) -> RawMesh:
     if not is_solid[0]:
         raise MeshError(f"line {tokens.row_line[0]}: an ASCII STL starts with 'solid'")
     if not is_end[-1]:
-        raise MeshError(
-            f"the file ends on line {tokens.row_line[-1]} without 'endsolid': the file is truncated"
-        )
+        raise MeshError(_cut_short(tokens, is_solid))
     markers = np.flatnonzero(is_solid | is_end)
     if not (
         np.all(is_solid[markers[0::2]]) and np.all(is_end[markers[1::2]]) and len(markers) % 2 == 0
@@ -684,3 +682,16 @@ def read_ascii_stl(data: bytes) -> RawMesh:
     )
     faces = np.arange(len(vertices), dtype=np.int64).reshape(-1, 3)
     return RawMesh(vertices, faces, is_soup=True)
+
+
+def _cut_short(tokens: Tokens, is_solid: np.ndarray) -> str:
+    """What a file without its last 'endsolid' is missing: the end of the facet it stops in
+    (the first keyword of the facet's 21 tokens not reached) and the 'endsolid'."""
+    last_solid = int(np.flatnonzero(is_solid)[-1])
+    body = tokens.count - (tokens.row_first[last_solid] + tokens.row_width[last_solid])
+    complete, reached = divmod(int(body), len(_FACET))
+    where = f"the file is truncated: it ends on line {tokens.row_line[-1]}"
+    if reached == 0:
+        return f"{where} after facet {complete} of its last solid, without 'endsolid'"
+    missing = next(word for word in _FACET[reached:] if word is not None).decode()
+    return f"{where} inside facet {complete + 1} (no '{missing}'), without 'endsolid'"

@@ -84,8 +84,10 @@ pub fn kde(values: &[f64], spec: &HistogramSpec) -> Result<Histogram> {
     validate(spec)?;
     let grid = KernelGrid::new(spec);
     let chunk_len = chunk_length(values.len(), spec.bins);
-    let partials: Vec<(Vec<f64>, usize)> =
-        values.par_chunks(chunk_len).map(|chunk| grid.partial_sum(chunk)).collect();
+    let partials: Vec<(Vec<f64>, usize)> = values
+        .par_chunks(chunk_len)
+        .map(|chunk| crate::cancel::check().map(|()| grid.partial_sum(chunk)))
+        .collect::<Result<_>>()?;
 
     let mut sums = vec![0.0; spec.bins];
     let mut sample_count = 0;

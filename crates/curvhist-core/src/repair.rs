@@ -24,6 +24,7 @@
 
 use rayon::slice::ParallelSliceMut;
 
+use crate::cancel;
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::union_find::UnionFind;
@@ -98,7 +99,8 @@ const NONE: u32 = u32::MAX;
 ///
 /// Errors: [`Error::EmptyMesh`] if no face survives (all degenerate);
 /// [`Error::MeshTooLarge`] if the mesh has more vertices or faces than `u32` can index;
-/// [`Error::InvalidParameter`] if the weld tolerance is negative or not finite.
+/// [`Error::InvalidParameter`] if the weld tolerance is negative or not finite;
+/// [`Error::Cancelled`] after [`crate::cancel::request`].
 pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     check_index_capacity(&mesh)?;
     check_weld_tolerance(options.weld_tolerance)?;
@@ -107,9 +109,9 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     let input_vertex_count = input_vertices.len();
 
     let (welded_vertices, weld_map) = if options.weld {
-        let (exact, exact_map) = weld(input_vertices);
+        let (exact, exact_map) = weld(input_vertices)?;
         let exact_count = exact.len();
-        let (near, near_map) = weld_within(exact, options.weld_tolerance);
+        let (near, near_map) = weld_within(exact, options.weld_tolerance)?;
         report.near_welded_vertices = exact_count - near.len();
         (near, exact_map.iter().map(|&v| near_map[v as usize]).collect())
     } else {
@@ -122,7 +124,9 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     }
     let mut face_origin: Vec<u32> = (0..faces.len() as u32).collect();
     report.degenerate_faces = drop_degenerate_faces(&welded_vertices, &mut faces, &mut face_origin);
+    cancel::check()?;
     report.duplicate_faces = drop_duplicate_faces(&mut faces, &mut face_origin);
+    cancel::check()?;
     if faces.is_empty() {
         return Err(Error::EmptyMesh);
     }
@@ -134,7 +138,7 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     let vertex_map = weld_map.iter().map(|&welded| compaction_map[welded as usize]).collect();
 
     if options.orient {
-        orient(&vertices, &mut faces, &mut report);
+        orient(&vertices, &mut faces, &mut report)?;
     }
     Ok(Repaired { mesh: Mesh::new(vertices, faces)?, report, vertex_map, face_origin })
 }
@@ -167,10 +171,14 @@ fn check_weld_tolerance(tolerance: f64) -> Result<()> {
 
 /// Merge bit-identical vertices. Returns the distinct vertices in order of first occurrence and,
 /// for each input vertex, the index of its distinct vertex.
-fn weld(vertices: Vec<Vec3>) -> (Vec<Vec3>, Vec<u32>) {
+fn weld(vertices: Vec<Vec3>) -> Result<(Vec<Vec3>, Vec<u32>)> {
     let mut table = DistinctVertices::with_capacity_for(vertices.len());
-    let map = vertices.iter().map(|&point| table.index_of(point)).collect();
-    (table.vertices, map)
+    let mut map = Vec::with_capacity(vertices.len());
+    for (i, &point) in vertices.iter().enumerate() {
+        cancel::check_every(i)?;
+        map.push(table.index_of(point));
+    }
+    Ok((table.vertices, map))
 }
 
 /// The bit patterns of the coordinates, with `-0.0` taken as `0.0` so both weld together.
@@ -253,16 +261,17 @@ fn hash_bits(key: [u64; 3]) -> u64 {
 /// the cubes its tolerance ball touches (1 to 8, about 2 on average), so the cost is linear.
 /// Among the kept vertices within the tolerance the lowest index wins, whatever the order in
 /// which the cubes are visited.
-fn weld_within(vertices: Vec<Vec3>, relative_tolerance: f64) -> (Vec<Vec3>, Vec<u32>) {
+fn weld_within(vertices: Vec<Vec3>, relative_tolerance: f64) -> Result<(Vec<Vec3>, Vec<u32>)> {
     let tolerance = relative_tolerance * bounding_box_diagonal(&vertices);
     if tolerance <= 0.0 || !tolerance.is_finite() {
         let identity = (0..vertices.len() as u32).collect();
-        return (vertices, identity);
+        return Ok((vertices, identity));
     }
     let mut grid = CellGrid::new(4.0 * tolerance, vertices.len());
     let mut kept: Vec<Vec3> = Vec::new();
     let mut map = Vec::with_capacity(vertices.len());
-    for &point in &vertices {
+    for (i, &point) in vertices.iter().enumerate() {
+        cancel::check_every(i)?;
         let index = match grid.nearest_within(&kept, point, tolerance) {
             Some(existing) => existing,
             None => {
@@ -273,7 +282,7 @@ fn weld_within(vertices: Vec<Vec3>, relative_tolerance: f64) -> (Vec<Vec3>, Vec<
         };
         map.push(index);
     }
-    (kept, map)
+    Ok((kept, map))
 }
 
 fn bounding_box_diagonal(vertices: &[Vec3]) -> f64 {
@@ -510,7 +519,7 @@ fn side_vertices(face: [u32; 3], side: usize) -> (u32, u32) {
 
 /// Build the adjacency by a counting sort of all face sides on their lower vertex, then a sort
 /// of each (short) bucket on the higher vertex: equal edges end up next to each other.
-fn face_adjacency(faces: &[[u32; 3]], vertex_count: usize) -> FaceAdjacency {
+fn face_adjacency(faces: &[[u32; 3]], vertex_count: usize) -> Result<FaceAdjacency> {
     let mut offsets = vec![0usize; vertex_count + 1];
     for face in faces {
         for side in 0..3 {
@@ -541,13 +550,14 @@ fn face_adjacency(faces: &[[u32; 3]], vertex_count: usize) -> FaceAdjacency {
         non_manifold_edges: 0,
     };
     for v in 0..vertex_count {
+        cancel::check_every(v)?;
         let bucket = &mut uses[offsets[v]..offsets[v + 1]];
         bucket.sort_unstable_by_key(|edge_use| (edge_use.higher_vertex, edge_use.face));
         for same_edge in bucket.chunk_by(|a, b| a.higher_vertex == b.higher_vertex) {
             adjacency.record_edge(faces, same_edge);
         }
     }
-    adjacency
+    Ok(adjacency)
 }
 
 impl FaceAdjacency {
@@ -600,7 +610,7 @@ impl Patches {
 }
 
 /// Breadth-first propagation of orientation, each patch started from its lowest face.
-fn propagate_orientation(adjacency: &FaceAdjacency) -> Patches {
+fn propagate_orientation(adjacency: &FaceAdjacency) -> Result<Patches> {
     let face_count = adjacency.neighbours.len();
     let mut patches = Patches {
         patch_of: vec![NONE; face_count],
@@ -619,6 +629,7 @@ fn propagate_orientation(adjacency: &FaceAdjacency) -> Patches {
         queue.push(start as u32);
         let mut head = 0;
         while let Some(&face) = queue.get(head) {
+            cancel::check_every(head)?;
             head += 1;
             let face_flip = patches.flip[face as usize];
             for neighbour in adjacency.neighbours[face as usize].iter().flatten() {
@@ -635,7 +646,7 @@ fn propagate_orientation(adjacency: &FaceAdjacency) -> Patches {
         }
         patches.conflicted.push(conflicted);
     }
-    patches
+    Ok(patches)
 }
 
 /// Union-find over patches joined by non-manifold edges: the component root of each patch
@@ -679,9 +690,9 @@ fn signed_volumes(vertices: &[Vec3], faces: &[[u32; 3]], patches: &Patches) -> V
 }
 
 /// Make orientation consistent and closed components outward; fill the topology counts.
-fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) {
-    let adjacency = face_adjacency(faces, vertices.len());
-    let patches = propagate_orientation(&adjacency);
+fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) -> Result<()> {
+    let adjacency = face_adjacency(faces, vertices.len())?;
+    let patches = propagate_orientation(&adjacency)?;
     let closed = closed_patches(&patches, &adjacency);
     let invert = patch_inversions(vertices, faces, &patches, &closed);
     let mut flipped_faces = 0;
@@ -693,6 +704,7 @@ fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) 
     }
     report.flipped_faces = flipped_faces;
     count_topology(&patches, &closed, &adjacency, report);
+    Ok(())
 }
 
 /// Per patch: none of its faces lies on a boundary or non-manifold edge. Such a patch is a

@@ -6,6 +6,7 @@
 //! same face is ignored, and so is an edge from a vertex to itself.
 
 use rayon::prelude::*;
+use std::convert::Infallible;
 
 use crate::mesh::Mesh;
 use crate::vec3;
@@ -57,6 +58,20 @@ impl Topology {
     /// Build the topology of a mesh. Never panics: non-manifold edges, isolated vertices,
     /// several components and degenerate faces are all accepted.
     pub fn build(mesh: &Mesh) -> Topology {
+        let Ok(topology) = Self::build_with_checkpoint(mesh, || Ok::<(), Infallible>(()));
+        topology
+    }
+
+    /// [`Topology::build`] that stops with [`crate::Error::Cancelled`] between its phases once
+    /// [`crate::cancel::request`] was called.
+    pub fn try_build(mesh: &Mesh) -> crate::Result<Topology> {
+        Self::build_with_checkpoint(mesh, crate::cancel::check)
+    }
+
+    fn build_with_checkpoint<E>(
+        mesh: &Mesh,
+        checkpoint: impl Fn() -> Result<(), E>,
+    ) -> Result<Topology, E> {
         let vertex_count = mesh.vertex_count();
         let faces = mesh.faces();
         // The stages are independent once the edges are known: run them side by side.
@@ -64,6 +79,7 @@ impl Topology {
             || vertex_faces(faces, vertex_count),
             || EdgeTable::build(faces, vertex_count),
         );
+        checkpoint()?;
         let ((vertex_neighbors, face_neighbors), (boundary_vertex, mean_edge_length)) = rayon::join(
             || {
                 rayon::join(
@@ -78,7 +94,7 @@ impl Topology {
                 )
             },
         );
-        Topology {
+        Ok(Topology {
             vertex_neighbors,
             vertex_faces,
             face_neighbors,
@@ -87,7 +103,7 @@ impl Topology {
             edge_count: edges.len(),
             boundary_edge_count: edges.count_with_faces(|n| n == 1),
             non_manifold_edge_count: edges.count_with_faces(|n| n > 2),
-        }
+        })
     }
 
     /// Vertices within `rings` edges of `vertex`, the vertex itself excluded, ring by ring

@@ -33,13 +33,14 @@ pub(crate) struct CoreMesh {
 }
 
 impl CoreMesh {
-    /// The topology, built on first use (with the GIL released).
-    pub(crate) fn topology(&self, py: Python<'_>) -> &Topology {
+    /// The topology, built on first use (with the GIL released; Ctrl-C stops the build and
+    /// leaves nothing cached).
+    pub(crate) fn topology(&self, py: Python<'_>) -> PyResult<&Topology> {
         if let Some(topology) = self.topology.get() {
-            return topology;
+            return Ok(topology);
         }
-        let built = without_gil(py, || Topology::build(&self.mesh));
-        self.topology.get_or_init(|| built)
+        let built = without_gil(py, || Topology::try_build(&self.mesh)).or_raise()?;
+        Ok(self.topology.get_or_init(|| built))
     }
 }
 
@@ -56,7 +57,7 @@ impl CoreMesh {
 
     /// Edge and boundary statistics.
     fn topology_summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let t = self.topology(py);
+        let t = self.topology(py)?;
         let d = PyDict::new(py);
         d.set_item("mean_edge_length", t.mean_edge_length)?;
         d.set_item("edge_count", t.edge_count)?;
@@ -66,17 +67,17 @@ impl CoreMesh {
         Ok(d)
     }
 
-    fn boundary_vertices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_slice(py, &self.topology(py).boundary_vertex)
+    fn boundary_vertices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        Ok(PyArray1::from_slice(py, &self.topology(py)?.boundary_vertex))
     }
 
     fn vertex_neighbors<'py>(
         &self,
         py: Python<'py>,
-    ) -> (Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>) {
-        let csr = &self.topology(py).vertex_neighbors;
+    ) -> PyResult<(Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>)> {
+        let csr = &self.topology(py)?.vertex_neighbors;
         let offsets: Vec<u64> = csr.offsets.iter().map(|&o| o as u64).collect();
-        (PyArray1::from_vec(py, offsets), PyArray1::from_slice(py, &csr.indices))
+        Ok((PyArray1::from_vec(py, offsets), PyArray1::from_slice(py, &csr.indices)))
     }
 
     fn face_normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -93,7 +94,7 @@ impl CoreMesh {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let default = CurvatureOptions::default().normal_weighting;
         let weighting: NormalWeighting = named(weighting, default).or_raise()?;
-        let topology = self.topology(py);
+        let topology = self.topology(py)?;
         let normals = without_gil(py, || normals::vertex_normals(&self.mesh, topology, weighting));
         array_n3(py, normals)
     }
@@ -112,7 +113,7 @@ impl CoreMesh {
             rings: count("rings", rings, base.rings).or_raise()?,
             normal_weighting: named(weighting, base.normal_weighting).or_raise()?,
         };
-        let topology = self.topology(py);
+        let topology = self.topology(py)?;
         let result =
             without_gil(py, || curvature::compute(&self.mesh, topology, &options)).or_raise()?;
         curvature_dict(py, result)

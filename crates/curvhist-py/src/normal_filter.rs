@@ -27,7 +27,7 @@ fn bilateral_filter<'py>(
     let options =
         BilateralOptions { sigma_range, sigma_spatial, normal_iterations, vertex_iterations };
     let core = &*mesh;
-    let topology = core.topology(py);
+    let topology = core.topology(py)?;
     let (filtered, vertex_normals) = without_gil(py, || {
         let filtered = normal_filter::bilateral_filter(&core.mesh, topology, &options)?;
         let vertex_normals = filtered.vertex_normals(&core.mesh, topology);
@@ -51,7 +51,7 @@ fn curvature_from_normals<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let normals = rows3(&normals, "normals").or_raise()?.to_vec();
     let core = &*mesh;
-    let topology = core.topology(py);
+    let topology = core.topology(py)?;
     let result =
         without_gil(py, || curvature::principal_curvatures(&core.mesh, topology, &normals, rings))
             .or_raise()?;

@@ -172,7 +172,7 @@ fn detect_primitives<'py>(
         rings: count("rings", Some(rings), 0).or_raise()?,
     };
     let labels = slice(&labels, "labels").or_raise()?;
-    let topology = mesh.topology(py);
+    let topology = mesh.topology(py)?;
     let core_mesh = &mesh.mesh;
     let (regions, summary) = without_gil(py, || {
         primitives::detect(core_mesh, topology, &view, labels, &options).map(|r| {

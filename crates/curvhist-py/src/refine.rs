@@ -34,7 +34,7 @@ pub(crate) fn split_regions<'py>(
             core.mesh.face_count()
         ))));
     }
-    let topology = core.topology(py);
+    let topology = core.topology(py)?;
     let parts: Vec<Vec<Vec<u32>>> = without_gil(py, || {
         let face_normals = normals::face_normals(&core.mesh);
         let ctx = SplitContext {

@@ -175,7 +175,7 @@ fn segment<'py>(
         refine_options,
     };
     let core = &*mesh;
-    let topology = core.topology(py);
+    let topology = core.topology(py)?;
     let result =
         without_gil(py, || segmentation::segment(&core.mesh, topology, &options)).or_raise()?;
     let d = result_dict(py, &result)?;

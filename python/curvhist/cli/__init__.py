@@ -10,6 +10,7 @@ their argparse ``type``), :mod:`~curvhist.cli.commands` (what each subcommand do
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 
@@ -48,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("curvhist: interrupted", file=sys.stderr)
+        if argv is None:  # the command itself, not a call from Python code
+            _exit_at_once(130)
         return 130
     except BaseException as error:  # noqa: BLE001 - a Rust panic arrives as BaseException
         print(f"curvhist: internal error: {type(error).__name__}: {error}", file=sys.stderr)
@@ -56,3 +59,12 @@ def main(argv: list[str] | None = None) -> int:
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
     print(f"curvhist: warning: {message}", file=sys.stderr)
+
+
+def _exit_at_once(code: int) -> None:
+    """End the process now: after Ctrl-C the stages have stopped and the output folder has
+    been cleaned up (the ``with`` blocks have unwound), but the interpreter's teardown of
+    numpy, scipy and matplotlib would still take 0.3-1 s on a loaded machine."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -315,13 +315,15 @@ pub fn detect(
         vertex_region: &vertex_region,
         depth: &depth,
     };
-    (0..regions.labels.len())
+    let found = (0..regions.labels.len())
         .into_par_iter()
         .map(|r| {
             crate::cancel::check()?;
             Ok(context.region(regions.labels[r], regions.faces(r)))
         })
-        .collect()
+        .collect::<Result<Vec<_>>>()?;
+    crate::cancel::check()?; // a region cut short by Ctrl-C is never returned
+    Ok(found)
 }
 
 fn check(mesh: &Mesh, c: &CurvatureView<'_>, labels: &[i64]) -> Result<()> {

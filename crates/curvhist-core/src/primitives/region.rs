@@ -80,9 +80,15 @@ impl Context<'_> {
         out.curvature_kind = curvature_kind;
         // Quality coefficient and the curvature-noise tolerance follow the curvature type.
         out.tolerances = self.tolerances(&stats, curvature_kind);
-        // Step 4: fits and model selection.
+        // Step 4: fits and model selection (not after Ctrl-C: `detect` then returns Cancelled).
+        if crate::cancel::is_requested() {
+            return out;
+        }
         let samples = self.fit_samples(faces, &region, &interior, erosion);
         let fits = self.screen(&samples, small_axis, &out, size);
+        if crate::cancel::is_requested() {
+            return out;
+        }
         out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
         let chosen = self.select(
             &fits,

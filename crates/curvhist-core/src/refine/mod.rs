@@ -198,6 +198,7 @@ pub fn refine_labels(
         .zip(shapes.into_par_iter())
         .map(|(faces, shape)| ctx.region(faces, shape))
         .collect();
+    crate::cancel::check()?;
     let floor = verify::tessellation_floor(&face_normals, topology);
     let measured: Vec<(PrimitiveType, &RegionResiduals)> = regions
         .iter()
@@ -213,6 +214,7 @@ pub fn refine_labels(
     if options.boundary {
         moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
     }
+    crate::cancel::check()?;
     let splits = if options.split {
         split_failing(&ctx, curvature, rings, &noise, &mut regions, &mut face_label, &mut origin)?
     } else {
@@ -221,10 +223,12 @@ pub fn refine_labels(
     if options.boundary && splits > 0 {
         moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
     }
+    crate::cancel::check()?;
     let mut merges = 0;
     if options.merge {
         merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin);
     }
+    crate::cancel::check()?;
     Ok(ctx.finish(&noise, &regions, &face_label, &origin, (splits, merges, moved_faces)))
 }
 
@@ -282,13 +286,14 @@ fn split_failing(
     let parts: Vec<Vec<Vec<u32>>> = regions
         .par_iter()
         .map(|r| {
-            if r.movable() || r.faces.is_empty() {
-                Vec::new()
+            if r.movable() || r.faces.is_empty() || crate::cancel::is_requested() {
+                Vec::new() // after Ctrl-C: the check below returns Cancelled
             } else {
                 split::split_region(&split_ctx, &r.faces)
             }
         })
         .collect();
+    crate::cancel::check()?;
     let mut detect_labels = vec![-1i64; face_label.len()];
     let mut split_count = 0;
     let mut new_regions: Vec<(u32, Vec<u32>)> = Vec::new();
