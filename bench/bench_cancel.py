@@ -72,17 +72,19 @@ def stage_times(mesh: Path, folder: Path, extra: tuple[str, ...] = ()) -> list[t
     """One uninterrupted run: ``[(stage, seconds from its start to the next stage's)]`` (the
     last stage runs to the child's exit, report writing included)."""
     out = folder / "full"
-    child = _start(mesh, out, extra)
     marks = []
-    for line in child.stdout:
-        if line.startswith("stage "):
-            marks.append((line.split()[1], time.perf_counter()))
-    child.wait()
-    end = time.perf_counter()
-    if child.returncode != 0:
-        raise RuntimeError(f"analyze failed: {child.stderr.read()}")
-    return [(name, (marks[i + 1][1] if i + 1 < len(marks) else end) - at)
-            for i, (name, at) in enumerate(marks)]
+    with _start(mesh, out, extra) as child:
+        for line in child.stdout:
+            if line.startswith("stage "):
+                marks.append((line.split()[1], time.perf_counter()))
+        child.wait()
+        end = time.perf_counter()
+        if child.returncode != 0:
+            raise RuntimeError(f"analyze failed: {child.stderr.read()}")
+    return [
+        (name, (marks[i + 1][1] if i + 1 < len(marks) else end) - at)
+        for i, (name, at) in enumerate(marks)
+    ]
 
 
 def interrupt(
@@ -90,7 +92,11 @@ def interrupt(
 ) -> dict:
     """Run analyze, send SIGINT ``delay`` seconds after the ``occurrence``-th stage
     announcement (0-based, counting every stage), and describe the answer."""
-    child = _start(mesh, out, extra)
+    with _start(mesh, out, extra) as child:
+        return _answer(child, out, occurrence, delay)
+
+
+def _answer(child: subprocess.Popen, out: Path, occurrence: int, delay: float) -> dict:
     try:
         seen = []
         for line in child.stdout:
@@ -136,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         mesh = write_torus(folder / "torus.ply", args.triangles)
         stages = stage_times(mesh, folder)
         runs = []
-        for occurrence, (name, seconds) in enumerate(stages):
+        for occurrence, (_, seconds) in enumerate(stages):
             if seconds < args.min_stage:
                 continue
             for fraction in fractions:

@@ -19,7 +19,9 @@ import pytest
 import curvhist
 from curvhist.cli import main
 from curvhist.io import write_ply
-from support import SAMPLE, run_cli
+from support import REPO, SAMPLE, run_cli
+
+sys.path.insert(0, str(REPO / "bench"))
 
 
 def test_version_and_python_dash_m():
@@ -93,6 +95,29 @@ def test_ctrl_c_is_answered_inside_a_rust_stage():
     assert answered < 3.0, f"Ctrl-C answered after {answered:.2f} s"
 
 
+def test_ctrl_c_in_every_stage_of_analyze(tmp_path):
+    """SIGINT to ``curvhist analyze`` (a 100K-triangle noisy torus) a third of the way into
+    each stage, measured first: exit 130 within 0.5 s, one line, no output folder nor staging
+    folder left. Measured under load 15 on 2 cores (bench/bench_cancel.py, 200K): 0.02-0.19 s,
+    median 0.08 s; on the old main 0.3-2.6 s (teardown of the interpreter and the Rust loops
+    without a check: repair, topology, KDE, a region's fits, the refinement)."""
+    from bench_cancel import interrupt, stage_times, write_torus
+
+    mesh = write_torus(tmp_path / "torus.ply", 100_000)
+    stages = stage_times(mesh, tmp_path)
+    assert [name for name, _ in stages][:4] == ["load", "topology", "curvature", "histograms"]
+    answers = []
+    for occurrence, (name, seconds) in enumerate(stages):
+        out = tmp_path / f"run{occurrence}" / "out"
+        out.parent.mkdir()
+        answer = interrupt(mesh, out, occurrence, seconds / 3)
+        assert answer["returncode"] == 130, answer
+        assert answer["stderr"] == "curvhist: interrupted" and answer["leftovers"] == [], answer
+        answers.append((name, answer["latency"]))
+    slow = [(name, latency) for name, latency in answers if latency >= 0.5]
+    assert not slow, f"Ctrl-C answered after 0.5 s or more: {slow} (all: {answers})"
+
+
 def test_no_matplotlib_warning_on_a_degenerate_mesh(tmp_path):
     """A tetrahedron (closed, four vertices): its Gaussian curvature lies outside the
     histogram's range, so that histogram is empty; the run says nothing but its summary
@@ -143,8 +168,11 @@ def test_a_mesh_without_an_interior_vertex_is_refused(tmp_path, columns):
     lone = tmp_path / "triangle.ply"
     write_ply(lone, np.eye(3), np.array([[0, 1, 2]], dtype=np.int32))
     collinear = tmp_path / "collinear.ply"
-    write_ply(collinear, np.c_[np.arange(4.0), np.zeros(4), np.zeros(4)],
-              np.array([[0, 1, 2], [1, 2, 3]], dtype=np.int32))
+    write_ply(
+        collinear,
+        np.c_[np.arange(4.0), np.zeros(4), np.zeros(4)],
+        np.array([[0, 1, 2], [1, 2, 3]], dtype=np.int32),
+    )
     for path, reason in ((lone, "share an edge"), (collinear, "degenerate")):
         refused = run_cli("analyze", str(path), "-o", str(tmp_path / "refused"), "-q")
         assert refused.returncode == 2 and reason in refused.stderr

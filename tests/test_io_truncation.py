@@ -58,9 +58,7 @@ def _expected_missing(kept: list[str]) -> str | None:
     return NEXT_AFTER.get(last)
 
 
-def test_an_ascii_stl_cut_at_any_line_end_is_refused_naming_what_is_missing(
-    tmp_path, small_sphere
-):
+def test_an_ascii_stl_cut_at_any_line_end_is_refused_naming_what_is_missing(tmp_path, small_sphere):
     """Cut after each of its 142 lines but the last: refused, naming the line, the facet it
     stops in and the first keyword missing (before, only "without 'endsolid'")."""
     text = trimesh.Trimesh(*small_sphere, process=False).export(file_type="stl_ascii")
@@ -81,7 +79,8 @@ def test_an_ascii_stl_cut_at_any_line_end_is_refused_naming_what_is_missing(
         if missing is None:
             assert error == where + f"after facet {facets} of its last solid, without 'endsolid'"
         else:
-            assert error == where + f"inside facet {facets + 1} (no '{missing}'), without 'endsolid'"
+            inside = f"inside facet {facets + 1} (no '{missing}'), without 'endsolid'"
+            assert error == where + inside
 
 
 def test_an_ascii_stl_cut_inside_a_line_is_refused(tmp_path, small_sphere):
@@ -126,7 +125,8 @@ def test_an_obj_cut_at_a_line_end_is_refused_warned_or_undetectable(tmp_path):
         unused = len(vertices) - len(used)
         assert mesh.face_count == len(face_lines)
         if unused:
-            hint = "(an OBJ states no counts: if the file was cut short, its last faces are missing)"
+            hint = "(an OBJ states no counts: if the file was cut short, its last faces are "
+            hint += "missing)"
             assert warned == [f"cut.obj: dropped {unused} unreferenced vertices {hint}"]
             outcomes["warned"] += 1
         else:
