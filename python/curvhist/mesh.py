@@ -314,7 +314,6 @@ def load(
         _core_mesh=core_mesh,
     )
     _check_usable(mesh, name)
-    check_curvature_defined(mesh)
     return mesh
 
 

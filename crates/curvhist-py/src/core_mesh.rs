@@ -25,6 +25,9 @@ fn mesh_from_arrays(
     Mesh::from_i64_faces(vertices, faces)
 }
 
+/// A CSR as (offsets, indices) arrays.
+type CsrArrays<'py> = (Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>);
+
 /// A validated mesh held in Rust with its topology, so later stages reuse it.
 #[pyclass(frozen)]
 pub(crate) struct CoreMesh {
@@ -71,10 +74,7 @@ impl CoreMesh {
         Ok(PyArray1::from_slice(py, &self.topology(py)?.boundary_vertex))
     }
 
-    fn vertex_neighbors<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray1<u64>>, Bound<'py, PyArray1<u32>>)> {
+    fn vertex_neighbors<'py>(&self, py: Python<'py>) -> PyResult<CsrArrays<'py>> {
         let csr = &self.topology(py)?.vertex_neighbors;
         let offsets: Vec<u64> = csr.offsets.iter().map(|&o| o as u64).collect();
         Ok((PyArray1::from_vec(py, offsets), PyArray1::from_slice(py, &csr.indices)))

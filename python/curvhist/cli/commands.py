@@ -43,13 +43,21 @@ def _read_primitives(path: str) -> list:
     return regions
 
 
+def _load(args):
+    """The mesh of ``args.mesh``, refused (MeshError) when no curvature is defined on it."""
+    from ..mesh import check_curvature_defined, load
+
+    mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
+    check_curvature_defined(mesh)
+    return mesh
+
+
 def _regions(args):
     """The mesh and its regions: ``--labels`` when given, else the segmentation."""
     from ..labels import read_labels
-    from ..mesh import load
     from ..segment import segment
 
-    mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
+    mesh = _load(args)
     if args.labels:
         return mesh, read_labels(args.labels, mesh.face_count)
     return mesh, segment(mesh, refine=args.refine)  # as `curvhist segment` does
@@ -136,11 +144,10 @@ def run_analyze(args) -> int:
 
 def run_curvature(args) -> int:
     from ..curvature import curvature
-    from ..mesh import load
     from ..pipeline import PipelineResult
     from ..report import write_curvature
 
-    mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
+    mesh = _load(args)
     curv = curvature(mesh, rings=args.rings)
     write_curvature(args.output, PipelineResult(mesh, curv, histograms={}))
     return EXIT_OK
@@ -149,11 +156,10 @@ def run_curvature(args) -> int:
 def run_histogram(args) -> int:
     from ..curvature import curvature
     from ..histogram import histogram
-    from ..mesh import load
     from ..plots import save_histogram_figure
     from ..report import dumps
 
-    curv = curvature(load(args.mesh, weld_tolerance=args.weld_tolerance), rings=args.rings)
+    curv = curvature(_load(args), rings=args.rings)
     options = _histogram_options(args)
     chosen = histogram(
         curv.normalized(args.curvature), options["bins"], options["range"], options["bandwidth"]
@@ -168,11 +174,10 @@ def run_histogram(args) -> int:
 
 
 def run_segment(args) -> int:
-    from ..mesh import load
     from ..segment import segment, write_segmentation
 
     with OutputFolder(args.output) as folder:  # checked and locked before the work
-        mesh = load(args.mesh, weld_tolerance=args.weld_tolerance)
+        mesh = _load(args)
         result = segment(
             mesh,
             rings=args.rings,
