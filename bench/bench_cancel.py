@@ -137,6 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     add_json_out(parser)
     args = parser.parse_args(argv)
     fractions = [float(f) for f in args.fractions.split(",")]
+    machine = machine_info()  # the load when the runs start
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         mesh = write_torus(folder / "torus.ply", args.triangles)
@@ -156,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     emit(
         {
             "benchmark": "cancel",
-            "machine": machine_info(),
+            "machine": machine,
             "triangles": args.triangles,
             "stages": [{"stage": n, "seconds": round(s, 3)} for n, s in stages],
             "runs": runs,
