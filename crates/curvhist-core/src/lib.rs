@@ -39,6 +39,7 @@ pub mod segmentation;
 pub mod topology;
 pub mod union_find;
 pub mod vec3;
+mod weld;
 
 pub use error::{Error, Result};
 pub use mesh::Mesh;

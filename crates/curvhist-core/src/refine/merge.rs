@@ -46,6 +46,9 @@ pub fn merge_regions(
     }
     let mut merges = 0;
     while let Some(Reverse((_, a, b, va, vb))) = heap.pop() {
+        if crate::cancel::is_requested() {
+            break; // Ctrl-C: refine_labels returns Cancelled
+        }
         if version[a as usize] != va || version[b as usize] != vb {
             continue;
         }
