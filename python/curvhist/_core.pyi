@@ -33,6 +33,7 @@ class CoreMesh:
     def curvature(
         self, rings: int | None = None, weighting: str | None = None
     ) -> dict[str, Any]: ...
+    def share_curvature(self, on: bool) -> None: ...
 
 def repair_mesh(
     vertices: _Floats,

@@ -91,4 +91,7 @@ def curvature(
     """
     mesh = as_mesh(mesh)
     fields = mesh._core.curvature(rings, normals)
+    for value in fields.values():
+        if isinstance(value, np.ndarray):  # may view the core's copy shared with other stages
+            value.flags.writeable = False
     return Curvature(mean_edge_length=mesh.mean_edge_length, rings=int(rings), **fields)

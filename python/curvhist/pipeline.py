@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -122,29 +123,45 @@ def analyze(
     else:
         mesh = watch.run("load", as_mesh, source)
     watch.run("topology", lambda: mesh.topology)
-    curv = watch.run("curvature", curvature, mesh, rings=rings)
-    histograms = watch.run(
-        "histograms",
-        lambda: {
-            name: histogram(curv.normalized(name), bins, range, bandwidth)
-            for name in CURVATURE_NAMES
-        },
-    )
-    result = PipelineResult(mesh, curv, histograms, watch.timings)
-    if labels is not None:
-        result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
-    elif segment_regions:
-        options = {} if refine is None else {"refine": refine}
-        result.segmentation = watch.run("segmentation", segment, mesh, **options)
-    if result.segmentation is not None and fit_primitives:
-        # One wider-scale curvature serves both the type detection and the quality histograms.
-        fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)
-        found = watch.run("primitives", primitives, mesh, result.segmentation, curv=fit_curv)
-        result.primitives = found
-        result.quality = watch.run(
-            "quality", quality, mesh, result.segmentation, found=found, curv=fit_curv
+    with _shared_curvature(mesh):
+        curv = watch.run("curvature", curvature, mesh, rings=rings)
+        histograms = watch.run(
+            "histograms",
+            lambda: {
+                name: histogram(curv.normalized(name), bins, range, bandwidth)
+                for name in CURVATURE_NAMES
+            },
         )
+        result = PipelineResult(mesh, curv, histograms, watch.timings)
+        if labels is not None:
+            result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
+        elif segment_regions:
+            options = {} if refine is None else {"refine": refine}
+            result.segmentation = watch.run("segmentation", segment, mesh, **options)
+        if result.segmentation is not None and fit_primitives:
+            if getattr(result.segmentation, "rings", None) != FIT_RINGS:
+                mesh._core.share_curvature(True)  # forget the segmentation's scale
+            # One wider-scale curvature serves the type detection and the quality histograms
+            # (the segmentation's own when it chose that scale).
+            fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)
+            found = watch.run("primitives", primitives, mesh, result.segmentation, curv=fit_curv)
+            result.primitives = found
+            result.quality = watch.run(
+                "quality", quality, mesh, result.segmentation, found=found, curv=fit_curv
+            )
     return result
+
+
+@contextmanager
+def _shared_curvature(mesh: Mesh):
+    """While inside, the core keeps each curvature computed for ``mesh`` and hands it to every
+    later request (Python's and the segmentation's): one computation per scale for all stages.
+    """
+    mesh._core.share_curvature(True)
+    try:
+        yield
+    finally:
+        mesh._core.share_curvature(False)
 
 
 def with_driver_histogram(result: PipelineResult) -> PipelineResult:

@@ -1,13 +1,14 @@
 //! The mesh handle (validated mesh and its topology, built once), its per-vertex queries
 //! (normals, curvature) and the repair that makes it.
 
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use curvhist_core::curvature::{self, Curvature, CurvatureOptions};
 use curvhist_core::normals::{self, NormalWeighting};
 use curvhist_core::repair::{self, RepairOptions, RepairReport};
 use curvhist_core::topology::Topology;
 use curvhist_core::{Error, Mesh};
+use numpy::ndarray::{ArrayView1, ArrayView2};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -25,14 +26,64 @@ fn mesh_from_arrays(
     Mesh::from_i64_faces(vertices, faces)
 }
 
+/// The curvatures kept while sharing is on, by the options that computed them.
+type SharedCurvatures = Vec<(CurvatureOptions, Arc<Curvature>)>;
+
 /// A validated mesh held in Rust with its topology, so later stages reuse it.
+///
+/// While curvature sharing is on (`share_curvature(True)`, the pipeline's doing for one
+/// analysis), each curvature computed for this mesh is kept by its options and handed to every
+/// later request, from Python or from the segmentation: one computation per scale.
 #[pyclass(frozen)]
 pub(crate) struct CoreMesh {
     pub(crate) mesh: Mesh,
     topology: OnceLock<Topology>,
+    shared: Mutex<Option<SharedCurvatures>>,
+}
+
+/// Keeps a shared curvature alive while numpy arrays view its columns.
+#[pyclass(frozen)]
+struct CurvatureOwner {
+    _curvature: Arc<Curvature>,
 }
 
 impl CoreMesh {
+    fn with_mesh(mesh: Mesh) -> Self {
+        CoreMesh { mesh, topology: OnceLock::new(), shared: Mutex::new(None) }
+    }
+
+    /// The curvature with `options`: the shared one when sharing is on and it was computed
+    /// already, else computed (and kept when sharing is on). Call without the GIL.
+    pub(crate) fn shared_curvature(
+        &self,
+        topology: &Topology,
+        options: &CurvatureOptions,
+    ) -> Result<Arc<Curvature>, Error> {
+        let kept = |shared: &SharedCurvatures| {
+            shared.iter().find(|(o, _)| o == options).map(|(_, c)| Arc::clone(c))
+        };
+        if let Some(found) = self.lock_shared().as_ref().and_then(kept) {
+            return Ok(found);
+        }
+        let computed = Arc::new(curvature::compute(&self.mesh, topology, options)?);
+        if let Some(shared) = self.lock_shared().as_mut() {
+            if let Some(found) = kept(shared) {
+                return Ok(found); // computed meanwhile by another thread: keep one
+            }
+            shared.push((*options, Arc::clone(&computed)));
+        }
+        Ok(computed)
+    }
+
+    /// Whether curvature sharing is on.
+    pub(crate) fn shares_curvature(&self) -> bool {
+        self.lock_shared().is_some()
+    }
+
+    fn lock_shared(&self) -> std::sync::MutexGuard<'_, Option<SharedCurvatures>> {
+        self.shared.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
     /// The topology, built on first use (with the GIL released).
     pub(crate) fn topology(&self, py: Python<'_>) -> &Topology {
         if let Some(topology) = self.topology.get() {
@@ -51,7 +102,13 @@ impl CoreMesh {
         faces: PyReadonlyArray2<'_, i64>,
     ) -> PyResult<Self> {
         let mesh = mesh_from_arrays(&vertices, &faces).or_raise()?;
-        Ok(CoreMesh { mesh, topology: OnceLock::new() })
+        Ok(CoreMesh::with_mesh(mesh))
+    }
+
+    /// Turn curvature sharing on (keep each curvature computed, hand it to later requests)
+    /// or off (forget the kept ones; arrays already returned stay valid).
+    fn share_curvature(&self, on: bool) {
+        *self.lock_shared() = on.then(Vec::new);
     }
 
     /// Edge and boundary statistics.
@@ -113,10 +170,39 @@ impl CoreMesh {
             normal_weighting: named(weighting, base.normal_weighting).or_raise()?,
         };
         let topology = self.topology(py);
+        if self.shares_curvature() {
+            let shared =
+                without_gil(py, || self.shared_curvature(topology, &options)).or_raise()?;
+            return shared_curvature_dict(py, shared);
+        }
         let result =
             without_gil(py, || curvature::compute(&self.mesh, topology, &options)).or_raise()?;
         curvature_dict(py, result)
     }
+}
+
+/// The columns of a shared curvature as numpy arrays viewing it (no copy; the arrays keep it
+/// alive). Python marks them read-only: the segmentation reads the same memory.
+fn shared_curvature_dict(py: Python<'_>, c: Arc<Curvature>) -> PyResult<Bound<'_, PyDict>> {
+    let owner = Bound::new(py, CurvatureOwner { _curvature: Arc::clone(&c) })?.into_any();
+    let d = PyDict::new(py);
+    for (name, column) in
+        [("kmin", &c.kmin), ("kmax", &c.kmax), ("mean", &c.mean), ("gauss", &c.gauss)]
+    {
+        // SAFETY: the vector lives in the Arc that `owner` holds and is never changed again.
+        let array =
+            unsafe { PyArray1::borrow_from_array(&ArrayView1::from(&column[..]), owner.clone()) };
+        d.set_item(name, array)?;
+    }
+    for (name, rows) in [("dmin", &c.dmin), ("dmax", &c.dmax), ("normals", &c.normals)] {
+        let view = ArrayView2::from_shape((rows.len(), 3), rows.as_flattened())
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        // SAFETY: as above.
+        let array = unsafe { PyArray2::borrow_from_array(&view, owner.clone()) };
+        d.set_item(name, array)?;
+    }
+    d.set_item("undefined_count", c.undefined_count)?;
+    Ok(d)
 }
 
 fn curvature_dict(py: Python<'_>, c: Curvature) -> PyResult<Bound<'_, PyDict>> {
@@ -182,7 +268,7 @@ fn repair_mesh<'py>(
     let report = report_dict(py, &repaired.report)?;
     let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
     let faces_out = faces_array(py, repaired.mesh.faces())?;
-    let core = CoreMesh { mesh: repaired.mesh, topology: OnceLock::new() };
+    let core = CoreMesh::with_mesh(repaired.mesh);
     Ok((
         core,
         vertices_out,

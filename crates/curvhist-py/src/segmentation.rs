@@ -1,6 +1,7 @@
 //! Bindings of the segmentation (Section 4.1): keyword options in (omitted ones take
 //! `SegmentationOptions::default()`), labels, tables and the options used out, GIL released.
 
+use curvhist_core::curvature::CurvatureOptions;
 use curvhist_core::refine::RefineOptions;
 use curvhist_core::segmentation::{
     self, NodeOutcome, SegmentationCurvature, SegmentationOptions, TreeNode,
@@ -176,8 +177,21 @@ fn segment<'py>(
     };
     let core = &*mesh;
     let topology = core.topology(py);
-    let result =
-        without_gil(py, || segmentation::segment(&core.mesh, topology, &options)).or_raise()?;
+    let result = without_gil(py, || {
+        if !core.shares_curvature() {
+            return segmentation::segment(&core.mesh, topology, &options);
+        }
+        // the pipeline's curvatures (one ring, and any scale computed already) are reused
+        let shared = |rings: usize| {
+            let weighting = options.normal_weighting;
+            core.shared_curvature(
+                topology,
+                &CurvatureOptions { rings, normal_weighting: weighting },
+            )
+        };
+        segmentation::segment_with_curvature(&core.mesh, topology, &options, &shared)
+    })
+    .or_raise()?;
     let d = result_dict(py, &result)?;
     d.set_item("options", segmentation_options_dict(py, &options)?)?;
     Ok(d)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -120,11 +121,38 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     written: dict[str, Path] = {}
     result = with_driver_histogram(result)
     regions = region_table(result)
+    # The array files are mostly numpy and file writes, which release the GIL: they are
+    # written by a second thread while this one draws the figure and builds the pages.
+    with ThreadPoolExecutor(1, thread_name_prefix="curvhist-write") as pool:
+        arrays = pool.submit(_write_arrays, result, regions, out_dir, curvature_file, timer)
+        report = _write_pages(result, regions, out_dir, options, timer, written)
+        written.update(arrays.result())
+    # the whole report but its own JSON encoding and write (a few ms)
+    timer.timings["report"] = time.perf_counter() - began
+    report["timings"].update(timer.timings)
+    write_json(written["report"], report)
+    return WrittenFiles(written, {**result.timings, **timer.timings})
+
+
+def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer) -> dict:
+    """``labels.npy``, ``segments.ply`` and ``curvature.npz``; their paths by kind."""
+    written: dict[str, Path] = {}
     if regions is not None:
         written.update(timer.run("labels", lambda: write_labels(result, regions, out_dir)))
     if curvature_file:
         written["curvature"] = out_dir / "curvature.npz"
         timer.run("curvature", lambda: write_curvature(written["curvature"], result))
+    return written
+
+
+def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written: dict) -> dict:
+    """``histograms.png`` and ``report.html`` (paths added to ``written``); returns the report
+    document (not yet written)."""
+    html, png, curvature_file, max_display_faces, units = options
+    if regions is not None:  # their names, for the report's file list
+        written.update({"labels": out_dir / "labels.npy", "segments": out_dir / "segments.ply"})
+    if curvature_file:
+        written["curvature"] = out_dir / "curvature.npz"
     if png:
         written["histograms"] = out_dir / "histograms.png"
         driver, thresholds = segmentation_driver(result)
@@ -143,8 +171,4 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     report = build_report(result, regions=regions, display=display, files=files, units=units)
     if html:
         timer.run("html", lambda: write_html(written["html"], report, result, view))
-    # the whole report but its own JSON encoding and write (a few ms)
-    timer.timings["report"] = time.perf_counter() - began
-    report["timings"].update(timer.timings)
-    write_json(written["report"], report)
-    return WrittenFiles(written, {**result.timings, **timer.timings})
+    return report

@@ -63,6 +63,9 @@ pub(crate) use result::relabelled_region_table;
 pub use result::{NodeOutcome, Region, Segmentation, TreeNode};
 pub use scale::{choose_rings, dominant_peak_noise};
 
+use std::sync::Arc;
+
+use crate::curvature::{self, Curvature, CurvatureOptions};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::topology::Topology;
@@ -77,12 +80,32 @@ pub fn segment(
     topology: &Topology,
     options: &SegmentationOptions,
 ) -> Result<Segmentation> {
+    let compute = |rings: usize| {
+        let curvature_options =
+            CurvatureOptions { rings, normal_weighting: options.normal_weighting };
+        curvature::compute(mesh, topology, &curvature_options).map(Arc::new)
+    };
+    segment_with_curvature(mesh, topology, options, &compute)
+}
+
+/// The curvature of the mesh at a ring count (with `options.normal_weighting`).
+pub type CurvatureSource<'a> = dyn Fn(usize) -> Result<Arc<Curvature>> + Sync + 'a;
+
+/// [`segment`] with the curvature at each ring count taken from `curvature_at`, so that a
+/// caller holding it already (the pipeline: the one-ring curvature of the histograms, the
+/// fitting scale of the primitives) computes it once for every stage.
+pub fn segment_with_curvature(
+    mesh: &Mesh,
+    topology: &Topology,
+    options: &SegmentationOptions,
+    curvature_at: &CurvatureSource<'_>,
+) -> Result<Segmentation> {
     options.validate()?;
     let mean_edge = topology.mean_edge_length;
     if !(mean_edge > 0.0 && mean_edge.is_finite()) {
         return Err(Error::InvalidParameter("mesh has no edge of positive length".into()));
     }
-    let scale = scale::curvature_at_scale(mesh, topology, options)?;
+    let scale = scale::curvature_at_scale(topology, options, curvature_at)?;
     let values = options.curvature.values(&scale.curvature, mean_edge);
     let secondary = if options.secondary_split {
         options.curvature.secondary_values(&scale.curvature, mean_edge)

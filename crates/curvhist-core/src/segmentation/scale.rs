@@ -6,11 +6,12 @@
 //! count is raised, each ring dividing the noise by about 2.2 (the segmentation pilot's
 //! measurement on the synthetic set), up to `max_rings`.
 
+use std::sync::Arc;
+
 use super::options::SegmentationOptions;
-use crate::curvature::{self, Curvature, CurvatureOptions};
+use crate::curvature::Curvature;
 use crate::error::Result;
 use crate::histogram::{kde, Histogram};
-use crate::mesh::Mesh;
 use crate::topology::Topology;
 
 /// Noise of the dominant peak of a histogram, in the histogram's units: the half width at half
@@ -78,22 +79,17 @@ pub(super) struct Scale {
     pub rings: usize,
     /// Noise of the one-ring segmentation curvature in units of h (NaN when `rings` was given).
     pub noise_one_ring: f64,
-    pub curvature: Curvature,
+    pub curvature: Arc<Curvature>,
 }
 
-/// Curvature at `options.rings`, or at the ring count [`choose_rings`] asks for.
+/// Curvature at `options.rings`, or at the ring count [`choose_rings`] asks for;
+/// `curvature_at(rings)` gives the curvature at a ring count (computed, or shared with other
+/// stages: see `super::segment_with_curvature`).
 pub(super) fn curvature_at_scale(
-    mesh: &Mesh,
     topology: &Topology,
     options: &SegmentationOptions,
+    curvature_at: &super::CurvatureSource<'_>,
 ) -> Result<Scale> {
-    let curvature_at = |rings: usize| {
-        curvature::compute(
-            mesh,
-            topology,
-            &CurvatureOptions { rings, normal_weighting: options.normal_weighting },
-        )
-    };
     if let Some(rings) = options.rings {
         return Ok(Scale { rings, noise_one_ring: f64::NAN, curvature: curvature_at(rings)? });
     }
