@@ -17,7 +17,6 @@ import numpy as np
 
 from . import _core
 from .errors import MeshError
-from .geometry import triangle_areas
 from .io import read_mesh_file
 
 #: Default of ``load(weld_tolerance=...)``: vertices closer than this share of the bounding-box
@@ -192,7 +191,7 @@ class Mesh:
 
     @cached_property
     def _face_areas(self) -> np.ndarray:
-        areas = triangle_areas(self.vertices, self.faces)
+        areas = self._core.face_areas()  # triangle_areas in Rust: same bits, no temporaries
         areas.flags.writeable = False
         return areas
 

@@ -14,7 +14,9 @@ the pipeline's result was called ``Analysis`` before 0.2 and that name still imp
 
 from __future__ import annotations
 
+import functools
 import os
+import sys
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -115,6 +117,7 @@ def analyze(
     from .quality import quality
     from .segment import segment
 
+    _return_freed_memory()
     watch = _Stopwatch(progress)
     if isinstance(source, Mesh):
         mesh = source
@@ -150,6 +153,31 @@ def analyze(
                 "quality", quality, mesh, result.segmentation, found=found, curv=fit_curv
             )
     return result
+
+
+#: glibc's ``M_MMAP_THRESHOLD`` parameter of ``mallopt`` and the value set: 128 KiB, glibc's
+#: own starting value.
+_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_BYTES = -3, 128 * 1024
+
+
+@functools.cache
+def _return_freed_memory() -> None:
+    """Make glibc hand every freed block over 128 KiB back to the system (once a process).
+
+    By default glibc raises its mmap threshold each time a big block is freed (up to 32 MB),
+    after which the stages' large temporary arrays come from the heap and stay resident once
+    freed: at 1M triangles that kept about 150 MB of freed memory in the analysis's peak.
+    A fixed threshold turns the rise off. Skipped off glibc, and when the environment sets
+    the threshold itself (``MALLOC_MMAP_THRESHOLD_``)."""
+    if not sys.platform.startswith("linux") or "MALLOC_MMAP_THRESHOLD_" in os.environ:
+        return
+    try:
+        import ctypes
+
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return
+    mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_BYTES)
 
 
 @contextmanager

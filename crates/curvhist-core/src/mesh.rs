@@ -60,6 +60,26 @@ impl Mesh {
         self.faces.len()
     }
 
+    /// Area of every triangle: half the length of the cross product of its edges from the
+    /// first corner, written out term by term in the order of `curvhist.geometry.
+    /// triangle_areas`, so that both give the same bits.
+    pub fn face_areas(&self) -> Vec<f64> {
+        use rayon::prelude::*;
+        let v = &self.vertices;
+        self.faces
+            .par_iter()
+            .map(|&[a, b, c]| {
+                let (p0, p1, p2) = (v[a as usize], v[b as usize], v[c as usize]);
+                let e1 = [p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]];
+                let e2 = [p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]];
+                let cx = e1[1] * e2[2] - e1[2] * e2[1];
+                let cy = e1[2] * e2[0] - e1[0] * e2[2];
+                let cz = e1[0] * e2[1] - e1[1] * e2[0];
+                0.5 * (cx * cx + cy * cy + cz * cz).sqrt()
+            })
+            .collect()
+    }
+
     /// Take the arrays back.
     pub fn into_parts(self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         (self.vertices, self.faces)

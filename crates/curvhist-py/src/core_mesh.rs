@@ -136,6 +136,11 @@ impl CoreMesh {
         (PyArray1::from_vec(py, offsets), PyArray1::from_slice(py, &csr.indices))
     }
 
+    /// Triangle areas (the same bits as `curvhist.geometry.triangle_areas`).
+    fn face_areas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, without_gil(py, || self.mesh.face_areas()))
+    }
+
     fn face_normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let normals = without_gil(py, || normals::face_normals(&self.mesh));
         array_n3(py, normals)
