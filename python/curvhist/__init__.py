@@ -23,7 +23,6 @@ Quick start::
 """
 
 from ._core import __version__
-from .batching import batch
 from .curvature import Curvature, curvature
 from .errors import MeshError
 from .histogram import Histogram, Mixture, histogram
@@ -57,3 +56,12 @@ __all__ = [
     "primitives",
     "quality",
 ]
+
+
+def __getattr__(name: str):
+    # `batch` (Dask, the batch summary) imports when first used, not with every command.
+    if name == "batch":
+        from .batching import batch
+
+        return batch
+    raise AttributeError(f"module 'curvhist' has no attribute {name!r}")

@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -77,6 +76,15 @@ class _Timer:
             self.progress.finish(f"write {kind}", self.timings[f"write_{kind}"])
         return result
 
+    def add(self, timings: dict[str, float]) -> None:
+        """Timings of writes made elsewhere (another thread), told to ``progress`` now."""
+        for key, seconds in timings.items():
+            self.timings[key] = seconds
+            if self.progress is not None:
+                stage = key.replace("write_", "write ", 1)
+                self.progress.start(stage)
+                self.progress.finish(stage, seconds)
+
 
 def write_analysis(
     result,
@@ -121,12 +129,16 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     written: dict[str, Path] = {}
     result = with_driver_histogram(result)
     regions = region_table(result)
+    from concurrent.futures import ThreadPoolExecutor
+
     # The array files are mostly numpy and file writes, which release the GIL: they are
     # written by a second thread while this one draws the figure and builds the pages.
+    arrays_timer = _Timer()  # the progress display shows one stage at a time: told below
     with ThreadPoolExecutor(1, thread_name_prefix="curvhist-write") as pool:
-        arrays = pool.submit(_write_arrays, result, regions, out_dir, curvature_file, timer)
+        arrays = pool.submit(_write_arrays, result, regions, out_dir, curvature_file, arrays_timer)
         report = _write_pages(result, regions, out_dir, options, timer, written)
         written.update(arrays.result())
+    timer.add(arrays_timer.timings)
     # the whole report but its own JSON encoding and write (a few ms)
     timer.timings["report"] = time.perf_counter() - began
     report["timings"].update(timer.timings)
