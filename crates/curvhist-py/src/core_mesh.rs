@@ -240,7 +240,7 @@ fn report_dict<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, Py
 }
 
 type RepairOutput<'py> = (
-    CoreMesh,
+    Bound<'py, CoreMesh>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<i64>>,
     Bound<'py, PyDict>,
@@ -271,9 +271,9 @@ fn repair_mesh<'py>(
     };
     let repaired = without_gil(py, || repair::repair(mesh, options)).or_raise()?;
     let report = report_dict(py, &repaired.report)?;
-    let vertices_out = array_n3(py, repaired.mesh.vertices().to_vec())?;
     let faces_out = faces_array(py, repaired.mesh.faces())?;
-    let core = CoreMesh::with_mesh(repaired.mesh);
+    let core = Bound::new(py, CoreMesh::with_mesh(repaired.mesh))?;
+    let vertices_out = vertices_view(&core)?;
     Ok((
         core,
         vertices_out,
@@ -282,6 +282,17 @@ fn repair_mesh<'py>(
         PyArray1::from_vec(py, repaired.vertex_map),
         PyArray1::from_vec(py, repaired.face_origin),
     ))
+}
+
+/// The core mesh's vertices as an (n, 3) float64 array viewing them (no second copy of the
+/// mesh's largest array; the array keeps the core mesh alive, which never changes them).
+fn vertices_view<'py>(core: &Bound<'py, CoreMesh>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let vertices = core.get().mesh.vertices();
+    let view = ArrayView2::from_shape((vertices.len(), 3), vertices.as_flattened())
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    // SAFETY: the vertices live in the frozen CoreMesh that `core` holds; they are never
+    // changed or moved while it lives.
+    Ok(unsafe { PyArray2::borrow_from_array(&view, core.clone().into_any()) })
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
