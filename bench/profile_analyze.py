@@ -13,11 +13,13 @@ which hooks the pipeline's and the writer's stage timers (``curvhist.pipeline._S
 DIR, "-q"])``, exactly what the ``curvhist`` command does. For every stage it records the wall
 seconds, the CPU seconds of the whole process (all threads; ``cpu_per_wall`` near 2 means both
 cores busy) and the peak resident memory during the stage (``VmHWM`` after resetting it through
-``/proc/self/clear_refs`` at the stage start; the running peak when the kernel refuses).
-``startup`` is the time from just before the process was spawned to the first stage (interpreter
-start and imports); ``wall_seconds`` is spawn to exit as this script sees it (the last file is
-written before the process exits) and ``peak_rss_bytes`` the process's ``VmHWM`` over the whole
-run with the running peak (never reset) kept alongside.
+``/proc/self/clear_refs`` at the stage start; the running peak when the kernel refuses). Stages
+that overlap in threads (the writes) count the CPU of both. ``process_cpu_seconds`` is the
+child's whole CPU time (``RUSAGE_CHILDREN``, user + system), the figure least changed by other
+work on the machine. ``startup`` is the time from just before the process was spawned to the
+first stage (interpreter start and imports); ``wall_seconds`` is spawn to exit as this script
+sees it (the last file is written before the process exits) and ``peak_rss_bytes`` the
+process's ``VmHWM`` over the whole run.
 
 ``--base PYTHON`` (the interpreter of another worktree's ``.venv``, e.g. the session-start
 commit) runs that version too, interleaved run by run with this one so that both see the same
@@ -39,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -219,12 +222,19 @@ def spawn(python: str, arguments: list[str], env: dict | None = None) -> dict:
     env = dict(os.environ, **(env or {}))
     start = time.time()
     env["CURVHIST_PROFILE_T0"] = repr(start)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run([python, *arguments], capture_output=True, text=True, env=env)
     wall = time.time() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise RuntimeError(f"{python} {arguments[:2]} failed:\n{done.stderr[-3000:]}")
     result = json.loads(done.stdout.strip().splitlines()[-1])
     result["wall_seconds"] = wall
+    # CPU of the whole process (all threads, user + system): less sensitive to the load than
+    # the wall time, and not counted twice where stages overlap in threads.
+    result["process_cpu_seconds"] = (after.ru_utime - before.ru_utime) + (
+        after.ru_stime - before.ru_stime
+    )
     return result
 
 
@@ -242,6 +252,8 @@ def summarize(runs: list[dict], triangles: int) -> dict:
     return {
         "wall_seconds": middle["wall_seconds"],
         "wall_seconds_all": [round(r["wall_seconds"], 3) for r in runs],
+        "process_cpu_seconds": middle["process_cpu_seconds"],
+        "process_cpu_seconds_all": [round(r["process_cpu_seconds"], 3) for r in runs],
         "startup": middle["startup"],
         "stages": middle["stages"],
         "peak_rss_bytes": max(r["peak_rss_bytes"] for r in runs),
@@ -291,6 +303,8 @@ def profile_size(size: int, args, versions: dict[str, str], folder: Path, log) -
         entry["ratio_new_over_base"] = {
             "wall": entry["new"]["wall_seconds"] / entry["base"]["wall_seconds"],
             "peak_rss": entry["new"]["peak_rss_bytes"] / entry["base"]["peak_rss_bytes"],
+            "process_cpu": entry["new"]["process_cpu_seconds"]
+            / entry["base"]["process_cpu_seconds"],
         }
     return entry
 
