@@ -14,8 +14,11 @@ the pipeline's result was called ``Analysis`` before 0.2 and that name still imp
 
 from __future__ import annotations
 
+import functools
 import os
+import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -114,6 +117,7 @@ def analyze(
     from .quality import quality
     from .segment import segment
 
+    _return_freed_memory()
     watch = _Stopwatch(progress)
     if isinstance(source, Mesh):
         mesh = source
@@ -123,29 +127,70 @@ def analyze(
         mesh = watch.run("load", as_mesh, source)
     watch.run("topology", lambda: mesh.topology)
     check_curvature_defined(mesh)
-    curv = watch.run("curvature", curvature, mesh, rings=rings)
-    histograms = watch.run(
-        "histograms",
-        lambda: {
-            name: histogram(curv.normalized(name), bins, range, bandwidth)
-            for name in CURVATURE_NAMES
-        },
-    )
-    result = PipelineResult(mesh, curv, histograms, watch.timings)
-    if labels is not None:
-        result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
-    elif segment_regions:
-        options = {} if refine is None else {"refine": refine}
-        result.segmentation = watch.run("segmentation", segment, mesh, **options)
-    if result.segmentation is not None and fit_primitives:
-        # One wider-scale curvature serves both the type detection and the quality histograms.
-        fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)
-        found = watch.run("primitives", primitives, mesh, result.segmentation, curv=fit_curv)
-        result.primitives = found
-        result.quality = watch.run(
-            "quality", quality, mesh, result.segmentation, found=found, curv=fit_curv
+    with _shared_curvature(mesh):
+        curv = watch.run("curvature", curvature, mesh, rings=rings)
+        histograms = watch.run(
+            "histograms",
+            lambda: {
+                name: histogram(curv.normalized(name), bins, range, bandwidth)
+                for name in CURVATURE_NAMES
+            },
         )
+        result = PipelineResult(mesh, curv, histograms, watch.timings)
+        if labels is not None:
+            result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
+        elif segment_regions:
+            options = {} if refine is None else {"refine": refine}
+            result.segmentation = watch.run("segmentation", segment, mesh, **options)
+        if result.segmentation is not None and fit_primitives:
+            if getattr(result.segmentation, "rings", None) != FIT_RINGS:
+                mesh._core.share_curvature(True)  # forget the segmentation's scale
+            # One wider-scale curvature serves the type detection and the quality histograms
+            # (the segmentation's own when it chose that scale).
+            fit_curv = watch.run("primitives", curvature, mesh, rings=FIT_RINGS)
+            found = watch.run("primitives", primitives, mesh, result.segmentation, curv=fit_curv)
+            result.primitives = found
+            result.quality = watch.run(
+                "quality", quality, mesh, result.segmentation, found=found, curv=fit_curv
+            )
     return result
+
+
+#: glibc's ``M_MMAP_THRESHOLD`` parameter of ``mallopt`` and the value set: 128 KiB, glibc's
+#: own starting value.
+_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_BYTES = -3, 128 * 1024
+
+
+@functools.cache
+def _return_freed_memory() -> None:
+    """Make glibc hand every freed block over 128 KiB back to the system (once a process).
+
+    By default glibc raises its mmap threshold each time a big block is freed (up to 32 MB),
+    after which the stages' large temporary arrays come from the heap and stay resident once
+    freed: at 1M triangles that kept about 150 MB of freed memory in the analysis's peak.
+    A fixed threshold turns the rise off. Skipped off glibc, and when the environment sets
+    the threshold itself (``MALLOC_MMAP_THRESHOLD_``)."""
+    if not sys.platform.startswith("linux") or "MALLOC_MMAP_THRESHOLD_" in os.environ:
+        return
+    try:
+        import ctypes
+
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return
+    mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_BYTES)
+
+
+@contextmanager
+def _shared_curvature(mesh: Mesh):
+    """While inside, the core keeps each curvature computed for ``mesh`` and hands it to every
+    later request (Python's and the segmentation's): one computation per scale for all stages.
+    """
+    mesh._core.share_curvature(True)
+    try:
+        yield
+    finally:
+        mesh._core.share_curvature(False)
 
 
 def with_driver_histogram(result: PipelineResult) -> PipelineResult:

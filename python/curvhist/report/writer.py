@@ -76,6 +76,15 @@ class _Timer:
             self.progress.finish(f"write {kind}", self.timings[f"write_{kind}"])
         return result
 
+    def add(self, timings: dict[str, float]) -> None:
+        """Timings of writes made elsewhere (another thread), told to ``progress`` now."""
+        for key, seconds in timings.items():
+            self.timings[key] = seconds
+            if self.progress is not None:
+                stage = key.replace("write_", "write ", 1)
+                self.progress.start(stage)
+                self.progress.finish(stage, seconds)
+
 
 def write_analysis(
     result,
@@ -120,11 +129,42 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     written: dict[str, Path] = {}
     result = with_driver_histogram(result)
     regions = region_table(result)
+    from concurrent.futures import ThreadPoolExecutor
+
+    # The array files are mostly numpy and file writes, which release the GIL: they are
+    # written by a second thread while this one draws the figure and builds the pages.
+    arrays_timer = _Timer()  # the progress display shows one stage at a time: told below
+    with ThreadPoolExecutor(1, thread_name_prefix="curvhist-write") as pool:
+        arrays = pool.submit(_write_arrays, result, regions, out_dir, curvature_file, arrays_timer)
+        report = _write_pages(result, regions, out_dir, options, timer, written)
+        written.update(arrays.result())
+    timer.add(arrays_timer.timings)
+    # the whole report but its own JSON encoding and write (a few ms)
+    timer.timings["report"] = time.perf_counter() - began
+    report["timings"].update(timer.timings)
+    write_json(written["report"], report)
+    return WrittenFiles(written, {**result.timings, **timer.timings})
+
+
+def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer) -> dict:
+    """``labels.npy``, ``segments.ply`` and ``curvature.npz``; their paths by kind."""
+    written: dict[str, Path] = {}
     if regions is not None:
         written.update(timer.run("labels", lambda: write_labels(result, regions, out_dir)))
     if curvature_file:
         written["curvature"] = out_dir / "curvature.npz"
         timer.run("curvature", lambda: write_curvature(written["curvature"], result))
+    return written
+
+
+def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written: dict) -> dict:
+    """``histograms.png`` and ``report.html`` (paths added to ``written``); returns the report
+    document (not yet written)."""
+    html, png, curvature_file, max_display_faces, units = options
+    if regions is not None:  # their names, for the report's file list
+        written.update({"labels": out_dir / "labels.npy", "segments": out_dir / "segments.ply"})
+    if curvature_file:
+        written["curvature"] = out_dir / "curvature.npz"
     if png:
         written["histograms"] = out_dir / "histograms.png"
         driver, thresholds = segmentation_driver(result)
@@ -143,8 +183,4 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     report = build_report(result, regions=regions, display=display, files=files, units=units)
     if html:
         timer.run("html", lambda: write_html(written["html"], report, result, view))
-    # the whole report but its own JSON encoding and write (a few ms)
-    timer.timings["report"] = time.perf_counter() - began
-    report["timings"].update(timer.timings)
-    write_json(written["report"], report)
-    return WrittenFiles(written, {**result.timings, **timer.timings})
+    return report
