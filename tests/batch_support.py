@@ -45,3 +45,46 @@ def free_port() -> int:
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         return probe.getsockname()[1]
+
+
+BOX = (40.0, 30.0, 20.0)
+
+
+def chamfered_box(stretch: float = 0.0, edge: float = 2.0):
+    """(vertices, faces) of a 40 x 30 x 20 mm box with its far corner cut by an 8 mm chamfer
+    (seven planes, no symmetry), ``stretch`` mm longer along x, edges under ``edge`` mm."""
+    import numpy as np
+    import trimesh
+
+    size = np.array([BOX[0] + stretch, BOX[1], BOX[2]])
+    corners = [
+        np.array([x, y, z]) for x in (0, size[0]) for y in (0, size[1]) for z in (0, size[2])
+    ]
+    cut = [c for c in corners if not np.allclose(c, size)]
+    cut += [size - [8.0, 0, 0], size - [0, 8.0, 0], size - [0, 0, 8.0]]
+    hull = trimesh.convex.convex_hull(np.array(cut, float))
+    vertices, faces = trimesh.remesh.subdivide_to_size(hull.vertices, hull.faces, edge)
+    return np.asarray(vertices, float), np.asarray(faces)
+
+
+def write_box_parts(folder: Path, count: int, *, stretched: int, seed: int = 0) -> list[Path]:
+    """``count`` scans of the chamfered box (noise 0.01 mm along the normals, each turned and
+    moved at random) as PLY in ``folder``; part ``stretched`` is 1 mm too long along x (out of
+    the ISO 2768-1 m tolerance of 40 mm, +-0.3 mm). Returns the paths in scan order."""
+    import numpy as np
+    import trimesh
+    from scipy.spatial.transform import Rotation
+
+    folder.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    paths = []
+    for index in range(count):
+        vertices, faces = chamfered_box(1.0 if index == stretched else 0.0)
+        normals = trimesh.Trimesh(vertices, faces, process=False).vertex_normals
+        vertices = vertices + normals * rng.normal(0.0, 0.01, (len(vertices), 1))
+        rotation = Rotation.random(random_state=int(rng.integers(1 << 30))).as_matrix()
+        vertices = vertices @ rotation.T + rng.normal(0.0, 20.0, 3)
+        path = folder / f"box{index:02d}.ply"
+        write_ply(path, vertices, faces)
+        paths.append(path)
+    return paths

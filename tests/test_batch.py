@@ -4,13 +4,14 @@ summary files."""
 from __future__ import annotations
 
 import csv
+import json
 import os
 
 import pytest
 
 from batch_support import write_parts
 from curvhist.batching import individuals_limits, process_part, read_summary, write_summary
-from curvhist.batching.charts import D2_PAIRS
+from curvhist.batching.charts import D2_PAIRS, key_features, specification_limits
 from curvhist.batching.engine import FolderWatch
 from curvhist.batching.inputs import content_hash, expand_inputs, part_folder_name
 from curvhist.batching.part import COLUMNS, finished_row
@@ -99,6 +100,102 @@ def test_summary_files_round_trip(tmp_path):
     page = paths["html"].read_text()
     assert page.count("<svg") == 2 and "9 parts, 8 ok, 1 failed" in page
     assert 'class="ok ooc"' in page  # part 5's noise sigma is out of control
+
+
+def _point(fid, measured, nominal, tolerance, failed=False):
+    return {
+        "id": fid,
+        "kind": fid.split(":")[0],
+        "unit": "mm",
+        "nominal": nominal,
+        "measured": measured,
+        "deviation": measured - nominal,
+        "U": 0.01,
+        "tolerance": tolerance,
+        "decision": "fail" if failed else "pass",
+        "out_of_tolerance": failed,
+    }
+
+
+def _inspected_rows():
+    """Eight inspected parts: a size always present, failed by part 6; a flatness close to its
+    zone; a distance present in two parts only; a failed part without features."""
+    rows = []
+    for i in range(8):
+        points = [
+            _point("diameter:N1", 10.0 + (0.5 if i == 6 else 0.01 * i), 10.0, 0.2, i == 6),
+            _point("flatness:N2", 0.05 + 0.001 * i, 0.0, 0.1),
+        ]
+        if i < 2:
+            points.append(_point("distance:N3-N1", 20.0, 20.0, 0.3))
+        verdict = "fail" if i == 6 else "pass"
+        rows.append(
+            {
+                **dict.fromkeys(COLUMNS),
+                "file": f"p{i}.ply",
+                "status": "ok",
+                "regions": 3,
+                "noise_sigma": 0.01,
+                "inspection_verdict": verdict,
+                "n_out_of_tolerance": int(i == 6),
+                "features": points,
+            }
+        )
+    rows.append({**dict.fromkeys(COLUMNS), "file": "bad.ply", "status": "failed", "error": "x"})
+    return rows
+
+
+def test_key_features_common_named_first_then_failed_then_closest():
+    rows = _inspected_rows()
+    assert key_features(rows) == ["diameter:N1", "flatness:N2"]  # distance: 2 of 8 parts
+    assert key_features(rows, {"flatness:N2"}) == ["flatness:N2", "diameter:N1"]
+    size, zone = rows[0]["features"][:2]
+    assert specification_limits(size) == pytest.approx((9.8, 10.2))
+    assert specification_limits(zone) == (0.1,)  # a zone: one upper limit
+
+
+def test_inspection_summary_features_table_and_charts(tmp_path):
+    import pyarrow.parquet as pq
+
+    rows = _inspected_rows()
+    paths = write_summary(rows, tmp_path)
+    assert read_summary(tmp_path) == [{k: row.get(k) for k in COLUMNS} for row in rows]
+    points = pq.read_table(paths["features_parquet"]).to_pylist()
+    assert len(points) == 8 * 2 + 2  # the failed part has none
+    assert [p["position"] for p in points if p["out_of_tolerance"]] == [6]
+    with open(paths["features_csv"]) as handle:
+        assert len(list(csv.DictReader(handle))) == len(points)
+    page = paths["html"].read_text()
+    assert page.count("<svg") == 4  # noise sigma, region count, the two key features
+    assert "diameter:N1: out of tolerance: #6; out of control: #6" in page
+    assert "flatness:N2: out of tolerance: none;" in page
+    assert 'class="ok nogo"' in page  # part 6's row
+
+
+def test_resume_takes_a_part_only_for_the_same_inspection(tmp_path):
+    folder = tmp_path / "part"
+    folder.mkdir()
+    row = {**dict.fromkeys(COLUMNS), "content_hash": "ab", "status": "ok", "inspection_key": "k1"}
+    (folder / "row.json").write_text(json.dumps(row))
+    assert finished_row(folder, "p.ply", "ab", "k1")["source"] == "resumed"
+    assert finished_row(folder, "p.ply", "ab", "k2") is None  # other nominal or tolerances
+    assert finished_row(folder, "p.ply", "ab") is None  # analysed alone: not inspected
+
+
+def test_cli_bad_inspection_options_are_one_line_exit_2(tmp_path):
+    (part,) = write_parts(tmp_path / "in", 1)
+    out = str(tmp_path / "o")
+    alone = run_cli("batch", str(part), "-o", out, "--tolerances", str(tmp_path / "t.toml"))
+    assert alone.returncode == 2 and "--tolerances needs --nominal" in alone.stderr
+    missing = run_cli("batch", str(part), "-o", out, "--nominal", str(tmp_path / "none.ply"))
+    assert missing.returncode == 2 and "nominal not found" in missing.stderr
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[kinds\n")
+    broken = run_cli(
+        "batch", str(part), "-o", out, "--nominal", str(part), "--tolerances", str(bad)
+    )
+    assert broken.returncode == 2 and broken.stderr.count("\n") == 1
+    assert not (tmp_path / "o").exists()  # nothing written on bad input
 
 
 def test_cli_bad_batch_options_are_one_line_exit_2(tmp_path):

@@ -1,6 +1,7 @@
 """Batches on real Dask clusters: a LocalCluster of two workers, a scheduler and a worker
-started as separate processes, a worker killed mid-batch, Ctrl-C then ``--resume``, and the
-folder watch. Parts are small generated meshes (a few thousand faces), without report.html."""
+started as separate processes, a worker killed mid-batch, Ctrl-C then ``--resume``, the
+folder watch, and an inspection batch against a nominal. Parts are small generated meshes (a
+few thousand faces), without report.html."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 import pytest
 
 import curvhist
-from batch_support import free_port, write_parts
+from batch_support import chamfered_box, free_port, write_box_parts, write_parts
 from curvhist.batching import read_summary
 
 pytest.importorskip("distributed")
@@ -58,6 +59,35 @@ def test_local_cluster_two_workers_with_a_corrupt_file(tmp_path):
     assert (tmp_path / "out" / "summary.html").is_file()
     leftovers = [p for p in (tmp_path / "out" / "parts").iterdir() if p.name.startswith(".")]
     assert leftovers == []
+
+
+def test_inspection_batch_against_a_nominal_fails_the_stretched_part(tmp_path):
+    import pyarrow.parquet as pq
+
+    from curvhist.io import write_ply
+
+    paths = write_box_parts(tmp_path / "in", 5, stretched=3)
+    nominal = tmp_path / "nominal.ply"
+    write_ply(nominal, *chamfered_box())
+    out = tmp_path / "out"
+    rows = curvhist.batch([tmp_path / "in"], out, workers=2, html=False, nominal=nominal)
+    assert [Path(row["file"]).name for row in rows] == [p.name for p in paths]  # scan order
+    assert all(row["status"] == "ok" for row in rows)
+    verdicts = [row["inspection_verdict"] for row in rows]
+    assert verdicts[3] == "fail" and rows[3]["n_out_of_tolerance"] >= 1
+    assert all(v != "fail" for i, v in enumerate(verdicts) if i != 3)
+    assert [row["n_out_of_tolerance"] == 0 for row in rows] == [True, True, True, False, True]
+    assert all(Path(row["output"], "inspect", "inspect.json").is_file() for row in rows)
+    assert read_summary(out) == rows
+    points = pq.read_table(out / "features.parquet").to_pylist()
+    failed = [point for point in points if point["out_of_tolerance"]]
+    assert {point["position"] for point in failed} == {3}
+    # the 40 mm length, 1 mm too long (ISO 2768-1 m: +-0.3 mm)
+    assert any(p["kind"] == "distance" and abs(p["deviation"] - 1.0) < 0.05 for p in failed)
+    page = (out / "summary.html").read_text()
+    fid = next(p["id"] for p in failed if p["kind"] == "distance")
+    assert f"{fid}: out of tolerance: #3;" in page  # its chart marks part #3
+    assert page.count("<svg") >= 3  # noise sigma, region count and the key features
 
 
 @pytest.fixture

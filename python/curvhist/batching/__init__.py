@@ -8,10 +8,14 @@ its folder ``OUT/parts/<stem>-<hash>/`` (under a temporary name, renamed when co
 individuals charts of noise sigma and region count in scan order).
 
 Modules: :mod:`.inputs` (files, folders, patterns; content hash), :mod:`.part` (the task and
-its row), :mod:`.summary` and :mod:`.charts` (the summary files), :mod:`.engine` (cluster,
-submission, collection, stops, the folder watch).
+its row), :mod:`.inspection` (the part against the nominal), :mod:`.summary` and
+:mod:`.charts` (the summary files), :mod:`.engine` (cluster, submission, collection, stops,
+the folder watch).
 
-Inspection against a nominal (``--nominal``, ``--tolerances``) waits for ``curvhist inspect``.
+With ``--nominal`` (and ``--tolerances``) each part is also inspected against the nominal
+(:mod:`.inspection`, through :mod:`curvhist.inspect`): its verdict and the number of features
+out of tolerance are columns of the summary, every judged feature of every part goes to
+``OUT/features.parquet`` and ``.csv``, and ``summary.html`` charts each key feature.
 """
 
 from __future__ import annotations
@@ -44,6 +48,8 @@ def batch(
     workers: int | None = None,
     scheduler: str | None = None,
     resume: bool = False,
+    nominal: str | os.PathLike | None = None,
+    tolerances: str | os.PathLike | None = None,
     watch: str | os.PathLike | None = None,
     max_parts: int | None = None,
     stop_on_fail: bool = False,
@@ -60,9 +66,14 @@ def batch(
     ``inputs``: files, folders and glob patterns. ``workers``: LocalCluster processes (default
     one per core); ``scheduler``: address of an existing Dask scheduler instead (the workers
     must see the same file system). ``resume``: take parts whose content already has a complete
-    output folder without recomputing them. ``watch``: a folder to keep watching for new
+    output folder without recomputing them. ``nominal``: a mesh every part is also inspected
+    against (what ``curvhist inspect --nominal`` writes goes to the part's ``inspect/``
+    folder; the summary gets the inspection columns, ``features.parquet`` and a control chart
+    per key feature), with ``tolerances`` (a TOML file as for inspect; default ISO 2768).
+    ``watch``: a folder to keep watching for new
     complete files after ``inputs``, until SIGINT/SIGTERM or ``max_parts`` parts.
-    ``stop_on_fail``: stop at the first failed part. ``rings``, ``html``: as for ``analyze``.
+    ``stop_on_fail``: stop at the first failed part (not analysed, or failed its
+    inspection). ``rings``, ``html``: as for ``analyze``.
     ``progress``: a bar on standard error (None: only on a terminal). ``verdicts``: a text
     stream for one line per finished part (the watch's default: standard output).
 
@@ -78,7 +89,13 @@ def batch(
         raise ValueError("no input: give files, folders or patterns, or a folder to watch")
     if watch is not None and verdicts is None:
         verdicts = sys.stdout
+    if tolerances is not None and nominal is None:
+        raise ValueError("--tolerances needs --nominal (the part is inspected against it)")
     options = {"rings": rings, "html": html}
+    if nominal is not None:
+        from .inspection import inspection_options
+
+        options.update(inspection_options(nominal, tolerances))
     reporter = _Reporter(progress, verdicts)
     with dask_client(workers, scheduler) as client:
         run = Batch(client, out_dir, options, resume=resume, reporter=reporter)
@@ -89,11 +106,12 @@ def batch(
                 run_watch(run, watch, max_parts=max_parts, stop_on_fail=stop_on_fail)
         finally:
             reporter.close()
-    return run.finished_rows()
+    return [{column: row.get(column) for column in COLUMNS} for row in run.finished_rows()]
 
 
 def format_verdict(row: dict) -> str:
-    """One line per part: status, file, faces, regions, noise sigma, quality, seconds."""
+    """One line per part: status, file, faces, regions, noise sigma, quality, the inspection
+    verdict when inspecting, seconds."""
     name = Path(row["file"]).name
     if row["status"] != "ok":
         return f"FAILED  {name}: {row['error']}"
@@ -101,9 +119,15 @@ def format_verdict(row: dict) -> str:
     noise_text = "-" if noise is None else f"{noise:.3g}"
     seconds = row.get("time_total")
     timing = "resumed" if row.get("source") == "resumed" else f"{seconds or 0:.1f} s"
+    inspection = ""
+    if row.get("inspection_verdict"):
+        inspection = (
+            f", inspection {row['inspection_verdict']} "
+            f"({row['n_out_of_tolerance']} out of tolerance)"
+        )
     return (
         f"ok      {name}: {row['faces']} faces, {row['regions']} regions, "
-        f"noise sigma {noise_text}, quality {row['quality_verdict']} ({timing})"
+        f"noise sigma {noise_text}, quality {row['quality_verdict']}{inspection} ({timing})"
     )
 
 

@@ -13,25 +13,49 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import queue
 import signal
 import sys
 import time
 from pathlib import Path
 
+from distributed import WorkerPlugin
+
 from .inputs import content_hash, expand_inputs, is_mesh_file, part_folder_name
-from .part import failed_row, finished_row, one_line, process_part
+from .part import failed_row, finished_row, is_bad, one_line, process_part, warm_up
 from .summary import write_summary
 
 #: Seconds between summary rewrites while a long batch runs (a crash loses at most this much
-#: of the summary; the part folders themselves are never lost).
+#: of the summary; the part folders themselves are never lost) ...
 SUMMARY_EVERY = 10.0
+#: ... or this many times the last rewrite's seconds, if longer: the summary of a long batch
+#: (the whole table and its charts) grows with the parts, and the client shares the machine
+#: with the workers; rewriting it then takes at most 1/50 of a core.
+SUMMARY_COST_FACTOR = 50.0
 
 
-#: Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536`` in its workers to hand freed memory back to
-#: the system sooner; that also turns off glibc's adaptive mmap threshold, so every large numpy
-#: array of a part is mapped and faulted in afresh: measured 20-25% slower per part (the plain
-#: loop of bench/bench_batch.py with and without it). A LocalCluster's workers go without it.
-WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+#: Worker settings of a LocalCluster, each measured on the parts of bench/bench_batch.py:
+#:
+#: * Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536`` in its workers to hand freed memory back
+#:   to the system sooner; that also turns off glibc's adaptive mmap threshold, so every large
+#:   numpy array of a part is mapped and faulted in afresh: 20-25% slower per part. Removed.
+#: * The worker's statistical profiler samples the task thread's stack every 10 ms (for the
+#:   dashboard, which a batch does not show): 19-21% more CPU seconds per part in the worker
+#:   than in a plain loop with it, 4-4.5% without it. Off.
+#: * Its other periodic work, for the dashboard and the memory limits: the event loop's tick
+#:   (every 20 ms), the memory monitor (100 ms), the system monitor (500 ms): at 1 s, 1 s and 5 s
+#:   the worker's CPU seconds per part go from 4.5% to 2.7% over the plain loop's (a worker
+#:   still notices a part that runs out of memory within a second).
+#:
+#: Workers started by hand (``dask worker``, for ``--scheduler``) read the same settings from a
+#: Dask configuration file: docs/batch.md has it.
+WORKER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
 
 
 @contextlib.contextmanager
@@ -44,10 +68,23 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
 
     if scheduler:
         with Client(scheduler, timeout="20s") as client:
+            client.register_plugin(WarmUp())
             yield client
         return
     with local_cluster(workers) as cluster, Client(cluster) as client:
+        client.register_plugin(WarmUp())
         yield client
+
+
+class WarmUp(WorkerPlugin):
+    """Runs :func:`~curvhist.batching.part.warm_up` on every worker, those that join later
+    too, when it is registered (the parts' imports are then paid once per worker, before its
+    first part)."""
+
+    name = "curvhist-warm-up"
+
+    def setup(self, worker) -> None:
+        warm_up()
 
 
 def local_cluster(workers: int | None = None):
@@ -63,6 +100,9 @@ def local_cluster(workers: int | None = None):
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
+            # the scheduler's HTTP routes (metrics, health) still listen: on a free port of
+            # 127.0.0.1, not the default 8787 another cluster on the machine may hold
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             silence_logs=logging.ERROR,
             env=worker_environment(max(1, cores // workers)),
         )
@@ -111,8 +151,10 @@ class Batch:
         self.resume, self.reporter = resume, reporter
         self.rows: dict[str, dict | None] = {}  # file -> row (None while running)
         self.pending: dict[str, tuple[object, list[str]]] = {}  # task key -> future, files
+        self.done: queue.SimpleQueue = queue.SimpleQueue()  # keys of finished tasks
         self.finished = 0
         self.written_at = time.monotonic()
+        self.write_seconds = 0.0  # the last summary rewrite's
 
     # ---- submission ---------------------------------------------------------------------------
 
@@ -127,7 +169,8 @@ class Batch:
         except OSError as error:
             return self._record([name], failed_row(name, "", error))
         folder = self.out_dir / "parts" / part_folder_name(path, digest)
-        if self.resume and (row := finished_row(folder, name, digest)) is not None:
+        inspection = self.options.get("inspection_key")
+        if self.resume and (row := finished_row(folder, name, digest, inspection)) is not None:
             return self._record([name], row)
         key = f"curvhist-part-{digest}"
         if key in self.pending:  # the same content under another name: analysed once
@@ -137,24 +180,30 @@ class Batch:
             process_part, name, digest, str(folder), self.options, key=key, retries=0
         )
         self.pending[key] = (future, [name])
+        future.add_done_callback(lambda done: self.done.put(done.key))
 
     # ---- collection ---------------------------------------------------------------------------
 
     def collect(self, timeout: float) -> None:
-        """Wait up to ``timeout`` seconds for parts to finish and record their rows."""
-        from distributed import wait
-
+        """Wait up to ``timeout`` seconds for parts to finish and record their rows (the
+        finished tasks' keys arrive through :attr:`done`, so a batch of many parts is not
+        scanned at each wait)."""
         if not self.pending:
             time.sleep(timeout)
             return
-        futures = [future for future, _ in self.pending.values()]
-        with contextlib.suppress(TimeoutError):
-            wait(futures, timeout=timeout, return_when="FIRST_COMPLETED")
-        for key, (future, names) in list(self.pending.items()):
-            if future.done():
-                del self.pending[key]
-                self._record(names, self._row_of(future, names[0]))
-                future.release()
+        try:
+            keys = [self.done.get(timeout=timeout)]
+        except queue.Empty:
+            return
+        while not self.done.empty():
+            keys.append(self.done.get())
+        for key in keys:
+            entry = self.pending.pop(key, None)
+            if entry is None:  # cancelled, or the same key reported twice
+                continue
+            future, names = entry
+            self._record(names, self._row_of(future, names[0]))
+            future.release()
 
     def _row_of(self, future, name: str) -> dict:
         digest = future.key.removeprefix("curvhist-part-")
@@ -179,16 +228,22 @@ class Batch:
         self.pending.clear()
 
     def failed(self) -> bool:
-        return any(row and row["status"] == "failed" for row in self.rows.values())
+        """A part failed: it could not be analysed, or it failed its inspection."""
+        return any(row and is_bad(row) for row in self.rows.values())
 
     def finished_rows(self) -> list[dict]:
         return [row for row in self.rows.values() if row is not None]
 
     def write(self, force: bool = True) -> None:
-        """Rewrite the summary files (when ``force``, or every :data:`SUMMARY_EVERY` s)."""
-        if force or time.monotonic() - self.written_at >= SUMMARY_EVERY:
-            write_summary(self.finished_rows(), self.out_dir)
+        """Rewrite the summary files (when ``force``, else every :data:`SUMMARY_EVERY` s or
+        :data:`SUMMARY_COST_FACTOR` times the last rewrite's seconds, the longer)."""
+        every = max(SUMMARY_EVERY, SUMMARY_COST_FACTOR * self.write_seconds)
+        if force or time.monotonic() - self.written_at >= every:
+            began = time.monotonic()
+            named = (self.options.get("tolerances") or {}).get("features") or {}
+            write_summary(self.finished_rows(), self.out_dir, tuple(named))
             self.written_at = time.monotonic()
+            self.write_seconds = self.written_at - began
 
 
 class StopSignals:

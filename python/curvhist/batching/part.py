@@ -42,7 +42,11 @@ COLUMNS = (
     *(f"n_{kind}" for kind in PRIMITIVE_TYPES),
     "noise_sigma",
     "quality_verdict",
+    "inspection_verdict",
+    "n_out_of_tolerance",
+    "n_features_missing",
     *(f"time_{stage}" for stage in STAGES),
+    "time_inspect",
     "time_total",
     "worker",
     "source",
@@ -65,6 +69,12 @@ def failed_row(path: str, digest: str, error: BaseException | str, worker=None) 
     row = empty_row(path, digest)
     row.update(status="failed", error=one_line(error), worker=worker, source="computed")
     return row
+
+
+def is_bad(row: dict) -> bool:
+    """The part could not be analysed, or (when inspected) it failed its inspection: what
+    ``--stop-on-fail`` stops the line for."""
+    return row["status"] == "failed" or row.get("inspection_verdict") == "fail"
 
 
 def one_line(error: BaseException | str) -> str:
@@ -103,14 +113,18 @@ def row_from_report(report: dict, path: str, digest: str) -> dict:
     return row
 
 
-def finished_row(folder: Path, path: str, digest: str) -> dict | None:
+def finished_row(folder: Path, path: str, digest: str, inspection_key=None) -> dict | None:
     """The stored row of a part whose output folder is complete (the folder only gets its name
-    once everything is written, ``row.json`` last), marked ``resumed``; else None."""
+    once everything is written, ``row.json`` last) for the same content and the same
+    inspection (``inspection_key``: nominal and tolerances, None without), marked
+    ``resumed``; else None."""
     try:
         row = json.loads((folder / ROW_FILE).read_text())
     except (OSError, ValueError):
         return None
     if row.get("content_hash") != digest or row.get("status") != "ok":
+        return None
+    if row.get("inspection_key") != inspection_key:
         return None
     return {**empty_row(path, digest), **row, "file": str(path), "source": "resumed"}
 
@@ -132,6 +146,15 @@ def limit_rayon_threads() -> None:
     os.environ["RAYON_NUM_THREADS"] = str(share)
 
 
+def warm_up() -> None:
+    """Import what every part needs (the pipeline, the report writer, matplotlib's Agg canvas:
+    0.5-1.5 s) so that a worker pays it once when it starts, not inside its first part."""
+    from .. import pipeline, report  # noqa: F401
+    from ..plots import new_figure
+
+    new_figure(1.0, 1.0)
+
+
 def worker_name() -> str:
     """The Dask worker's address, or ``local`` outside a worker."""
     try:
@@ -151,8 +174,13 @@ def process_part(path: str, digest: str, folder: str, options: dict) -> dict:
     target.parent.mkdir(parents=True, exist_ok=True)
     temporary = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
-        report = _analyze_into(path, temporary, options)
+        report, mesh = _analyze_into(path, temporary, options)
         row = row_from_report(report, path, digest)
+        if options.get("nominal"):
+            from .inspection import INSPECT_FOLDER, inspect_into
+
+            row.update(inspect_into(mesh, temporary / INSPECT_FOLDER, options))
+            row["inspection_key"] = options["inspection_key"]
         row.update(time_total=time.perf_counter() - began, worker=worker, source="computed")
         row["output"] = str(target)
         (temporary / ROW_FILE).write_text(json.dumps(row, indent=1) + "\n")
@@ -168,14 +196,15 @@ def process_part(path: str, digest: str, folder: str, options: dict) -> dict:
         return row
 
 
-def _analyze_into(path: str, folder: Path, options: dict) -> dict:
-    """``curvhist analyze`` on one file into ``folder``; returns the report document."""
+def _analyze_into(path: str, folder: Path, options: dict) -> tuple[dict, object]:
+    """``curvhist analyze`` on one file into ``folder``; returns the report document and the
+    loaded mesh."""
     from ..pipeline import analyze
     from ..report import write_analysis
 
     result = analyze(path, rings=options.get("rings", 1))
     written = write_analysis(result, folder, html=options.get("html", True))
-    return json.loads(Path(written["report"]).read_text())
+    return json.loads(Path(written["report"]).read_text()), result.mesh
 
 
 def _move_into_place(temporary: Path, target: Path) -> None:

@@ -418,6 +418,12 @@ def _batch(commands_: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--resume", action="store_true", help="skip parts whose content has a complete output"
     )
+    parser.add_argument(
+        "--nominal", metavar="MESH", help="also inspect every part against this nominal"
+    )
+    parser.add_argument(
+        "--tolerances", metavar="TOML", help="as for inspect (needs --nominal; default ISO 2768)"
+    )
     parser.add_argument("--watch", metavar="FOLDER", help="then process new files as they come")
     parser.add_argument(
         "--max-parts", type=positive_int, metavar="N", help="stop watching after N parts"
