@@ -3,9 +3,10 @@
 part's summary row. Every error of the part becomes a ``failed`` row; nothing is raised, so
 one bad file never stops the batch (a worker that dies is Dask's to retry).
 
-What moves between the client and a worker is small: the file's path and options in, one row
-(a dict of about 30 numbers and short strings) out. The mesh is read by the worker from a
-file system both can see.
+What moves between the client and a worker is small: the file's path and options in (with
+the tolerance document when inspecting), one row out (a dict of about 35 numbers and short
+strings, under 1 KB; an inspected part adds its judged features, about 0.12 KB each). The mesh
+is read by the worker from a file system both can see.
 """
 
 from __future__ import annotations
