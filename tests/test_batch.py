@@ -12,7 +12,7 @@ import pytest
 from batch_support import write_parts
 from curvhist.batching import individuals_limits, process_part, read_summary, write_summary
 from curvhist.batching.charts import D2_PAIRS, key_features, specification_limits
-from curvhist.batching.engine import FolderWatch
+from curvhist.batching.engine import FolderWatch, hashed
 from curvhist.batching.inputs import content_hash, expand_inputs, part_folder_name
 from curvhist.batching.part import COLUMNS, finished_row
 from support import run_cli
@@ -41,6 +41,16 @@ def test_expand_inputs_files_folders_patterns(tmp_path):
     assert found == [p.resolve() for p in paths]  # each once, in order, no text or hidden file
     with pytest.raises(ValueError, match="no mesh file matches"):
         expand_inputs([str(tmp_path / "nothing*.stl")])
+
+
+def test_hashed_in_order_with_the_error_of_a_missing_file(tmp_path):
+    paths = write_parts(tmp_path, 5)
+    gone = tmp_path / "gone.ply"
+    result = list(hashed([*paths[:3], gone, *paths[3:]]))
+    assert [path for path, _ in result] == [*paths[:3], gone, *paths[3:]]
+    digests = [digest for _, digest in result]
+    assert isinstance(digests[3], FileNotFoundError)
+    assert digests[:3] + digests[4:] == [content_hash(p) for p in paths]
 
 
 def test_folder_watch_takes_files_once_stable(tmp_path):

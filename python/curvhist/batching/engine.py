@@ -158,14 +158,17 @@ class Batch:
 
     # ---- submission ---------------------------------------------------------------------------
 
-    def submit(self, path: Path) -> None:
-        """Queue one part (or take its finished output when resuming)."""
+    def submit(self, path: Path, digest: str | OSError | None = None) -> None:
+        """Queue one part (or take its finished output when resuming); ``digest``: its content
+        hash when already computed (or the error that stopped it)."""
         name = str(path)
         if name in self.rows:
             return
         self.rows[name] = None
         try:
-            digest = content_hash(path)
+            digest = content_hash(path) if digest is None else digest
+            if isinstance(digest, OSError):
+                raise digest
         except OSError as error:
             return self._record([name], failed_row(name, "", error))
         folder = self.out_dir / "parts" / part_folder_name(path, digest)
@@ -273,11 +276,35 @@ class StopSignals:
         return False
 
 
+#: Threads hashing the input files in the client (hashlib releases the GIL on large blocks):
+#: the client's hash of every file is the serial part of a batch (bench/bench_batch.py: 6.6 ms
+#: of a 0.94 s part), which bounds the throughput on many workers.
+HASH_THREADS = 4
+
+
+def hashed(paths: list[Path]):
+    """``(path, content hash or the OSError)`` of each path in order, hashed ahead by
+    :data:`HASH_THREADS` threads."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def attempt(path: Path) -> str | OSError:
+        try:
+            return content_hash(path)
+        except OSError as error:
+            return error
+
+    pool = ThreadPoolExecutor(HASH_THREADS, thread_name_prefix="curvhist-hash")
+    try:
+        yield from zip(paths, pool.map(attempt, paths))
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 def run_batch(batch: Batch, inputs, *, stop_on_fail=False, poll=0.2) -> None:
     """Submit every input part and collect them all (or stop at the first failure)."""
     try:
-        for path in expand_inputs(inputs):
-            batch.submit(path)
+        for path, digest in hashed(expand_inputs(inputs)):
+            batch.submit(path, digest)
         while batch.pending and not (stop_on_fail and batch.failed()):
             batch.collect(poll)
             batch.write(force=False)
