@@ -68,8 +68,20 @@ TODAY: dict[str, Setting] = {
     "crease_split=off": {"crease_split": False},
     "multiple_thresholds=off": {"multiple_thresholds": False},
 }
+#: The fit-verified refinement's constants, one step either side of each default (issue 9):
+#: the Potts weight (data-term units), the fit tests' level, the points per fit.
+REFINE: dict[str, Setting] = {
+    "default": {},
+    "refine_smoothness=1": {"refine_smoothness": 1.0},
+    "refine_smoothness=4": {"refine_smoothness": 4.0},
+    "refine_level=0.01": {"refine_level": 0.01},
+    "refine_level=0.0001": {"refine_level": 0.0001},
+    "refine_fit_points=150": {"refine_fit_points": 150},
+    "refine_fit_points=600": {"refine_fit_points": 600},
+}
 CANDIDATES: dict[str, dict[str, Setting]] = {
     "today": TODAY,
+    "refine": REFINE,
     "default": {"default": {}},
 }
 

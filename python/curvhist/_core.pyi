@@ -100,6 +100,8 @@ def segment(
     refine_merge: bool | None = None,
     refine_boundary: bool | None = None,
     refine_split: bool | None = None,
+    refine_level: float | None = None,
+    refine_fit_points: int | None = None,
 ) -> dict[str, Any]: ...
 def detect_primitives(
     mesh: CoreMesh,

@@ -170,6 +170,8 @@ def segment(
     refine_merge: bool = _D["refine_merge"],
     refine_boundary: bool = _D["refine_boundary"],
     refine_split: bool = _D["refine_split"],
+    refine_level: float = _D["refine_level"],
+    refine_fit_points: int = _D["refine_fit_points"],
 ) -> Segmentation:
     """Segment ``mesh`` into regions of one primitive each (paper Section 4.1).
 
@@ -228,6 +230,11 @@ def segment(
     refine_smoothness, refine_merge, refine_boundary, refine_split
         Potts weight of the boundary step (default 2), and whether to merge / move boundaries /
         split regions that fail the fit test.
+    refine_level : float in (0, 0.5), default 0.001
+        One-sided level of the fit tests: a region that is one primitive with the measured
+        noise fails with this probability.
+    refine_fit_points : int >= 10, default 300
+        Vertices each fit of the refinement uses (a strided subsample).
 
     Returns
     -------
@@ -270,6 +277,8 @@ def segment(
         refine_merge=refine_merge,
         refine_boundary=refine_boundary,
         refine_split=refine_split,
+        refine_level=refine_level,
+        refine_fit_points=refine_fit_points,
     )
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]

@@ -76,6 +76,8 @@ pub(crate) fn segmentation_options_dict<'py>(
     d.set_item("window", o.window)?;
     d.set_item("refine", o.refine.name())?;
     d.set_item("refine_smoothness", o.refine_options.smoothness)?;
+    d.set_item("refine_level", o.refine_options.test_level)?;
+    d.set_item("refine_fit_points", o.refine_options.fit_points)?;
     d.set_item("refine_merge", o.refine_options.merge)?;
     d.set_item("refine_boundary", o.refine_options.boundary)?;
     d.set_item("refine_split", o.refine_options.split)?;
@@ -115,7 +117,8 @@ fn node_dict<'py>(py: Python<'py>, n: &TreeNode) -> PyResult<Bound<'py, PyDict>>
     secondary_split=None, crease_split=None, multiple_thresholds=None, valley_fraction=None,
     noise_target=None, max_rings=None, min_region_faces=None, erosion=None, max_depth=None,
     normals=None, bins=None, lo=None, hi=None, bandwidth=None, window=None, refine=None,
-    refine_smoothness=None, refine_merge=None, refine_boundary=None, refine_split=None))]
+    refine_smoothness=None, refine_merge=None, refine_boundary=None, refine_split=None,
+    refine_level=None, refine_fit_points=None))]
 fn segment<'py>(
     py: Python<'py>,
     mesh: PyRef<'py, CoreMesh>,
@@ -143,6 +146,8 @@ fn segment<'py>(
     refine_merge: Option<bool>,
     refine_boundary: Option<bool>,
     refine_split: Option<bool>,
+    refine_level: Option<f64>,
+    refine_fit_points: Option<i64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let base = SegmentationOptions::default();
     let refine_base = base.refine_options;
@@ -151,6 +156,9 @@ fn segment<'py>(
         merge: refine_merge.unwrap_or(refine_base.merge),
         boundary: refine_boundary.unwrap_or(refine_base.boundary),
         split: refine_split.unwrap_or(refine_base.split),
+        test_level: refine_level.unwrap_or(refine_base.test_level),
+        fit_points: count("refine_fit_points", refine_fit_points, refine_base.fit_points)
+            .or_raise()?,
         ..refine_base
     };
     let options = SegmentationOptions {

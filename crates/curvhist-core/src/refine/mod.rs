@@ -82,6 +82,9 @@ pub struct RefineOptions {
     pub sweeps: usize,
     /// Vertices each fit uses (strided subsample). Default 300.
     pub fit_points: usize,
+    /// One-sided level alpha of the fit tests (a one-primitive region with the measured noise
+    /// fails with this probability). Default 0.001.
+    pub test_level: f64,
 }
 
 impl Default for RefineOptions {
@@ -93,6 +96,7 @@ impl Default for RefineOptions {
             smoothness: 2.0,
             sweeps: 8,
             fit_points: 300,
+            test_level: 0.001,
         }
     }
 }
@@ -203,7 +207,7 @@ pub fn refine_labels(
         .iter()
         .map(|r| (r.shape.map_or(PrimitiveType::Other, |s| s.kind()), &r.residuals))
         .collect();
-    let noise = verify::noise_model(&measured, floor);
+    let noise = verify::noise_model(&measured, floor, verify::normal_quantile(options.test_level));
     for r in &mut regions {
         ctx.test(r, &noise);
     }

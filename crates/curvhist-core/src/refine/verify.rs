@@ -15,14 +15,12 @@
 //!   is chi-square with `n - p` degrees of freedom (n vertices, p parameters of the primitive).
 //!   Residuals are clipped at 4 sigma (outliers, vertices of the neighbour's crease). The
 //!   region passes when the statistic is below the `1 - alpha` quantile (Wilson-Hilferty),
-//!   alpha = 0.001, widened by the uncertainty of sigma itself: `(1 + delta)^2`, delta being the
+//!   alpha = [`crate::refine::RefineOptions::test_level`] (default 0.001), widened by the uncertainty of sigma itself: `(1 + delta)^2`, delta being the
 //!   robust spread (1.4826 MAD) of log(sigma_i) over the regions, at least 0.05.
 
 use crate::fitting::{PrimitiveType, Shape};
 use crate::topology::Topology;
 
-/// Standard normal quantile of the test's one-sided level alpha = 0.001.
-pub const Z_ALPHA: f64 = 3.09;
 /// Residuals beyond this many sigmas count as this many (outliers, crease vertices).
 pub const CLIP_SIGMAS: f64 = 4.0;
 /// Smallest relative uncertainty of sigma allowed for in the test.
@@ -106,6 +104,8 @@ pub struct NoiseModel {
     pub floor: f64,
     /// Robust spread of log(sigma_i) over the regions (at least [`MIN_SIGMA_SPREAD`]).
     pub spread: f64,
+    /// Standard normal quantile of the tests' one-sided level alpha ([`normal_quantile`]).
+    pub z: f64,
 }
 
 /// Floor of the noise sigma from the tessellation: the chord error `e x theta / 8` of an edge
@@ -161,8 +161,12 @@ pub fn weighted_median(pairs: &mut [(f64, f64)]) -> Option<f64> {
 }
 
 /// Pooled noise of the regions (residuals of fitted regions with more vertices than
-/// parameters + 10), floored.
-pub fn noise_model(regions: &[(PrimitiveType, &RegionResiduals)], floor: f64) -> NoiseModel {
+/// parameters + 10), floored; `z` is the tests' normal quantile.
+pub fn noise_model(
+    regions: &[(PrimitiveType, &RegionResiduals)],
+    floor: f64,
+    z: f64,
+) -> NoiseModel {
     let mut pairs: Vec<(f64, f64)> = Vec::new();
     for (kind, r) in regions {
         let n = r.residuals.len();
@@ -180,7 +184,16 @@ pub fn noise_model(regions: &[(PrimitiveType, &RegionResiduals)], floor: f64) ->
         }
         None => 0.0,
     };
-    NoiseModel { sigma, measured, floor, spread: spread.max(MIN_SIGMA_SPREAD) }
+    NoiseModel { sigma, measured, floor, spread: spread.max(MIN_SIGMA_SPREAD), z }
+}
+
+/// Upper standard normal quantile z with P(Z > z) = `alpha` (0 < alpha <= 0.5), by the rational
+/// approximation 26.2.23 of Abramowitz and Stegun (absolute error under 4.5e-4).
+pub fn normal_quantile(alpha: f64) -> f64 {
+    let t = (-2.0 * alpha.clamp(1e-300, 0.5).ln()).sqrt();
+    let numerator = 2.515517 + t * (0.802853 + t * 0.010328);
+    let denominator = 1.0 + t * (1.432788 + t * (0.189269 + t * 0.001308));
+    t - numerator / denominator
 }
 
 /// Chi-square quantile at level `1 - alpha` (standard normal quantile `z`), Wilson-Hilferty.
@@ -199,7 +212,7 @@ pub fn fit_ratio(r: &RegionResiduals, kind: PrimitiveType, noise: &NoiseModel) -
         return if r.residuals.is_empty() { f64::INFINITY } else { 0.0 };
     }
     let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
-    let critical = chi_square_quantile(dof, Z_ALPHA) * (1.0 + noise.spread).powi(2);
+    let critical = chi_square_quantile(dof, noise.z) * (1.0 + noise.spread).powi(2);
     statistic / critical
 }
 
@@ -213,7 +226,7 @@ pub fn part_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
         return f64::INFINITY;
     }
     let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
-    statistic / (chi_square_quantile(dof, Z_ALPHA) * (1.0 + noise.spread).powi(2))
+    statistic / (chi_square_quantile(dof, noise.z) * (1.0 + noise.spread).powi(2))
 }
 
 /// The robust form of the fit test (pass when <= 1): the residuals' robust scale
@@ -227,7 +240,7 @@ pub fn robust_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
         return f64::INFINITY;
     }
     let scale = 1.4826 * crate::robust::median_abs(&mut r.residuals.clone());
-    let bound = (1.0 + Z_ALPHA * 1.17 / (n as f64).sqrt()) * (1.0 + noise.spread);
+    let bound = (1.0 + noise.z * 1.17 / (n as f64).sqrt()) * (1.0 + noise.spread);
     scale / (noise.sigma * bound)
 }
 
@@ -240,6 +253,17 @@ mod tests {
         // chi-square 0.999 quantiles: 10 dof 29.59, 100 dof 149.45.
         assert!((chi_square_quantile(10.0, 3.09) - 29.59).abs() < 0.5);
         assert!((chi_square_quantile(100.0, 3.09) - 149.45).abs() < 1.0);
+    }
+
+    #[test]
+    fn normal_quantile_matches_tabulated_values() {
+        for (alpha, z) in [(0.5, 0.0), (0.05, 1.6449), (0.01, 2.3263), (0.001, 3.0902)] {
+            assert!(
+                (normal_quantile(alpha) - z).abs() < 5e-4,
+                "{alpha}: {}",
+                normal_quantile(alpha)
+            );
+        }
     }
 
     #[test]

@@ -186,6 +186,22 @@ impl SegmentationOptions {
                 self.histogram.bins
             ));
         }
+        let refine = &self.refine_options;
+        if !(refine.test_level > 0.0 && refine.test_level < 0.5) {
+            return invalid(format!("refine_level must be in (0, 0.5), got {}", refine.test_level));
+        }
+        if refine.fit_points < 10 {
+            return invalid(format!(
+                "refine_fit_points must be at least 10, got {}",
+                refine.fit_points
+            ));
+        }
+        if !(refine.smoothness >= 0.0 && refine.smoothness.is_finite()) {
+            return invalid(format!(
+                "refine_smoothness must be finite and >= 0, got {}",
+                refine.smoothness
+            ));
+        }
         // The histogram checks its own spec; run them now for a clear early error.
         kde(&[], &self.histogram).map(|_| ())
     }
@@ -223,6 +239,10 @@ mod tests {
         assert_eq!(secondary(SegmentationCurvature::AbsMax), vec![0.5, 0.0]);
     }
 
+    fn refined(refine_options: RefineOptions) -> SegmentationOptions {
+        SegmentationOptions { refine_options, ..Default::default() }
+    }
+
     #[test]
     fn invalid_options_name_the_option() {
         let bad = [
@@ -231,8 +251,20 @@ mod tests {
             SegmentationOptions { rings: Some(0), ..Default::default() },
             SegmentationOptions { max_rings: 17, ..Default::default() },
             SegmentationOptions { min_region_faces: 0, ..Default::default() },
+            refined(RefineOptions { test_level: 0.5, ..Default::default() }),
+            refined(RefineOptions { fit_points: 9, ..Default::default() }),
+            refined(RefineOptions { smoothness: -1.0, ..Default::default() }),
         ];
-        let names = ["valley_fraction", "noise_target", "rings", "max_rings", "min_region_faces"];
+        let names = [
+            "valley_fraction",
+            "noise_target",
+            "rings",
+            "max_rings",
+            "min_region_faces",
+            "refine_level",
+            "refine_fit_points",
+            "refine_smoothness",
+        ];
         for (options, name) in bad.iter().zip(names) {
             match options.validate() {
                 Err(Error::InvalidParameter(message)) => assert!(message.starts_with(name)),
