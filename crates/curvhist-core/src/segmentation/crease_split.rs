@@ -94,19 +94,20 @@ pub(super) fn below_crease_split(tree: &[TreeNode], nodes: &[Option<usize>]) -> 
         .collect()
 }
 
-/// The regions flagged in `split` cut along the creases inside them (faces of one label
+/// The regions with a `smallest_piece` cut along the creases inside them (faces of one label
 /// connected across edges at most the crease angle, as [`State::crease_children`] cuts a
-/// node): the largest piece (ties: the one with the smallest face) keeps the label, the others
-/// become new regions in order of their smallest face, with the value of the region they were
-/// cut from.
+/// node): the largest piece (ties: the one with the smallest face) keeps the label, and so do
+/// pieces of fewer faces than the region's `smallest_piece`; the others become new regions in
+/// order of their smallest face, with the value of the region they were cut from. Regions
+/// whose `smallest_piece` is `None` are left alone.
 pub(super) fn split_regions_along_creases(
     surface: &Surface,
     partition: &mut Partition,
-    split: &[bool],
+    smallest_piece: &[Option<usize>],
 ) {
     let labels = &mut partition.labels;
-    let (piece, pieces) = crease_pieces(surface, labels, split);
-    let count = split.len();
+    let (piece, pieces) = crease_pieces(surface, labels, smallest_piece);
+    let count = smallest_piece.len();
     let mut keeper: Vec<Option<usize>> = vec![None; count];
     for (id, &(label, size)) in pieces.iter().enumerate() {
         let best = &mut keeper[label as usize];
@@ -116,8 +117,9 @@ pub(super) fn split_regions_along_creases(
     }
     let mut new_label = vec![-1i32; pieces.len()];
     let mut origin = Vec::new();
-    for (id, &(label, _)) in pieces.iter().enumerate() {
-        new_label[id] = if keeper[label as usize] == Some(id) {
+    for (id, &(label, size)) in pieces.iter().enumerate() {
+        let small = smallest_piece[label as usize].is_some_and(|least| size < least);
+        new_label[id] = if keeper[label as usize] == Some(id) || small {
             label
         } else {
             origin.push(label as usize);
@@ -134,20 +136,23 @@ pub(super) fn split_regions_along_creases(
     }
 }
 
-/// The crease-bounded pieces of the flagged regions: the piece of each face (`u32::MAX` for
+/// The crease-bounded pieces of the regions to cut: the piece of each face (`u32::MAX` for
 /// faces of other regions) and (label, size) of each piece, numbered in order of their first
 /// face.
 fn crease_pieces(
     surface: &Surface,
     labels: &[i32],
-    split: &[bool],
+    smallest_piece: &[Option<usize>],
 ) -> (Vec<u32>, Vec<(i32, usize)>) {
     let adjacency = &surface.topology.face_neighbors;
     let mut piece = vec![u32::MAX; labels.len()];
     let mut pieces: Vec<(i32, usize)> = Vec::new();
     let mut members = Vec::new();
     for seed in 0..labels.len() {
-        if labels[seed] < 0 || !split[labels[seed] as usize] || piece[seed] != u32::MAX {
+        if labels[seed] < 0
+            || smallest_piece[labels[seed] as usize].is_none()
+            || piece[seed] != u32::MAX
+        {
             continue;
         }
         let id = pieces.len() as u32;
@@ -174,12 +179,16 @@ mod tests {
     use crate::topology::Topology;
 
     fn hinge_partition(degrees: f64, split: bool) -> Vec<i32> {
+        hinge_cut(degrees, split.then_some(1))
+    }
+
+    fn hinge_cut(degrees: f64, smallest_piece: Option<usize>) -> Vec<i32> {
         let mesh = hinge(degrees);
         let topology = Topology::build(&mesh);
         let surface = Surface::measure(&mesh, &topology, &[0.0; 4]);
         let mut partition =
             Partition { labels: vec![0, 0], values: vec![0.5], cores: vec![2], nodes: vec![None] };
-        split_regions_along_creases(&surface, &mut partition, &[split]);
+        split_regions_along_creases(&surface, &mut partition, &[smallest_piece]);
         assert_eq!(partition.values.len(), *partition.labels.iter().max().unwrap() as usize + 1);
         partition.labels
     }
@@ -191,6 +200,12 @@ mod tests {
         assert_eq!(hinge_partition(90.0, false), vec![0, 0]);
         // 10 degrees on a two-face mesh: crease angle 20 + 8 x 10 = 100 -> 80 degrees.
         assert_eq!(hinge_partition(10.0, true), vec![0, 0]);
+    }
+
+    #[test]
+    fn pieces_under_the_smallest_size_keep_the_label() {
+        assert_eq!(hinge_cut(90.0, Some(1)), vec![0, 1]);
+        assert_eq!(hinge_cut(90.0, Some(2)), vec![0, 0]);
     }
 
     #[test]

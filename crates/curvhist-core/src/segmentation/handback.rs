@@ -20,6 +20,7 @@ use super::recursion::{Interval, Leaves};
 use super::regions::flood_fill;
 use super::result::Partition;
 use super::surface::Surface;
+use crate::refine::RefineMode;
 
 /// Every edge face handed back (steps a-e of the module doc).
 pub(super) fn hand_back(
@@ -55,8 +56,27 @@ pub(super) fn hand_back(
     merge_coplanar_siblings(surface, partition, &siblings);
     if options.crease_split {
         let below_creases = below_crease_split(&leaves.tree, &partition.nodes);
-        split_regions_along_creases(surface, partition, &below_creases);
+        let smallest_piece = crease_cut_sizes(&below_creases, options);
+        split_regions_along_creases(surface, partition, &smallest_piece);
     }
+}
+
+/// The smallest crease-bounded piece that becomes a region of its own, per region: any piece
+/// below a crease split (the node was split so); with the fit-verified refinement also a
+/// piece of at least `min_region_faces` faces of any other region (the count that makes a
+/// histogram region real), because the refinement fits the pieces and merges back those that
+/// are one primitive, while its vertex residuals cannot see a plane of sliver triangles
+/// carried into a curved region (its vertices all lie on the boundary).
+fn crease_cut_sizes(below_creases: &[bool], options: &SegmentationOptions) -> Vec<Option<usize>> {
+    let refined = options.refine == RefineMode::Fit;
+    below_creases
+        .iter()
+        .map(|&below| match (below, refined) {
+            (true, _) => Some(1),
+            (false, true) => Some(options.min_region_faces),
+            (false, false) => None,
+        })
+        .collect()
 }
 
 /// Mean finite face value of each of the `count` labels from `first` on (NaN if none).
