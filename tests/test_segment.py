@@ -178,6 +178,31 @@ def test_box_is_exact_at_every_scale():
         assert np.all(_purities(labels, truth) == 1.0), rings
 
 
+def fan_capped_cylinder(radius=3.0, length=6.0, around=96, step=0.2):
+    """A cylinder whose planar end caps are fans of long sliver triangles from one rim vertex
+    (as STL exporters write them): no cap vertex lies off the rim, which is on the cylinder."""
+    theta = 2 * np.pi * np.arange(around) / around
+    ring = np.column_stack([radius * np.cos(theta), radius * np.sin(theta), np.zeros(around)])
+    side_points, side_faces = _ring_strip(ring, ring + [0, 0, length], max(2, round(length / step)))
+    patches = [(side_points, side_faces, 0)]
+    k = np.arange(1, around - 1)
+    fan = np.stack([np.zeros_like(k), k, k + 1], 1)
+    patches.append((ring, fan[:, ::-1], 1))
+    patches.append((ring + [0, 0, length], fan, 2))
+    return _assemble(patches)
+
+
+def test_sliver_caps_are_not_merged_into_the_cylinder():
+    """The vertex residuals of the caps are ~0 under the cylinder (every cap vertex is on the
+    rim); only their faces' normals show that they are planes. The merge used to join all
+    three into one 'cylinder'."""
+    vertices, faces, truth = fan_capped_cylinder()
+    result = segment(curvhist.Mesh(vertices, faces))
+    assert result.region_count == 3
+    assert np.all(_purities(result.labels, truth) == 1.0)
+    assert sorted(result.region_types) == ["cylinder", "plane", "plane"]
+
+
 def test_capsule_needs_the_secondary_curvature():
     """A sphere and a cylinder of one radius share their largest curvature 1 / r; the other
     principal curvature (1 / r against 0) separates them in the histogram stage; without it,
@@ -306,6 +331,10 @@ def test_deterministic_across_runs_and_thread_counts(plate, tmp_path):
         {"range": (1.0, -1.0)},
         {"noise_target": 0.0},
         {"normals": "none"},
+        {"refine_level": 0.5},
+        {"refine_level": 0.0},
+        {"refine_fit_points": 5},
+        {"refine_smoothness": -1.0},
     ],
 )
 def test_invalid_options_raise_value_error(plate, options):

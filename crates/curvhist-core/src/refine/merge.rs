@@ -13,7 +13,7 @@
 use std::cmp::Reverse;
 use std::collections::{BTreeSet, BinaryHeap};
 
-use super::verify::{part_ratio, NoiseModel, RegionResiduals, CLIP_SIGMAS};
+use super::verify::{part_ratio, tilted_area_ratio, NoiseModel, RegionResiduals, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
 use crate::fitting::{fit_best, FitOptions, Shape};
 use crate::topology::Topology;
@@ -130,11 +130,17 @@ fn fit_union(
     let mut faces = [a.faces.as_slice(), b.faces.as_slice()].concat();
     faces.sort_unstable();
     let shape = fit_from(ctx, &[a.shape?, b.shape?], &faces)?;
-    // Each part must be explained by the union's primitive on its own, then the union.
+    // Each part must be explained by the union's primitive on its own (vertex residuals, and
+    // face normals: at most TILTED_SHARE more of its area tilted than under its own
+    // primitive), then the union.
     let points = ctx.mesh.vertices();
     for part in [a, b] {
         let r = RegionResiduals::compute(&shape, &part.vertices, points, ctx.topology);
         if part_ratio(&r, noise) > 1.0 {
+            return None;
+        }
+        let own = part.shape.map_or(0.0, |s| tilted_area_ratio(ctx, &s, &part.faces, noise));
+        if tilted_area_ratio(ctx, &shape, &part.faces, noise) > own + 1.0 {
             return None;
         }
     }

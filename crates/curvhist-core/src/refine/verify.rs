@@ -20,9 +20,16 @@
 
 use crate::fitting::{PrimitiveType, Shape};
 use crate::topology::Topology;
+use crate::vec3::{cross, dot, norm, sub};
 
 /// Residuals beyond this many sigmas count as this many (outliers, crease vertices).
 pub const CLIP_SIGMAS: f64 = 4.0;
+/// Face normals within the noise lie within this many standard deviations of one tilt
+/// component of the primitive's normal (the split's tolerance, `refine/split/mod.rs`).
+pub const TILT_SIGMAS: f64 = 3.5;
+/// Share of a part's area whose face normals may newly lie beyond the tilt tolerance when
+/// it joins a merge (the split's explained share is 1 minus this).
+pub const TILTED_SHARE: f64 = 0.1;
 /// Smallest relative uncertainty of sigma allowed for in the test.
 pub const MIN_SIGMA_SPREAD: f64 = 0.05;
 
@@ -227,6 +234,49 @@ pub fn part_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
     }
     let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
     statistic / (chi_square_quantile(dof, noise.z) * (1.0 + noise.spread).powi(2))
+}
+
+/// The share of the area of `faces` whose face normals lie beyond the tilt tolerance of the
+/// primitive's normal at the face centroid, over [`TILTED_SHARE`]. The tolerance is
+/// [`TILT_SIGMAS`] standard deviations of one tilt component of a face normal whose corners
+/// move by sigma along the normal (`sqrt(2) sigma / e` on a triangle of side e), between 8
+/// and 80 degrees. The vertex tests weigh vertices alike; a plane of long sliver triangles
+/// has all its vertices on its rim, which a neighbouring cylinder passes through, so only its
+/// faces' area and normals tell it from the cylinder.
+pub fn tilted_area_ratio(
+    ctx: &crate::refine::Context<'_>,
+    shape: &Shape,
+    faces: &[u32],
+    noise: &NoiseModel,
+) -> f64 {
+    let e = ctx.topology.mean_edge_length;
+    let tolerance =
+        (TILT_SIGMAS * 2f64.sqrt() * noise.sigma / e).clamp(8f64.to_radians(), 80f64.to_radians());
+    let cos_tolerance = tolerance.cos();
+    let prepared = shape.prepared();
+    let (vertices, mesh_faces) = (ctx.mesh.vertices(), ctx.mesh.faces());
+    let (mut total, mut tilted) = (0.0, 0.0);
+    for &f in faces {
+        let [p, q, r] = mesh_faces[f as usize].map(|v| vertices[v as usize]);
+        let area = 0.5 * norm(cross(sub(q, p), sub(r, p)));
+        let n = ctx.face_normals[f as usize];
+        if !(area.is_finite() && n.iter().all(|x| x.is_finite())) {
+            continue;
+        }
+        let centroid = [0, 1, 2].map(|k| (p[k] + q[k] + r[k]) / 3.0);
+        total += area;
+        let step = 1e-3 * e;
+        if super::boundary::shape_normal(&prepared, centroid, step)
+            .is_some_and(|m| dot(m, n).abs() < cos_tolerance)
+        {
+            tilted += area;
+        }
+    }
+    if total > 0.0 {
+        tilted / total / TILTED_SHARE
+    } else {
+        0.0
+    }
 }
 
 /// The robust form of the fit test (pass when <= 1): the residuals' robust scale
