@@ -14,12 +14,12 @@
 //! | crease split of nodes no histogram splits, and of their regions | `crease_split` | - |
 //! | edge faces handed back (bounded, islands, unbounded) | `handback` | Sec. 4.1.2 |
 //! | coplanar islands and siblings merged | `coplanar` | - |
-//! | (verification of regions by fitting: to come, issue 9) | - | - |
 //! | result types, region table | `result` | Fig. 15 |
+//! | verification and refinement by fitted primitives (`refine="fit"`, after the result) | [`crate::refine`] | Sec. 4.2 |
 //!
-//! Verification and refinement by fitting (issue 9) belongs between the hand-back and the
-//! region table in [`segment_values`]: it takes the `Partition` (labels and per-region
-//! columns) and leaves one.
+//! With `refine="fit"` the hand-back also cuts every region along its creases (pieces of at
+//! least `min_region_faces` faces), and [`crate::refine::apply`] then verifies, splits, merges
+//! and moves the boundaries of the finished segmentation.
 //!
 //! # The algorithm, as implemented
 //!
