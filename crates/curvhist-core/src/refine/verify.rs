@@ -15,16 +15,21 @@
 //!   is chi-square with `n - p` degrees of freedom (n vertices, p parameters of the primitive).
 //!   Residuals are clipped at 4 sigma (outliers, vertices of the neighbour's crease). The
 //!   region passes when the statistic is below the `1 - alpha` quantile (Wilson-Hilferty),
-//!   alpha = 0.001, widened by the uncertainty of sigma itself: `(1 + delta)^2`, delta being the
+//!   alpha = [`crate::refine::RefineOptions::test_level`] (default 0.001), widened by the uncertainty of sigma itself: `(1 + delta)^2`, delta being the
 //!   robust spread (1.4826 MAD) of log(sigma_i) over the regions, at least 0.05.
 
 use crate::fitting::{PrimitiveType, Shape};
 use crate::topology::Topology;
+use crate::vec3::{cross, dot, norm, sub};
 
-/// Standard normal quantile of the test's one-sided level alpha = 0.001.
-pub const Z_ALPHA: f64 = 3.09;
 /// Residuals beyond this many sigmas count as this many (outliers, crease vertices).
 pub const CLIP_SIGMAS: f64 = 4.0;
+/// Face normals within the noise lie within this many standard deviations of one tilt
+/// component of the primitive's normal (the split's tolerance, `refine/split/mod.rs`).
+pub const TILT_SIGMAS: f64 = 3.5;
+/// Share of a part's area whose face normals may newly lie beyond the tilt tolerance when
+/// it joins a merge (the split's explained share is 1 minus this).
+pub const TILTED_SHARE: f64 = 0.1;
 /// Smallest relative uncertainty of sigma allowed for in the test.
 pub const MIN_SIGMA_SPREAD: f64 = 0.05;
 
@@ -106,6 +111,8 @@ pub struct NoiseModel {
     pub floor: f64,
     /// Robust spread of log(sigma_i) over the regions (at least [`MIN_SIGMA_SPREAD`]).
     pub spread: f64,
+    /// Standard normal quantile of the tests' one-sided level alpha ([`normal_quantile`]).
+    pub z: f64,
 }
 
 /// Floor of the noise sigma from the tessellation: the chord error `e x theta / 8` of an edge
@@ -161,8 +168,12 @@ pub fn weighted_median(pairs: &mut [(f64, f64)]) -> Option<f64> {
 }
 
 /// Pooled noise of the regions (residuals of fitted regions with more vertices than
-/// parameters + 10), floored.
-pub fn noise_model(regions: &[(PrimitiveType, &RegionResiduals)], floor: f64) -> NoiseModel {
+/// parameters + 10), floored; `z` is the tests' normal quantile.
+pub fn noise_model(
+    regions: &[(PrimitiveType, &RegionResiduals)],
+    floor: f64,
+    z: f64,
+) -> NoiseModel {
     let mut pairs: Vec<(f64, f64)> = Vec::new();
     for (kind, r) in regions {
         let n = r.residuals.len();
@@ -180,7 +191,16 @@ pub fn noise_model(regions: &[(PrimitiveType, &RegionResiduals)], floor: f64) ->
         }
         None => 0.0,
     };
-    NoiseModel { sigma, measured, floor, spread: spread.max(MIN_SIGMA_SPREAD) }
+    NoiseModel { sigma, measured, floor, spread: spread.max(MIN_SIGMA_SPREAD), z }
+}
+
+/// Upper standard normal quantile z with P(Z > z) = `alpha` (0 < alpha <= 0.5), by the rational
+/// approximation 26.2.23 of Abramowitz and Stegun (absolute error under 4.5e-4).
+pub fn normal_quantile(alpha: f64) -> f64 {
+    let t = (-2.0 * alpha.clamp(1e-300, 0.5).ln()).sqrt();
+    let numerator = 2.515517 + t * (0.802853 + t * 0.010328);
+    let denominator = 1.0 + t * (1.432788 + t * (0.189269 + t * 0.001308));
+    t - numerator / denominator
 }
 
 /// Chi-square quantile at level `1 - alpha` (standard normal quantile `z`), Wilson-Hilferty.
@@ -199,7 +219,7 @@ pub fn fit_ratio(r: &RegionResiduals, kind: PrimitiveType, noise: &NoiseModel) -
         return if r.residuals.is_empty() { f64::INFINITY } else { 0.0 };
     }
     let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
-    let critical = chi_square_quantile(dof, Z_ALPHA) * (1.0 + noise.spread).powi(2);
+    let critical = chi_square_quantile(dof, noise.z) * (1.0 + noise.spread).powi(2);
     statistic / critical
 }
 
@@ -213,7 +233,50 @@ pub fn part_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
         return f64::INFINITY;
     }
     let statistic = r.clipped_sum(noise.sigma) / (noise.sigma * noise.sigma);
-    statistic / (chi_square_quantile(dof, Z_ALPHA) * (1.0 + noise.spread).powi(2))
+    statistic / (chi_square_quantile(dof, noise.z) * (1.0 + noise.spread).powi(2))
+}
+
+/// The share of the area of `faces` whose face normals lie beyond the tilt tolerance of the
+/// primitive's normal at the face centroid, over [`TILTED_SHARE`]. The tolerance is
+/// [`TILT_SIGMAS`] standard deviations of one tilt component of a face normal whose corners
+/// move by sigma along the normal (`sqrt(2) sigma / e` on a triangle of side e), between 8
+/// and 80 degrees. The vertex tests weigh vertices alike; a plane of long sliver triangles
+/// has all its vertices on its rim, which a neighbouring cylinder passes through, so only its
+/// faces' area and normals tell it from the cylinder.
+pub fn tilted_area_ratio(
+    ctx: &crate::refine::Context<'_>,
+    shape: &Shape,
+    faces: &[u32],
+    noise: &NoiseModel,
+) -> f64 {
+    let e = ctx.topology.mean_edge_length;
+    let tolerance =
+        (TILT_SIGMAS * 2f64.sqrt() * noise.sigma / e).clamp(8f64.to_radians(), 80f64.to_radians());
+    let cos_tolerance = tolerance.cos();
+    let prepared = shape.prepared();
+    let (vertices, mesh_faces) = (ctx.mesh.vertices(), ctx.mesh.faces());
+    let (mut total, mut tilted) = (0.0, 0.0);
+    for &f in faces {
+        let [p, q, r] = mesh_faces[f as usize].map(|v| vertices[v as usize]);
+        let area = 0.5 * norm(cross(sub(q, p), sub(r, p)));
+        let n = ctx.face_normals[f as usize];
+        if !(area.is_finite() && n.iter().all(|x| x.is_finite())) {
+            continue;
+        }
+        let centroid = [0, 1, 2].map(|k| (p[k] + q[k] + r[k]) / 3.0);
+        total += area;
+        let step = 1e-3 * e;
+        if super::boundary::shape_normal(&prepared, centroid, step)
+            .is_some_and(|m| dot(m, n).abs() < cos_tolerance)
+        {
+            tilted += area;
+        }
+    }
+    if total > 0.0 {
+        tilted / total / TILTED_SHARE
+    } else {
+        0.0
+    }
 }
 
 /// The robust form of the fit test (pass when <= 1): the residuals' robust scale
@@ -227,7 +290,7 @@ pub fn robust_ratio(r: &RegionResiduals, noise: &NoiseModel) -> f64 {
         return f64::INFINITY;
     }
     let scale = 1.4826 * crate::robust::median_abs(&mut r.residuals.clone());
-    let bound = (1.0 + Z_ALPHA * 1.17 / (n as f64).sqrt()) * (1.0 + noise.spread);
+    let bound = (1.0 + noise.z * 1.17 / (n as f64).sqrt()) * (1.0 + noise.spread);
     scale / (noise.sigma * bound)
 }
 
@@ -240,6 +303,17 @@ mod tests {
         // chi-square 0.999 quantiles: 10 dof 29.59, 100 dof 149.45.
         assert!((chi_square_quantile(10.0, 3.09) - 29.59).abs() < 0.5);
         assert!((chi_square_quantile(100.0, 3.09) - 149.45).abs() < 1.0);
+    }
+
+    #[test]
+    fn normal_quantile_matches_tabulated_values() {
+        for (alpha, z) in [(0.5, 0.0), (0.05, 1.6449), (0.01, 2.3263), (0.001, 3.0902)] {
+            assert!(
+                (normal_quantile(alpha) - z).abs() < 5e-4,
+                "{alpha}: {}",
+                normal_quantile(alpha)
+            );
+        }
     }
 
     #[test]
