@@ -106,10 +106,20 @@ impl Shape {
     #[inline]
     pub fn prepared(&self) -> Prepared {
         match *self {
-            Shape::Cone { apex, axis, half_angle } => {
-                Prepared::Cone { apex, axis, cos: half_angle.cos(), sin: half_angle.sin() }
+            Shape::Plane { normal, offset } => Prepared::Plane(PlaneDistance { normal, offset }),
+            Shape::Sphere { center, radius } => Prepared::Sphere(SphereDistance { center, radius }),
+            Shape::Cylinder { axis, point, radius } => {
+                Prepared::Cylinder(CylinderDistance { axis, point, radius })
             }
-            other => Prepared::Other(other),
+            Shape::Cone { apex, axis, half_angle } => Prepared::Cone(ConeDistance {
+                apex,
+                axis,
+                cos: half_angle.cos(),
+                sin: half_angle.sin(),
+            }),
+            Shape::Torus { center, axis, major_radius, minor_radius } => {
+                Prepared::Torus(TorusDistance { center, axis, major_radius, minor_radius })
+            }
         }
     }
 
@@ -233,39 +243,183 @@ impl Shape {
     }
 }
 
-/// A [`Shape`] ready for fast distance evaluation.
+/// A [`Shape`] ready for fast distance evaluation: one [`SurfaceDistance`] per type.
 #[derive(Debug, Clone, Copy)]
 pub enum Prepared {
-    Cone { apex: Vec3, axis: Vec3, cos: f64, sin: f64 },
-    Other(Shape),
+    Plane(PlaneDistance),
+    Sphere(SphereDistance),
+    Cylinder(CylinderDistance),
+    Cone(ConeDistance),
+    Torus(TorusDistance),
 }
 
 impl Prepared {
     #[inline]
     pub fn distance(&self, p: Vec3) -> f64 {
-        match *self {
-            Prepared::Cone { apex, axis, cos, sin } => {
-                let w = sub(p, apex);
-                let h = dot(w, axis);
-                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
-                rho * cos - h * sin
-            }
-            Prepared::Other(Shape::Plane { normal, offset }) => dot(normal, p) - offset,
-            Prepared::Other(Shape::Sphere { center, radius }) => norm(sub(p, center)) - radius,
-            Prepared::Other(Shape::Cylinder { axis, point, radius }) => {
-                let w = sub(p, point);
-                let h = dot(w, axis);
-                (dot(w, w) - h * h).max(0.0).sqrt() - radius
-            }
-            Prepared::Other(Shape::Torus { center, axis, major_radius, minor_radius }) => {
-                let w = sub(p, center);
-                let h = dot(w, axis);
-                let rho = (dot(w, w) - h * h).max(0.0).sqrt();
-                let radial = rho - major_radius;
-                (radial * radial + h * h).sqrt() - minor_radius
-            }
-            Prepared::Other(cone @ Shape::Cone { .. }) => cone.prepared().distance(p),
+        match self {
+            Prepared::Plane(s) => s.distance(p),
+            Prepared::Sphere(s) => s.distance(p),
+            Prepared::Cylinder(s) => s.distance(p),
+            Prepared::Cone(s) => s.distance(p),
+            Prepared::Torus(s) => s.distance(p),
         }
+    }
+}
+
+/// The signed distance of one primitive type, prepared from a [`Shape`] of that type. Loops
+/// over many points are written generically over it ([`with_distance_type`]), so that the
+/// distance is inlined and the type is not matched again for every point.
+pub trait SurfaceDistance: Copy {
+    /// Local parameters of the type ([`PrimitiveType::parameter_count`]).
+    const PARAMETERS: usize;
+    /// The prepared distance of `shape`, `None` when it is of another type.
+    fn of(shape: &Shape) -> Option<Self>;
+    fn distance(&self, p: Vec3) -> f64;
+}
+
+/// Runs `$body` with `$D` the [`SurfaceDistance`] type of `$shape`'s kind.
+macro_rules! with_distance_type {
+    ($shape:expr, $D:ident => $body:expr) => {
+        match $shape {
+            $crate::fitting::Shape::Plane { .. } => {
+                type $D = $crate::fitting::PlaneDistance;
+                $body
+            }
+            $crate::fitting::Shape::Sphere { .. } => {
+                type $D = $crate::fitting::SphereDistance;
+                $body
+            }
+            $crate::fitting::Shape::Cylinder { .. } => {
+                type $D = $crate::fitting::CylinderDistance;
+                $body
+            }
+            $crate::fitting::Shape::Cone { .. } => {
+                type $D = $crate::fitting::ConeDistance;
+                $body
+            }
+            $crate::fitting::Shape::Torus { .. } => {
+                type $D = $crate::fitting::TorusDistance;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_distance_type;
+
+#[derive(Debug, Clone, Copy)]
+pub struct PlaneDistance {
+    normal: Vec3,
+    offset: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct SphereDistance {
+    center: Vec3,
+    radius: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct CylinderDistance {
+    axis: Vec3,
+    point: Vec3,
+    radius: f64,
+}
+
+/// Exact on the nappe that holds the apex-to-point direction (the one fitted).
+#[derive(Debug, Clone, Copy)]
+pub struct ConeDistance {
+    apex: Vec3,
+    axis: Vec3,
+    cos: f64,
+    sin: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct TorusDistance {
+    center: Vec3,
+    axis: Vec3,
+    major_radius: f64,
+    minor_radius: f64,
+}
+
+/// Distance of `p` to the axis through `point` along the unit `axis`, and its height along it.
+#[inline(always)]
+fn radial_and_height(p: Vec3, point: Vec3, axis: Vec3) -> (f64, f64) {
+    let w = sub(p, point);
+    let h = dot(w, axis);
+    ((dot(w, w) - h * h).max(0.0).sqrt(), h)
+}
+
+impl SurfaceDistance for PlaneDistance {
+    const PARAMETERS: usize = 3;
+    fn of(shape: &Shape) -> Option<Self> {
+        match shape.prepared() {
+            Prepared::Plane(s) => Some(s),
+            _ => None,
+        }
+    }
+    #[inline(always)]
+    fn distance(&self, p: Vec3) -> f64 {
+        dot(self.normal, p) - self.offset
+    }
+}
+
+impl SurfaceDistance for SphereDistance {
+    const PARAMETERS: usize = 4;
+    fn of(shape: &Shape) -> Option<Self> {
+        match shape.prepared() {
+            Prepared::Sphere(s) => Some(s),
+            _ => None,
+        }
+    }
+    #[inline(always)]
+    fn distance(&self, p: Vec3) -> f64 {
+        norm(sub(p, self.center)) - self.radius
+    }
+}
+
+impl SurfaceDistance for CylinderDistance {
+    const PARAMETERS: usize = 5;
+    fn of(shape: &Shape) -> Option<Self> {
+        match shape.prepared() {
+            Prepared::Cylinder(s) => Some(s),
+            _ => None,
+        }
+    }
+    #[inline(always)]
+    fn distance(&self, p: Vec3) -> f64 {
+        radial_and_height(p, self.point, self.axis).0 - self.radius
+    }
+}
+
+impl SurfaceDistance for ConeDistance {
+    const PARAMETERS: usize = 6;
+    fn of(shape: &Shape) -> Option<Self> {
+        match shape.prepared() {
+            Prepared::Cone(s) => Some(s),
+            _ => None,
+        }
+    }
+    #[inline(always)]
+    fn distance(&self, p: Vec3) -> f64 {
+        let (rho, h) = radial_and_height(p, self.apex, self.axis);
+        rho * self.cos - h * self.sin
+    }
+}
+
+impl SurfaceDistance for TorusDistance {
+    const PARAMETERS: usize = 7;
+    fn of(shape: &Shape) -> Option<Self> {
+        match shape.prepared() {
+            Prepared::Torus(s) => Some(s),
+            _ => None,
+        }
+    }
+    #[inline(always)]
+    fn distance(&self, p: Vec3) -> f64 {
+        let (rho, h) = radial_and_height(p, self.center, self.axis);
+        let radial = rho - self.major_radius;
+        (radial * radial + h * h).sqrt() - self.minor_radius
     }
 }
 

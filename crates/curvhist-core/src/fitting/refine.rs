@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{Prepared, Shape};
+use super::{with_distance_type, Shape, SurfaceDistance};
 use crate::linalg::solve_normal;
 use crate::robust::median_abs;
 use crate::vec3::Vec3;
@@ -40,14 +40,24 @@ pub struct Fit {
 }
 
 fn residuals(shape: &Shape, points: &[Vec3], out: &mut Vec<f64>) {
-    let shape = shape.prepared();
     out.clear();
-    out.extend(points.iter().map(|&p| shape.distance(p)));
+    with_distance_type!(shape, D => {
+        let shape = prepared::<D>(shape);
+        out.extend(points.iter().map(|&p| shape.distance(p)));
+    })
 }
 
 fn weighted_cost(shape: &Shape, points: &[Vec3], weights: &[f64]) -> f64 {
-    let shape = shape.prepared();
-    points.iter().zip(weights).map(|(&p, &w)| w * shape.distance(p).powi(2)).sum()
+    with_distance_type!(shape, D => {
+        let shape = prepared::<D>(shape);
+        points.iter().zip(weights).map(|(&p, &w)| w * shape.distance(p).powi(2)).sum()
+    })
+}
+
+/// The distance of `shape`, whose type `D` is known to match.
+#[inline]
+fn prepared<D: SurfaceDistance>(shape: &Shape) -> D {
+    D::of(shape).expect("the distance type matches the shape's type")
 }
 
 /// Robust refinement of `start` on `points` (region size `size` sets the difference steps).
@@ -85,9 +95,17 @@ fn levenberg_marquardt(
 ) -> Shape {
     let mut state =
         Damped { shape: start, cost: weighted_cost(&start, points, weights), lambda: 1e-3 };
+    // The normal equations only change with the shape: after a step that found no lower cost
+    // they are reused, not recomputed.
+    let mut equations = None;
     for _ in 0..max_iterations {
-        let (jtj, jtr) = normal_equations(&state.shape, points, weights, size);
-        let improved = state.step(&jtj, &jtr, points, weights);
+        let (jtj, jtr) =
+            equations.get_or_insert_with(|| normal_equations(&state.shape, points, weights, size));
+        let before = state.shape;
+        let improved = state.step(jtj, jtr, points, weights);
+        if state.shape != before {
+            equations = None;
+        }
         // Converged (no meaningful decrease) or damped to a standstill.
         if state.cost <= 0.0 || (!improved && state.lambda > 1e6) {
             break;
@@ -99,8 +117,12 @@ fn levenberg_marquardt(
     state.shape
 }
 
+/// Most local parameters of a shape (the torus's 7).
+const MAX_PARAMETERS: usize = 7;
+
 /// The weighted Gauss-Newton normal equations J^T W J and J^T W r at `shape`, the Jacobian by
-/// forward differences in the shape's local parameters.
+/// forward differences in the shape's local parameters. The sums are accumulated in stack
+/// arrays (the per-point loop is the fits' hot spot) in the same order as a dense matrix would.
 fn normal_equations(
     shape: &Shape,
     points: &[Vec3],
@@ -108,34 +130,46 @@ fn normal_equations(
     size: f64,
 ) -> (DMatrix<f64>, DVector<f64>) {
     let p = shape.local_dimension();
-    let zero = vec![0.0; p];
     let steps = shape.steps(size);
-    let base = shape.perturbed(&zero).prepared();
-    let moved: Vec<Prepared> = (0..p)
-        .map(|j| {
-            let mut d = zero.clone();
-            d[j] = steps[j];
-            shape.perturbed(&d).prepared()
-        })
-        .collect();
-    let mut jtj = DMatrix::<f64>::zeros(p, p);
-    let mut jtr = DVector::<f64>::zeros(p);
-    let mut row = vec![0.0; p];
+    let (jtj, jtr) =
+        with_distance_type!(shape, D => accumulate::<D>(shape, &steps, points, weights));
+    let jtj = DMatrix::from_fn(p, p, |i, j| if i <= j { jtj[i][j] } else { jtj[j][i] });
+    (jtj, DVector::from_fn(p, |i, _| jtr[i]))
+}
+
+/// Upper triangle of J^T W J and J^T W r, the Jacobian's columns by forward differences of
+/// `steps` in the local parameters.
+fn accumulate<D: SurfaceDistance>(
+    shape: &Shape,
+    steps: &[f64],
+    points: &[Vec3],
+    weights: &[f64],
+) -> ([[f64; MAX_PARAMETERS]; MAX_PARAMETERS], [f64; MAX_PARAMETERS]) {
+    // The parameter count as a constant: the loops below unroll.
+    let p = D::PARAMETERS;
+    let mut step = [1.0; MAX_PARAMETERS];
+    step[..p].copy_from_slice(steps);
+    let zero = [0.0; MAX_PARAMETERS];
+    let base: D = prepared(&shape.perturbed(&zero[..p]));
+    let mut moved = [base; MAX_PARAMETERS];
+    for (j, m) in moved.iter_mut().enumerate().take(p) {
+        let mut d = zero;
+        d[j] = step[j];
+        *m = prepared(&shape.perturbed(&d[..p]));
+    }
+    let mut jtj = [[0.0; MAX_PARAMETERS]; MAX_PARAMETERS];
+    let mut jtr = [0.0; MAX_PARAMETERS];
+    let mut row = [0.0; MAX_PARAMETERS];
     for (&point, &w) in points.iter().zip(weights) {
         let r0 = base.distance(point);
         for j in 0..p {
-            row[j] = (moved[j].distance(point) - r0) / steps[j];
+            row[j] = (moved[j].distance(point) - r0) / step[j];
         }
         for i in 0..p {
             jtr[i] += w * row[i] * r0;
             for j in i..p {
-                jtj[(i, j)] += w * row[i] * row[j];
+                jtj[i][j] += w * row[i] * row[j];
             }
-        }
-    }
-    for i in 0..p {
-        for j in 0..i {
-            jtj[(i, j)] = jtj[(j, i)];
         }
     }
     (jtj, jtr)

@@ -52,7 +52,8 @@ impl Context<'_> {
         out.shape = Some(shape);
         out.fitted_kind = kind;
         out.convex = convexity(&shape, points, vertices, self.curvature.normals);
-        let distances: Vec<f64> = points.iter().map(|&p| shape.distance(p)).collect();
+        let prepared = shape.prepared();
+        let distances: Vec<f64> = points.iter().map(|&p| prepared.distance(p)).collect();
         out.rms = (distances.iter().map(|d| d * d).sum::<f64>() / distances.len() as f64).sqrt();
         let tol = out.tolerances.distance;
         out.inlier_share =

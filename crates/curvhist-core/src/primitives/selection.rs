@@ -64,6 +64,7 @@ impl<'a> ModelTest<'a> {
 
     fn rss(&self, shape: &Shape) -> f64 {
         let clip2 = self.clip * self.clip;
+        let shape = shape.prepared();
         self.sample.iter().map(|&p| shape.distance(p).powi(2).min(clip2)).sum()
     }
 
