@@ -263,3 +263,43 @@ fn quality_verdict_bands_and_sharp_components() {
     assert!((q.weighted_mean - (0.01 + 0.012 + 0.0005)).abs() < 1e-12);
     assert!((q.weighted_mean_without_outliers - 0.022 / 0.9).abs() < 1e-12);
 }
+
+#[test]
+fn detection_is_deterministic_whatever_the_thread_count() {
+    // A noisy cylinder cut into 12 sector regions and a cap-free band: many regions fitted in
+    // parallel must give the same primitives (bit for bit) on 1, 2 and 3 threads.
+    let mesh0 = noisy_cylinder(0.0, 7);
+    let e = Topology::build(&mesh0).mean_edge_length;
+    let mesh = noisy_cylinder(0.1 * e, 7);
+    let topology = Topology::build(&mesh);
+    let options = CurvatureOptions { rings: 2, ..Default::default() };
+    let c = curvature::compute(&mesh, &topology, &options).unwrap();
+    let view = CurvatureView {
+        kmin: &c.kmin,
+        kmax: &c.kmax,
+        dmin: &c.dmin,
+        dmax: &c.dmax,
+        normals: &c.normals,
+        rings: 2,
+    };
+    let labels: Vec<i64> = mesh
+        .faces()
+        .iter()
+        .map(|f| {
+            let p = mesh.vertices()[f[0] as usize];
+            ((p[1].atan2(p[0]) + std::f64::consts::PI) / TAU * 12.0).floor() as i64
+        })
+        .collect();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let found = pool
+            .install(|| detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()))
+            .unwrap();
+        // Debug text: NaN fields compare equal, every other field bit for bit (shortest repr).
+        format!("{found:?}")
+    };
+    let one = run(1);
+    assert!(one.matches("label:").count() >= 12, "{one}");
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+}
