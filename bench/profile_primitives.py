@@ -8,8 +8,8 @@ noise 0.05 by default). Timed, each the median of ``--runs`` runs:
 * ``primitives_s``: the primitive stage as ``analyze`` runs it (3-ring curvature computed
   once beforehand, then ``curvhist.primitives`` on the segmentation's labels);
 
-and per primitive type found, the regions, their mean vertex count and the seconds of a
-single-threaded detection of those regions alone (``by_type``), so that the share of planes
+and with ``--by-type``, per primitive type found, the regions, their mean vertex count and the
+wall seconds of a detection of those regions alone (``by_type``), so that the share of planes
 and the cost per region size can be read off.
 
     .venv/bin/python bench/profile_primitives.py [--sizes 100000 1000000] [--runs 3]
@@ -50,12 +50,19 @@ def repeated(mesh, triangles: int):
     return curvhist.Mesh(np.concatenate(vertices), np.concatenate(faces))
 
 
-def median_time(work, runs: int) -> tuple[float, object]:
-    times, out = [], None
+CPU: dict[str, float] = {}
+
+
+def median_time(work, runs: int, name: str = "") -> tuple[float, object]:
+    """Median wall seconds of ``runs`` calls; the median CPU seconds (all threads) go to CPU."""
+    times, cpus, out = [], [], None
     for _ in range(runs):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         out = work()
         times.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - cpu)
+    if name:
+        CPU[name] = round(float(np.median(cpus)), 4)
     return float(np.median(times)), out
 
 
@@ -67,10 +74,10 @@ def measure(part: str, variant: str, size: int, runs: int, by_type: bool) -> dic
         warnings.simplefilter("ignore")
         mesh = repeated(curvhist.load(DATA / f"{part}.{variant}.ply"), size)
     mesh.topology  # noqa: B018 - outside the timings
-    fit_s, seg = median_time(lambda: segment(mesh), runs)
-    none_s, _ = median_time(lambda: segment(mesh, refine="none"), runs)
+    fit_s, seg = median_time(lambda: segment(mesh), runs, "segment_fit_cpu_s")
+    none_s, _ = median_time(lambda: segment(mesh, refine="none"), runs, "segment_none_cpu_s")
     curv = curvhist.curvature(mesh, rings=3)
-    prim_s, found = median_time(lambda: primitives(mesh, seg, curv=curv), runs)
+    prim_s, found = median_time(lambda: primitives(mesh, seg, curv=curv), runs, "primitives_cpu_s")
     row = {
         "triangles": mesh.face_count,
         "regions": len(found),
@@ -78,6 +85,8 @@ def measure(part: str, variant: str, size: int, runs: int, by_type: bool) -> dic
         "segment_none_s": round(none_s, 4),
         "refinement_share": round(1 - none_s / fit_s, 3),
         "primitives_s": round(prim_s, 4),
+        **CPU,
+        "refinement_cpu_s": round(CPU["segment_fit_cpu_s"] - CPU["segment_none_cpu_s"], 4),
         "load_average_1min": round(os.getloadavg()[0], 2),
     }
     if by_type:
@@ -123,7 +132,9 @@ def interleaved(other: Path, args) -> dict:
             rows[name].append(json.loads(done.stdout))
     out = {}
     for i, size in enumerate(args.sizes):
-        for key in ("segment_fit_s", "segment_none_s", "primitives_s"):
+        keys = ("segment_fit_s", "segment_none_s", "primitives_s", "segment_fit_cpu_s",
+                "segment_none_cpu_s", "refinement_cpu_s", "primitives_cpu_s")
+        for key in keys:
             mine = float(np.median([r[i][key] for r in rows["this"]]))
             theirs = float(np.median([r[i][key] for r in rows["other"]]))
             out[f"{size}.{key}"] = {"this": mine, "other": theirs, "ratio": round(theirs / mine, 2)}

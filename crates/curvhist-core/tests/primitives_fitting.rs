@@ -10,7 +10,7 @@ use curvhist_core::fitting::{
 use curvhist_core::histogram::{kde, HistogramSpec};
 use curvhist_core::mixture::{Component, Mixture};
 use curvhist_core::primitives::{
-    detect, plane_zero_tolerance, sphere_interval, CurvatureView, PrimitiveOptions,
+    detect, detect_shapes, plane_zero_tolerance, sphere_interval, CurvatureView, PrimitiveOptions,
 };
 use curvhist_core::quality::{mixture_quality, verdict, Verdict};
 use curvhist_core::topology::Topology;
@@ -302,4 +302,11 @@ fn detection_is_deterministic_whatever_the_thread_count() {
     assert!(one.matches("label:").count() >= 12, "{one}");
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
+    // The shapes-only path gives the same shapes bit for bit.
+    let options = PrimitiveOptions::default();
+    let full = detect(&mesh, &topology, &view, &labels, &options).unwrap();
+    let shapes = detect_shapes(&mesh, &topology, &view, &labels, &options).unwrap();
+    let full: Vec<(i64, Option<Shape>)> = full.iter().map(|p| (p.label, p.shape)).collect();
+    assert!(full.iter().all(|(_, s)| s.is_some()));
+    assert_eq!(format!("{full:?}"), format!("{shapes:?}"));
 }

@@ -298,6 +298,37 @@ pub fn detect(
     labels: &[i64],
     options: &PrimitiveOptions,
 ) -> Result<Vec<RegionPrimitive>> {
+    per_region(mesh, topology, curvature, labels, options, |context, label, faces| {
+        context.region(label, faces)
+    })
+}
+
+/// The fitted shape of every region, `(label, shape)` in ascending label order: the `shape`
+/// of [`detect`] bit for bit, without what only the report needs (curvature histograms,
+/// tolerances, curvature type, acceptance, noise). For callers that use the fit alone, as the
+/// fit-verified segmentation does. Errors as [`detect`].
+pub fn detect_shapes(
+    mesh: &Mesh,
+    topology: &Topology,
+    curvature: &CurvatureView<'_>,
+    labels: &[i64],
+    options: &PrimitiveOptions,
+) -> Result<Vec<(i64, Option<Shape>)>> {
+    per_region(mesh, topology, curvature, labels, options, |context, label, faces| {
+        (label, context.region_shape(label, faces))
+    })
+}
+
+/// Checks the input, builds the shared context and runs `work` on every region in parallel
+/// (results in ascending label order whatever the thread count).
+fn per_region<T: Send>(
+    mesh: &Mesh,
+    topology: &Topology,
+    curvature: &CurvatureView<'_>,
+    labels: &[i64],
+    options: &PrimitiveOptions,
+    work: impl Fn(&region::Context<'_>, i64, &[u32]) -> T + Sync,
+) -> Result<Vec<T>> {
     check(mesh, curvature, labels)?;
     options.validate()?;
     let e = topology.mean_edge_length;
@@ -319,7 +350,7 @@ pub fn detect(
         .into_par_iter()
         .map(|r| {
             crate::cancel::check()?;
-            Ok(context.region(regions.labels[r], regions.faces(r)))
+            Ok(work(&context, regions.labels[r], regions.faces(r)))
         })
         .collect()
 }

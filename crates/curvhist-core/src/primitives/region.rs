@@ -2,8 +2,10 @@
 //! [`super`]): the shared read-only context of a [`super::detect`] call and the per-region
 //! driver, which gathers the region's points and samples and hands them from step to step.
 
+use super::selection::Choice;
 use super::statistics::region_statistics;
 use super::{CurvatureView, PrimitiveOptions, RegionPrimitive};
+use crate::fitting::{PrimitiveType, Shape};
 use crate::linalg::principal_axes;
 use crate::mesh::Mesh;
 use crate::vec3::{add, cross, is_finite, normalized, scale, sub, Vec3};
@@ -50,6 +52,67 @@ impl Context<'_> {
     pub(super) fn region(&self, label: i64, faces: &[u32]) -> RegionPrimitive {
         let vertices = self.region_vertices(faces);
         let mut out = RegionPrimitive::unmeasured(label, faces.len(), vertices.len());
+        let Some((region, size)) = self.region_points(faces, vertices, &mut out) else {
+            return out;
+        };
+        // Steps 1-3: interior, statistics and tolerances, curvature type.
+        let (interior, erosion) = self.interior(label, &region.vertices);
+        out.erosion = erosion;
+        let (stats, small_axis) = region_statistics(
+            self.curvature,
+            &interior,
+            self.mean_edge,
+            Some(&self.options.histogram),
+        );
+        out.stats = stats;
+        out.tolerances = self.tolerances(&stats, out.kind);
+        let (curvature_kind, curvature_reason) = self.curvature_type(&stats, &out.tolerances);
+        out.curvature_kind = curvature_kind;
+        // Quality coefficient and the curvature-noise tolerance follow the curvature type.
+        out.tolerances = self.tolerances(&stats, curvature_kind);
+        // Step 4: fits and model selection.
+        let chosen =
+            self.fit_and_select(faces, &region, (&interior, erosion), small_axis, &out, size);
+        out.candidates = chosen.1;
+        // Step 5: acceptance and noise.
+        let Some(chosen) = chosen.0 else {
+            out.type_reason = format!("{curvature_reason}; no primitive could be fitted");
+            out.noise_sigma = out.tolerances.curvature_noise_sigma;
+            out.noise_source = "curvature";
+            return out;
+        };
+        self.accept(&mut out, &region, chosen, &curvature_reason);
+        out
+    }
+
+    /// The shape [`Self::region`] reports for the region, by steps 1, 2 and 4 alone: the
+    /// curvature histograms, tolerances and curvature type only word the reason (and the early
+    /// stop, which then takes the full path), and the acceptance measures but never moves the
+    /// fit.
+    pub(super) fn region_shape(&self, label: i64, faces: &[u32]) -> Option<Shape> {
+        if self.options.early_stop {
+            return self.region(label, faces).shape;
+        }
+        let vertices = self.region_vertices(faces);
+        let mut out = RegionPrimitive::unmeasured(label, faces.len(), vertices.len());
+        let (region, size) = self.region_points(faces, vertices, &mut out)?;
+        let (interior, erosion) = self.interior(label, &region.vertices);
+        let (stats, small_axis) =
+            region_statistics(self.curvature, &interior, self.mean_edge, None);
+        out.stats = stats;
+        let chosen =
+            self.fit_and_select(faces, &region, (&interior, erosion), small_axis, &out, size);
+        let (_, fit, _) = chosen.0?;
+        Some(fit.shape.canonical(region.centroid, self.mean_normal(&region.vertices)))
+    }
+
+    /// The region's points and size, or `None` (with the reason in `out`) when it is degenerate.
+    fn region_points(
+        &self,
+        faces: &[u32],
+        vertices: Vec<u32>,
+        out: &mut RegionPrimitive,
+    ) -> Option<(RegionPoints, f64)> {
         let points: Vec<Vec3> =
             vertices.iter().map(|&v| self.mesh.vertices()[v as usize]).collect();
         if faces.len() < self.options.min_faces || vertices.len() < 4 {
@@ -59,31 +122,33 @@ impl Context<'_> {
                 vertices.len(),
                 self.options.min_faces
             );
-            return out;
+            return None;
         }
         let (centroid, spread, _) = principal_axes(&points);
         let flat_enough = spread[2] > 0.0 && spread[1] > 1e-12 * spread[2];
         if !flat_enough {
             out.type_reason = "degenerate: collinear or coincident points".into();
-            return out;
+            return None;
         }
         let size = 2.0 * (spread[0] + spread[1] + spread[2]).sqrt().max(self.mean_edge);
-        let region = RegionPoints { vertices, points, centroid };
-        // Steps 1-3: interior, statistics and tolerances, curvature type.
-        let (interior, erosion) = self.interior(label, &region.vertices);
-        out.erosion = erosion;
-        let (stats, small_axis) =
-            region_statistics(self.curvature, &interior, self.mean_edge, &self.options.histogram);
-        out.stats = stats;
-        out.tolerances = self.tolerances(&stats, out.kind);
-        let (curvature_kind, curvature_reason) = self.curvature_type(&stats, &out.tolerances);
-        out.curvature_kind = curvature_kind;
-        // Quality coefficient and the curvature-noise tolerance follow the curvature type.
-        out.tolerances = self.tolerances(&stats, curvature_kind);
-        // Step 4: fits and model selection.
-        let samples = self.fit_samples(faces, &region, &interior, erosion);
-        let fits = self.screen(&samples, small_axis, &out, size);
-        out.candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
+        Some((RegionPoints { vertices, points, centroid }, size))
+    }
+
+    /// Step 4: screen the five types, select, refine the choice; also the robust scale of
+    /// every type screened.
+    fn fit_and_select(
+        &self,
+        faces: &[u32],
+        region: &RegionPoints,
+        (interior, erosion): (&[u32], usize),
+        small_axis: Option<Vec3>,
+        out: &RegionPrimitive,
+        size: f64,
+    ) -> (Option<Choice>, Vec<(PrimitiveType, f64)>) {
+        let samples = self.fit_samples(faces, region, interior, erosion);
+        let fits = self.screen(&samples, small_axis, out, size);
+        let candidates = fits.iter().map(|(k, f)| (*k, f.robust_scale)).collect();
+        let (stats, curvature_kind) = (&out.stats, out.curvature_kind);
         let chosen = self.select(
             &fits,
             &samples.screen,
@@ -92,16 +157,8 @@ impl Context<'_> {
             stats.small_median,
             size,
         );
-        let chosen = self.refine_choice(chosen, &fits, &samples, curvature_kind, &stats, size);
-        // Step 5: acceptance and noise.
-        let Some(chosen) = chosen else {
-            out.type_reason = format!("{curvature_reason}; no primitive could be fitted");
-            out.noise_sigma = out.tolerances.curvature_noise_sigma;
-            out.noise_source = "curvature";
-            return out;
-        };
-        self.accept(&mut out, &region, chosen, &curvature_reason);
-        out
+        let chosen = self.refine_choice(chosen, &fits, &samples, curvature_kind, stats, size);
+        (chosen, candidates)
     }
 
     /// Distinct vertices of `faces`, ascending.

@@ -67,11 +67,13 @@ impl CurvatureStats {
 
 /// The statistics of the `interior` vertices' curvature, normalized by `mean_edge`, and the
 /// mean direction of their smaller principal curvature (the generator of a cylinder or cone).
+/// Without a `histogram` spec the histogram fields (means, stds, modes of kmin, kmax and mean
+/// curvature) are NaN: the fits need only the robust statistics.
 pub fn region_statistics(
     curvature: &CurvatureView<'_>,
     interior: &[u32],
     mean_edge: f64,
-    histogram: &HistogramSpec,
+    histogram: Option<&HistogramSpec>,
 ) -> (CurvatureStats, Option<Vec3>) {
     if interior.is_empty() {
         return (CurvatureStats::without_interior(), None);
@@ -82,9 +84,16 @@ pub fn region_statistics(
     let kmin: Vec<f64> = interior.iter().map(|&v| c.kmin[v as usize] * e).collect();
     let kmax: Vec<f64> = interior.iter().map(|&v| c.kmax[v as usize] * e).collect();
     let mean: Vec<f64> = kmin.iter().zip(&kmax).map(|(a, b)| 0.5 * (a + b)).collect();
-    (stats.kmin_mean, stats.kmin_std, stats.kmin_mode) = histogram_summary(&kmin, histogram);
-    (stats.kmax_mean, stats.kmax_std, stats.kmax_mode) = histogram_summary(&kmax, histogram);
-    (stats.mean_mean, stats.mean_std, _) = histogram_summary(&mean, histogram);
+    if let Some(histogram) = histogram {
+        (stats.kmin_mean, stats.kmin_std, stats.kmin_mode) = histogram_summary(&kmin, histogram);
+        (stats.kmax_mean, stats.kmax_std, stats.kmax_mode) = histogram_summary(&kmax, histogram);
+        (stats.mean_mean, stats.mean_std, _) = histogram_summary(&mean, histogram);
+    } else {
+        let nan = f64::NAN;
+        (stats.kmin_mean, stats.kmin_std, stats.kmin_mode) = (nan, nan, nan);
+        (stats.kmax_mean, stats.kmax_std, stats.kmax_mode) = (nan, nan, nan);
+        (stats.mean_mean, stats.mean_std) = (nan, nan);
+    }
     let paired = MagnitudePairs::new(curvature, interior, &kmin, &kmax);
     (stats.small_median, stats.small_spread) = median_and_spread(&paired.small);
     (stats.large_median, stats.large_spread) = median_and_spread(&paired.large);

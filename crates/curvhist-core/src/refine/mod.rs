@@ -250,11 +250,11 @@ fn fit_shapes(
         max_fit_points: ctx.options.fit_points,
         ..PrimitiveOptions::default()
     };
-    let found = primitives::detect(ctx.mesh, ctx.topology, &view, labels, &options)?;
+    let found = primitives::detect_shapes(ctx.mesh, ctx.topology, &view, labels, &options)?;
     let mut shapes = vec![None; count];
-    for p in found {
-        if p.label >= 0 && (p.label as usize) < count {
-            shapes[p.label as usize] = p.shape;
+    for (label, shape) in found {
+        if label >= 0 && (label as usize) < count {
+            shapes[label as usize] = shape;
         }
     }
     Ok(shapes)
