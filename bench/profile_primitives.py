@@ -95,24 +95,22 @@ def measure(part: str, variant: str, size: int, runs: int, by_type: bool) -> dic
 
 
 def type_costs(mesh, labels, found, curv) -> dict:
-    """Per found type: regions, mean vertices, seconds to detect those regions alone."""
+    """Per fitted type: regions, mean vertices, seconds to detect those regions alone."""
     from curvhist.primitives import primitives
 
     labels = np.asarray(labels)
     kinds: dict[str, list[int]] = {}
+    vertices: dict[str, list[int]] = {}
     for p in found:
-        kind = p["kind"] if isinstance(p, dict) else p.kind
-        label = p["label"] if isinstance(p, dict) else p.label
-        kinds.setdefault(kind, []).append(label)
+        kinds.setdefault(p.fitted_type, []).append(p.label)
+        vertices.setdefault(p.fitted_type, []).append(p.vertex_count)
     out = {}
     for kind, members in sorted(kinds.items()):
         only = np.where(np.isin(labels, members), labels, -1)
         seconds, _ = median_time(lambda o=only: primitives(mesh, o, curv=curv), 1)
-        vertices = [p.vertex_count if not isinstance(p, dict) else p["vertex_count"]
-                    for p in found if (p["label"] if isinstance(p, dict) else p.label) in set(members)]
         out[kind] = {
             "regions": len(members),
-            "mean_vertices": round(float(np.mean(vertices)), 1),
+            "mean_vertices": round(float(np.mean(vertices[kind])), 1),
             "seconds": round(seconds, 4),
         }
     return out
