@@ -147,29 +147,34 @@ fn noisy_cylinder(sigma: f64, seed: u64) -> Mesh {
     Mesh::new(vertices, faces).unwrap()
 }
 
+/// The noisy cylinder at 0.1 mean edges of noise (seed `seed`), its topology and curvature.
+fn noisy_cylinder_curvature(seed: u64, rings: usize) -> (Mesh, Topology, curvature::Curvature) {
+    let e = Topology::build(&noisy_cylinder(0.0, seed)).mean_edge_length;
+    let mesh = noisy_cylinder(0.1 * e, seed);
+    let topology = Topology::build(&mesh);
+    let options = CurvatureOptions { rings, ..Default::default() };
+    let c = curvature::compute(&mesh, &topology, &options).unwrap();
+    (mesh, topology, c)
+}
+
+fn view_of(c: &curvature::Curvature, rings: usize) -> CurvatureView<'_> {
+    CurvatureView {
+        kmin: &c.kmin,
+        kmax: &c.kmax,
+        dmin: &c.dmin,
+        dmax: &c.dmax,
+        normals: &c.normals,
+        rings,
+    }
+}
+
 #[test]
 fn detect_cylinder_under_noise_statistically() {
     // 10 seeds at noise 0.1 mean edge: at least 8 give a cylinder with radius within 1 %.
     let mut good = 0;
     for seed in 0..10 {
-        let mesh0 = noisy_cylinder(0.0, seed);
-        let e = Topology::build(&mesh0).mean_edge_length;
-        let mesh = noisy_cylinder(0.1 * e, seed);
-        let topology = Topology::build(&mesh);
-        let c = curvature::compute(
-            &mesh,
-            &topology,
-            &CurvatureOptions { rings: 3, ..Default::default() },
-        )
-        .unwrap();
-        let view = CurvatureView {
-            kmin: &c.kmin,
-            kmax: &c.kmax,
-            dmin: &c.dmin,
-            dmax: &c.dmax,
-            normals: &c.normals,
-            rings: 3,
-        };
+        let (mesh, topology, c) = noisy_cylinder_curvature(seed, 3);
+        let view = view_of(&c, 3);
         let labels = vec![0i64; mesh.face_count()];
         let found = detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap();
         if let (PrimitiveType::Cylinder, Some(Shape::Cylinder { radius, .. })) =
@@ -268,20 +273,8 @@ fn quality_verdict_bands_and_sharp_components() {
 fn detection_is_deterministic_whatever_the_thread_count() {
     // A noisy cylinder cut into 12 sector regions and a cap-free band: many regions fitted in
     // parallel must give the same primitives (bit for bit) on 1, 2 and 3 threads.
-    let mesh0 = noisy_cylinder(0.0, 7);
-    let e = Topology::build(&mesh0).mean_edge_length;
-    let mesh = noisy_cylinder(0.1 * e, 7);
-    let topology = Topology::build(&mesh);
-    let options = CurvatureOptions { rings: 2, ..Default::default() };
-    let c = curvature::compute(&mesh, &topology, &options).unwrap();
-    let view = CurvatureView {
-        kmin: &c.kmin,
-        kmax: &c.kmax,
-        dmin: &c.dmin,
-        dmax: &c.dmax,
-        normals: &c.normals,
-        rings: 2,
-    };
+    let (mesh, topology, c) = noisy_cylinder_curvature(7, 2);
+    let view = view_of(&c, 2);
     let labels: Vec<i64> = mesh
         .faces()
         .iter()
