@@ -124,14 +124,32 @@ def interleaved(other: Path, args) -> dict:
             env = dict(os.environ)
             if path:
                 env["PYTHONPATH"] = path + os.pathsep + env.get("PYTHONPATH", "")
-            command = [sys.executable, __file__, "--part", args.part, "--variant", args.variant,
-                       "--runs", "1", "--sizes", *map(str, args.sizes), "--rows-only"]
+            command = [
+                sys.executable,
+                __file__,
+                "--part",
+                args.part,
+                "--variant",
+                args.variant,
+                "--runs",
+                "1",
+                "--sizes",
+                *map(str, args.sizes),
+                "--rows-only",
+            ]
             done = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
             rows[name].append(json.loads(done.stdout))
     out = {}
     for i, size in enumerate(args.sizes):
-        keys = ("segment_fit_s", "segment_none_s", "primitives_s", "segment_fit_cpu_s",
-                "segment_none_cpu_s", "refinement_cpu_s", "primitives_cpu_s")
+        keys = (
+            "segment_fit_s",
+            "segment_none_s",
+            "primitives_s",
+            "segment_fit_cpu_s",
+            "segment_none_cpu_s",
+            "refinement_cpu_s",
+            "primitives_cpu_s",
+        )
         for key in keys:
             mine = float(np.median([r[i][key] for r in rows["this"]]))
             theirs = float(np.median([r[i][key] for r in rows["other"]]))
@@ -152,15 +170,32 @@ def main() -> None:
     parser.add_argument("--compare-with", type=Path)
     args = parser.parse_args()
     if args.compare_with:
-        print(json.dumps({"machine": machine_info(), "rounds": args.rounds,
-                          "interleaved": interleaved(args.compare_with, args)}, indent=1))
+        print(
+            json.dumps(
+                {
+                    "machine": machine_info(),
+                    "rounds": args.rounds,
+                    "interleaved": interleaved(args.compare_with, args),
+                },
+                indent=1,
+            )
+        )
         return
     rows = [measure(args.part, args.variant, s, args.runs, args.by_type) for s in args.sizes]
     if args.rows_only:
         print(json.dumps(rows))
         return
-    print(json.dumps({"mesh": f"{args.part}.{args.variant} repeated", "machine": machine_info(),
-                      "curvhist": str(Path(curvhist.__file__).parent), "rows": rows}, indent=1))
+    print(
+        json.dumps(
+            {
+                "mesh": f"{args.part}.{args.variant} repeated",
+                "machine": machine_info(),
+                "curvhist": str(Path(curvhist.__file__).parent),
+                "rows": rows,
+            },
+            indent=1,
+        )
+    )
 
 
 if __name__ == "__main__":
