@@ -10,7 +10,7 @@ use curvhist_core::fitting::{
 use curvhist_core::histogram::{kde, HistogramSpec};
 use curvhist_core::mixture::{Component, Mixture};
 use curvhist_core::primitives::{
-    detect, plane_zero_tolerance, sphere_interval, CurvatureView, PrimitiveOptions,
+    detect, detect_shapes, plane_zero_tolerance, sphere_interval, CurvatureView, PrimitiveOptions,
 };
 use curvhist_core::quality::{mixture_quality, verdict, Verdict};
 use curvhist_core::topology::Topology;
@@ -147,29 +147,34 @@ fn noisy_cylinder(sigma: f64, seed: u64) -> Mesh {
     Mesh::new(vertices, faces).unwrap()
 }
 
+/// The noisy cylinder at 0.1 mean edges of noise (seed `seed`), its topology and curvature.
+fn noisy_cylinder_curvature(seed: u64, rings: usize) -> (Mesh, Topology, curvature::Curvature) {
+    let e = Topology::build(&noisy_cylinder(0.0, seed)).mean_edge_length;
+    let mesh = noisy_cylinder(0.1 * e, seed);
+    let topology = Topology::build(&mesh);
+    let options = CurvatureOptions { rings, ..Default::default() };
+    let c = curvature::compute(&mesh, &topology, &options).unwrap();
+    (mesh, topology, c)
+}
+
+fn view_of(c: &curvature::Curvature, rings: usize) -> CurvatureView<'_> {
+    CurvatureView {
+        kmin: &c.kmin,
+        kmax: &c.kmax,
+        dmin: &c.dmin,
+        dmax: &c.dmax,
+        normals: &c.normals,
+        rings,
+    }
+}
+
 #[test]
 fn detect_cylinder_under_noise_statistically() {
     // 10 seeds at noise 0.1 mean edge: at least 8 give a cylinder with radius within 1 %.
     let mut good = 0;
     for seed in 0..10 {
-        let mesh0 = noisy_cylinder(0.0, seed);
-        let e = Topology::build(&mesh0).mean_edge_length;
-        let mesh = noisy_cylinder(0.1 * e, seed);
-        let topology = Topology::build(&mesh);
-        let c = curvature::compute(
-            &mesh,
-            &topology,
-            &CurvatureOptions { rings: 3, ..Default::default() },
-        )
-        .unwrap();
-        let view = CurvatureView {
-            kmin: &c.kmin,
-            kmax: &c.kmax,
-            dmin: &c.dmin,
-            dmax: &c.dmax,
-            normals: &c.normals,
-            rings: 3,
-        };
+        let (mesh, topology, c) = noisy_cylinder_curvature(seed, 3);
+        let view = view_of(&c, 3);
         let labels = vec![0i64; mesh.face_count()];
         let found = detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap();
         if let (PrimitiveType::Cylinder, Some(Shape::Cylinder { radius, .. })) =
@@ -262,4 +267,39 @@ fn quality_verdict_bands_and_sharp_components() {
     assert!((q.mean - 0.055 / 3.0).abs() < 1e-12);
     assert!((q.weighted_mean - (0.01 + 0.012 + 0.0005)).abs() < 1e-12);
     assert!((q.weighted_mean_without_outliers - 0.022 / 0.9).abs() < 1e-12);
+}
+
+#[test]
+fn detection_is_deterministic_whatever_the_thread_count() {
+    // A noisy cylinder cut into 12 sector regions and a cap-free band: many regions fitted in
+    // parallel must give the same primitives (bit for bit) on 1, 2 and 3 threads.
+    let (mesh, topology, c) = noisy_cylinder_curvature(7, 2);
+    let view = view_of(&c, 2);
+    let labels: Vec<i64> = mesh
+        .faces()
+        .iter()
+        .map(|f| {
+            let p = mesh.vertices()[f[0] as usize];
+            ((p[1].atan2(p[0]) + std::f64::consts::PI) / TAU * 12.0).floor() as i64
+        })
+        .collect();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let found = pool
+            .install(|| detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()))
+            .unwrap();
+        // Debug text: NaN fields compare equal, every other field bit for bit (shortest repr).
+        format!("{found:?}")
+    };
+    let one = run(1);
+    assert!(one.matches("label:").count() >= 12, "{one}");
+    assert_eq!(one, run(2));
+    assert_eq!(one, run(3));
+    // The shapes-only path gives the same shapes bit for bit.
+    let options = PrimitiveOptions::default();
+    let full = detect(&mesh, &topology, &view, &labels, &options).unwrap();
+    let shapes = detect_shapes(&mesh, &topology, &view, &labels, &options).unwrap();
+    let full: Vec<(i64, Option<Shape>)> = full.iter().map(|p| (p.label, p.shape)).collect();
+    assert!(full.iter().all(|(_, s)| s.is_some()));
+    assert_eq!(format!("{full:?}"), format!("{shapes:?}"));
 }
