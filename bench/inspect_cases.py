@@ -11,12 +11,15 @@ normals (0.05 and 0.15 mean edge), a random rigid motion and a crop by a random 
 of the area (the changed primitive's side kept). The scan is segmented and fitted by the
 pipeline like any scan; the nominal too (once per part).
 
-Tolerances: the changed kind (diameter, distance, angle, flatness) gets 0.9 x the injected
-change, every other feature the ISO 2768 mK default. Per case: the failed features, whether
-the changed feature fails and is the only kind that does, its deviation against the injected
-one, the alignment RMS against the injected noise.
+The changed feature is named by ground truth: the diameter of the changed cylinder (a full
+turn, not a fillet), the distance of the moved hole to the plane (or axis) it moved away from,
+the angle of the tilted plane to the neighbour it turned against, the flatness of the bent
+plane. It alone gets a tolerance of ``--factor`` (0.9) x the injected change; every other
+feature the ISO 2768 mK default. Per case: the changed feature's decision and deviation, the
+other failed features (with their values), the alignment RMS against the injected noise; at
+the end a confusion table (``confusion`` in the JSON).
 
-    .venv/bin/python bench/inspect_cases.py [--parts bracket flange] [--json-out FILE]
+    .venv/bin/python bench/inspect_cases.py [--parts bracket] [--factor 0.9] [--json-out FILE]
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import numpy as np
 
 from _common import add_json_out, emit, machine_info, shared_data
 from curvhist.inspect import Tolerances, inspect_sheets, measure_part
+from curvhist.inspect.tolerances import decide
 from curvhist.mesh import Mesh, load
 
 DATA = shared_data("synthetic")
@@ -38,6 +42,8 @@ CHANGES = {"radius": 0.05, "moved": 0.1, "tilt": 0.2, "bend": 0.1, "none": 0.0}
 KINDS = {"radius": ("diameter", 0.1), "moved": ("distance", 0.1), "tilt": ("angle", 0.2)}
 KINDS["bend"] = ("flatness", 0.1)
 NOISE = (0.05, 0.15)
+#: Tolerances of the changed feature (shares of the injected change) its decision is given at.
+FACTORS = (0.9, 0.75, 0.5)
 
 
 def _faces_of(labels, primitive_id):
@@ -66,11 +72,53 @@ def _radius(vertices, ids, params, amount):
     vertices[ids] += amount * radial / np.linalg.norm(radial, axis=1)[:, None]
 
 
-def _plane_normals_parallel_to(gt, axis):
+def _planes_parallel_to(gt, axis):
     planes = [p for p in gt["primitives"] if p["type"] == "plane"]
     planes = [p for p in planes if abs(np.dot(p["params"]["normal"], axis)) < 0.01]
     planes.sort(key=lambda p: -p["area"])
-    return [np.asarray(p["params"]["normal"]) for p in planes]
+    return planes
+
+
+def _angular_coverage(vertices, ids, params) -> float:
+    """Share of the full turn around the axis that the cylinder's vertices cover."""
+    axis, point = np.asarray(params["axis"]), np.asarray(params["point"])
+    w = vertices[ids] - point
+    u = np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0]
+    v = np.cross(axis, u)
+    angles = np.arctan2(w @ v, w @ u)
+    occupied = np.unique(np.floor((angles + np.pi) / (2 * np.pi) * 36).astype(int))
+    return len(occupied) / 36
+
+
+def _full_cylinder(vertices, faces, labels, gt):
+    """The largest convex cylinder covering the whole turn (a shaft or a boss, not a fillet),
+    else the largest cylinder."""
+    candidates = [p for p in gt["primitives"] if p["type"] == "cylinder"]
+    candidates.sort(key=lambda p: (not p["convex"], -p["area"]))
+    for p in candidates:
+        ids = _vertex_set(faces, _faces_of(labels, p["id"]))
+        if _angular_coverage(vertices, ids, p["params"]) > 0.95:
+            return p["id"]
+    return candidates[0]["id"]
+
+
+def _coaxial(a, b) -> bool:
+    axis = np.asarray(a["params"]["axis"])
+    if abs(np.dot(axis, b["params"]["axis"])) < 0.999:
+        return False
+    w = np.asarray(b["params"]["point"]) - np.asarray(a["params"]["point"])
+    return float(np.linalg.norm(w - (w @ axis) * axis)) < 1.0
+
+
+def _hole(gt):
+    """The largest concave cylinder coaxial with no other cylinder (a bolt hole, not the
+    bore of a turned part, whose move would shift every coaxiality)."""
+    cylinders = [p for p in gt["primitives"] if p["type"] == "cylinder"]
+    holes = sorted((p for p in cylinders if not p["convex"]), key=lambda p: -p["area"])
+    for hole in holes:
+        if not any(_coaxial(hole, p) for p in cylinders if p["id"] != hole["id"]):
+            return hole["id"]
+    return holes[0]["id"]
 
 
 def _away_from_parallel_axis(gt, pid):
@@ -90,11 +138,13 @@ def _away_from_parallel_axis(gt, pid):
         w = point - np.asarray(other["params"]["point"])
         w -= (w @ axis) * axis
         if np.linalg.norm(w) > 1.0:  # not coaxial
-            return w / np.linalg.norm(w)
-    return np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0]
+            return w / np.linalg.norm(w), other["id"]
+    return np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0], None
 
 
 def _tilt(vertices, ids, gt, primitive, amount_deg):
+    """Turn the plane about the line it shares with its largest perpendicular neighbour;
+    returns that neighbour's id (their angle changes by ``amount_deg``)."""
     normal = np.asarray(primitive["params"]["normal"])
     neighbours = [gt["primitives"][k] for k in primitive["neighbors"]]
     perpendicular = [
@@ -103,6 +153,7 @@ def _tilt(vertices, ids, gt, primitive, amount_deg):
         if p["type"] == "plane" and abs(np.dot(p["params"]["normal"], normal)) < 0.01
     ]
     perpendicular.sort(key=lambda p: -p["area"])
+    partner = perpendicular[0]["id"] if perpendicular else None
     line = np.cross(normal, perpendicular[0]["params"]["normal"]) if perpendicular else None
     if line is None:
         line = np.linalg.svd(np.eye(3) - np.outer(normal, normal))[0][:, 0]
@@ -112,6 +163,7 @@ def _tilt(vertices, ids, gt, primitive, amount_deg):
     cross = np.array([[0, -line[2], line[1]], [line[2], 0, -line[0]], [-line[1], line[0], 0]])
     rotation = np.eye(3) + math.sin(angle) * cross + (1 - math.cos(angle)) * cross @ cross
     vertices[ids] = (vertices[ids] - centre) @ rotation.T + centre
+    return partner
 
 
 def _bend(vertices, ids, params, amount):
@@ -125,36 +177,38 @@ def _bend(vertices, ids, params, amount):
 
 
 def change_part(vertices, faces, labels, gt, change):
-    """Apply one change; returns the changed primitive id and a description."""
+    """Apply one change; returns the vertices, the changed primitive id and the partner
+    primitive id of the changed relation (None for a size or form change)."""
     vertices = vertices.copy()
     if change == "none":
-        return vertices, None, {}
+        return vertices, None, None
     amount = CHANGES[change]
     if change == "radius":
-        pid = _pick(gt, "cylinder", convex=True)
-        pid = pid if pid is not None else _pick(gt, "cylinder")
+        pid = _full_cylinder(vertices, faces, labels, gt)
         _radius(
             vertices,
             _vertex_set(faces, _faces_of(labels, pid)),
             gt["primitives"][pid]["params"],
             amount,
         )
-        return vertices, pid, {}
+        return vertices, pid, None
     if change == "moved":
-        pid = _pick(gt, "cylinder", convex=False)
+        pid = _hole(gt)
         axis = np.asarray(gt["primitives"][pid]["params"]["axis"])
-        planes = _plane_normals_parallel_to(gt, axis)
-        direction = planes[0] if planes else _away_from_parallel_axis(gt, pid)
+        planes = _planes_parallel_to(gt, axis)
+        if planes:  # moved along a plane's normal: its axis-to-plane distance changes
+            direction, partner = np.asarray(planes[0]["params"]["normal"]), planes[0]["id"]
+        else:
+            direction, partner = _away_from_parallel_axis(gt, pid)
         vertices[_vertex_set(faces, _faces_of(labels, pid))] += amount * direction
-        return vertices, pid, {"direction": direction.tolist()}
+        return vertices, pid, partner
     rank = 2 if change == "tilt" else 1
     pid = _pick(gt, "plane", rank=rank)
     ids = _vertex_set(faces, _faces_of(labels, pid))
     if change == "tilt":
-        _tilt(vertices, ids, gt, gt["primitives"][pid], amount)
-    else:
-        _bend(vertices, ids, gt["primitives"][pid]["params"], amount)
-    return vertices, pid, {}
+        return vertices, pid, _tilt(vertices, ids, gt, gt["primitives"][pid], amount)
+    _bend(vertices, ids, gt["primitives"][pid]["params"], amount)
+    return vertices, pid, None
 
 
 def noisy(vertices, faces, sigma, generator):
@@ -205,40 +259,58 @@ def nominal_region_of(nominal_sheet, labels, pid):
     return int(np.bincount(held).argmax()) if len(held) else None
 
 
-def run_case(part, nominal_mesh, nominal_sheet, gt, labels, change, noise, seed):
+def target_feature(nominal_sheet, labels, kind, pid, partner):
+    """The nominal feature the change defines: ``kind`` on the changed primitive's region
+    (and on its partner's for a relation), by ground truth, not by the largest deviation."""
+    from curvhist.inspect.sheet import feature_id
+
+    if kind is None:
+        return None
+    wanted = {nominal_region_of(nominal_sheet, labels, pid)}
+    if partner is not None:
+        wanted.add(nominal_region_of(nominal_sheet, labels, partner))
+    for feature in nominal_sheet.features:
+        regions = [r.label for r in feature["region_measures"]]
+        if feature["kind"] == kind and set(regions) == wanted:
+            return feature_id(kind, regions, prefix="N")
+    return None
+
+
+def run_case(part, nominal_mesh, nominal_sheet, gt, labels, change, noise, seed, factor):
     generator = np.random.default_rng(seed)
     vertices, faces = np.asarray(nominal_mesh.vertices), np.asarray(nominal_mesh.faces)
-    changed, pid, _ = change_part(vertices, faces, labels, gt, change)
+    changed, pid, partner = change_part(vertices, faces, labels, gt, change)
     sigma = noise * gt["mesh"]["mean_edge_length"]
     changed = noisy(changed, faces, sigma, generator)
     keep_faces = _faces_of(labels, pid) if pid is not None else None
     cropped, cropped_faces, _, share = crop(changed, faces, keep_faces, generator)
     scan = Mesh(rigid_motion(cropped, generator), cropped_faces)
     kind, injected = KINDS.get(change, (None, 0.0))
-    tolerances = Tolerances({"kinds": {kind: 0.9 * injected}} if kind else {})
+    target = target_feature(nominal_sheet, labels, kind, pid, partner)
+    # Only the changed feature gets a tolerance under the change; all others the defaults.
+    tolerances = Tolerances({"features": {target: factor * injected}} if target else {})
     start = time.perf_counter()
     document = inspect_sheets(measure_part(scan), nominal_sheet, tolerances)
     seconds = time.perf_counter() - start
-    region = nominal_region_of(nominal_sheet, labels, pid) if pid is not None else None
-    return summarise(document, change, kind, injected, region, sigma, share, seconds, part, noise)
+    case = {"part": part, "change": change, "noise": noise, "crop_share": round(share, 3)}
+    return case | summarise(document, target, injected, sigma, seconds)
 
 
-def summarise(document, change, kind, injected, region, sigma, share, seconds, part, noise):
+def _row_detail(row) -> dict:
+    keys = ("id", "nominal", "measured", "deviation", "U", "tolerance", "decision", "length")
+    return {k: row.get(k) for k in keys}
+
+
+def summarise(document, target, injected, sigma, seconds):
     rows = document["features"]
     failed = [r for r in rows if r["decision"] == "fail"]
-    target = [r for r in rows if r["kind"] == kind and region in r["nominal_regions"]]
-    if change == "tilt" or change == "moved":  # the relation changed most is the one
-        target.sort(key=lambda r: -abs(r["deviation"]))
-    hit = target[0] if target else None
+    hit = next((r for r in rows if r["id"] == target), None)
     return {
-        "part": part,
-        "change": change,
-        "noise": noise,
-        "crop_share": round(share, 3),
         "alignment_rms": document["alignment"]["rms"],
         "noise_sigma": sigma,
         "rms_over_sigma": document["alignment"]["rms"] / sigma,
-        "changed_feature": hit["id"] if hit else None,
+        "changed_feature": target,
+        "changed_found": hit is not None,
         "changed_decision": hit["decision"] if hit else None,
         "measured_deviation": abs(hit["deviation"]) if hit else None,
         "injected": injected,
@@ -246,14 +318,57 @@ def summarise(document, change, kind, injected, region, sigma, share, seconds, p
         if hit and injected
         else None,
         "U": hit["U"] if hit else None,
+        "tolerance": hit["tolerance"] if hit else None,
+        # the decision the same measurement gets at other tolerances (ISO 14253-1 proves a
+        # failure only when |deviation| - U exceeds the tolerance)
+        "decision_at": {
+            str(f): decide(hit["kind"], hit["deviation"], hit["U"], f * injected) for f in FACTORS
+        }
+        if hit
+        else None,
         "failed": [r["id"] for r in failed],
-        "only_changed_kind_fails": bool(failed)
-        and all(r["kind"] == kind and region in r["nominal_regions"] for r in failed)
-        if kind
-        else not failed,
+        "other_failed": [_row_detail(r) for r in failed if r["id"] != target],
+        "other_undecided": sum(r["decision"] == "undecided" and r["id"] != target for r in rows),
+        "other_judged": sum(r["decision"] in ("pass", "fail", "undecided") for r in rows)
+        - (hit is not None),
+        "only_changed_fails": [r["id"] for r in failed] == ([target] if target else []),
         "missing": len(document["missing"]),
         "extra": len(document["extra"]),
         "seconds": seconds,
+    }
+
+
+def confusion(results) -> dict:
+    """Decision counts of the changed features (changed cases) and of every other feature
+    (all cases), and the part verdicts: changed parts with the changed feature the only
+    failure, unchanged parts with no failure."""
+    changed = [r for r in results if r["change"] != "none"]
+    table = {"changed feature": {}, "other features": {}}
+    for r in changed:
+        key = r["changed_decision"] or "not measured"
+        table["changed feature"][key] = table["changed feature"].get(key, 0) + 1
+    for factor in FACTORS:
+        counts = table.setdefault(f"changed feature at {factor} x change", {})
+        for r in changed:
+            key = (r["decision_at"] or {}).get(str(factor), "not measured")
+            counts[key] = counts.get(key, 0) + 1
+    others = table["other features"]
+    for r in results:
+        fails = len(r["other_failed"])
+        others["fail"] = others.get("fail", 0) + fails
+        others["undecided"] = others.get("undecided", 0) + r["other_undecided"]
+        others["pass"] = others.get("pass", 0) + r["other_judged"] - fails - r["other_undecided"]
+    unchanged = [r for r in results if r["change"] == "none"]
+    return table | {
+        "changed cases": len(changed),
+        "changed feature fails": sum(r["changed_decision"] == "fail" for r in changed),
+        "changed feature fails alone": sum(r["only_changed_fails"] for r in changed),
+        "deviation within 20 %": sum(
+            r["deviation_error_share"] is not None and r["deviation_error_share"] <= 0.2
+            for r in changed
+        ),
+        "unchanged cases": len(unchanged),
+        "unchanged cases with no failure": sum(not r["failed"] for r in unchanged),
     }
 
 
@@ -285,6 +400,12 @@ def main() -> None:
     )
     parser.add_argument("--changes", nargs="+", default=list(CHANGES))
     parser.add_argument("--markdown", type=str, help="also write the table here")
+    parser.add_argument(
+        "--factor",
+        type=float,
+        default=0.9,
+        help="tolerance of the changed feature as a share of the injected change",
+    )
     add_json_out(parser)
     args = parser.parse_args()
     if not DATA.is_dir():
@@ -299,15 +420,33 @@ def main() -> None:
             for n, noise in enumerate(NOISE):
                 seed = 1000 * len(results) + 10 * c + n
                 results.append(
-                    run_case(part, nominal_mesh, nominal_sheet, gt, labels, change, noise, seed)
+                    run_case(
+                        part,
+                        nominal_mesh,
+                        nominal_sheet,
+                        gt,
+                        labels,
+                        change,
+                        noise,
+                        seed,
+                        args.factor,
+                    )
                 )
                 print(markdown(results[-1:]).splitlines()[-1], flush=True)
+                for row in results[-1]["other_failed"]:
+                    print("    other fail", json.dumps(row), flush=True)
     table = markdown(results)
     if args.markdown:
         from pathlib import Path
 
         Path(args.markdown).write_text(table + "\n")
-    emit({"machine": machine_info(), "cases": results, "table": table}, args.json_out)
+    summary = confusion(results)
+    print(json.dumps(summary), flush=True)
+    emit(
+        {"machine": machine_info(), "factor": args.factor, "confusion": summary, "cases": results}
+        | {"table": table},
+        args.json_out,
+    )
 
 
 if __name__ == "__main__":

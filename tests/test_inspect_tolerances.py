@@ -8,6 +8,7 @@ from curvhist.errors import MeshError
 from curvhist.inspect.tolerances import (
     Tolerances,
     angular_tolerance,
+    blend_radius_tolerance,
     decide,
     flatness_tolerance,
     linear_tolerance,
@@ -90,6 +91,23 @@ def test_iso_2768_2_perpendicularity_symmetry_run_out():
     assert symmetry_tolerance(50.0, "K") == 0.6
     assert symmetry_tolerance(500.0, "K") == 0.8
     assert run_out_tolerance("K") == 0.2 and run_out_tolerance("H") == 0.1
+
+
+@pytest.mark.parametrize(
+    ("radius", "grade", "expected"),
+    [(0.5, "m", 0.2), (3.0, "m", 0.2), (3.5, "f", 0.5), (6.0, "m", 0.5), (8.0, "m", 1.0)]
+    + [(2.0, "c", 0.4), (5.0, "v", 1.0), (40.0, "c", 2.0)],
+)
+def test_iso_2768_1_table_2_blend_radii(radius, grade, expected):
+    assert blend_radius_tolerance(radius, grade) == expected
+
+
+def test_fillet_radii_take_table_2_and_sizes_table_1():
+    tolerances = Tolerances()
+    assert tolerances.tolerance("minor_radius:N1", "minor_radius", 2.0, 5.0)[0] == 0.2
+    assert tolerances.tolerance("radius:N1", "radius", 10.0, 5.0)[0] == 1.0
+    assert tolerances.tolerance("diameter:N1", "diameter", 10.0, 5.0)[0] == 0.2
+    assert tolerances.tolerance("major_radius:N1", "major_radius", 10.0, 5.0)[0] == 0.2
 
 
 def test_defaults_are_m_and_k():

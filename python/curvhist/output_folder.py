@@ -44,6 +44,10 @@ KNOWN_FILES = frozenset(
         "segments.ply",
         "segments.json",
         "primitives.json",
+        "inspect.json",
+        "inspect.html",
+        "deviations.ply",
+        "surface_sample.npz",
     }
 )
 """File names curvhist writes: a folder holding only these is taken as an earlier run's."""

@@ -28,7 +28,12 @@ def add_inspect(subcommands: argparse._SubParsersAction) -> None:
     parser.set_defaults(run=run_inspect)
     parser.add_argument("mesh", help=MESH_HELP)
     parser.add_argument("-o", "--output", required=True, type=output_folder, metavar="DIR")
-    parser.add_argument("--nominal", metavar="MESH", help="nominal part (a CAD tessellation)")
+    parser.add_argument(
+        "--nominal",
+        metavar="NOMINAL",
+        help="nominal part: a CAD tessellation (any mesh format), or the inspect.json of a "
+        "known-good part (golden part; its surface_sample.npz beside it)",
+    )
     parser.add_argument(
         "--tolerances",
         metavar="TOML",
@@ -45,15 +50,17 @@ def add_inspect(subcommands: argparse._SubParsersAction) -> None:
 
 
 def run_inspect(args) -> int:
-    from ..inspect import inspect_part, read_tolerances
+    from ..inspect import inspect_part, load_nominal, read_tolerances
     from ..labels import read_labels
     from ..mesh import load
+    from ..output_folder import OutputFolder
 
-    tolerances = read_tolerances(args.tolerances)
-    labels = read_labels(args.labels) if args.labels else None
-    scan = load(args.mesh)
-    nominal = load(args.nominal) if args.nominal else None
-    document = inspect_part(scan, nominal, tolerances, out_dir=args.output, scan_labels=labels)
+    with OutputFolder(args.output) as folder:  # checked and locked before the work
+        tolerances = read_tolerances(args.tolerances)
+        labels = read_labels(args.labels) if args.labels else None
+        scan = load(args.mesh)
+        nominal = load_nominal(args.nominal) if args.nominal else None
+        document = inspect_part(scan, nominal, tolerances, out_dir=folder, scan_labels=labels)
     if args.json:
         print((Path(args.output) / "inspect.json").read_text(), end="")
     elif not args.quiet:

@@ -24,8 +24,10 @@ __all__ = [
     "Tolerances",
     "inspect_part",
     "inspect_sheets",
+    "load_nominal",
     "measure_part",
     "read_tolerances",
+    "summary_fields",
 ]
 
 
@@ -40,6 +42,48 @@ def _surface_band(tolerances: Tolerances, nominal: Sheet) -> float:
     return linear_tolerance(min(size, 3999.0), tolerances.linear_class)
 
 
+def load_nominal(path):
+    """The nominal of ``--nominal PATH``: a golden part's measured :class:`Sheet` for an
+    ``inspect.json`` (with its ``surface_sample.npz``), else the mesh the file holds."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() == ".json":
+        from .golden import read_golden
+
+        return read_golden(path)
+    from ..mesh import load
+
+    return load(path)
+
+
+def summary_fields(document: dict) -> dict:
+    """The stable per-part fields of an inspection (for batch tables): ``verdict``,
+    ``features`` (judged), ``failed``, ``undecided``, ``alignment_rms`` (None without a
+    nominal), ``max_surface_deviation`` (largest |p1|, |p99| of the per-vertex deviations,
+    None without a nominal) and ``missing`` (nominal features not found)."""
+    rows = document["features"]
+    surface = document.get("surface") or {}
+    quantiles = surface.get("quantiles") or {}
+    return {
+        "verdict": document["verdict"],
+        "features": sum(row["decision"] in ("pass", "fail", "undecided") for row in rows),
+        "failed": sum(row["decision"] == "fail" for row in rows),
+        "undecided": sum(row["decision"] == "undecided" for row in rows),
+        "alignment_rms": (document.get("alignment") or {}).get("rms"),
+        "max_surface_deviation": max(abs(v) for v in quantiles.values()) if quantiles else None,
+        "missing": len(document.get("missing") or []),
+    }
+
+
+def _scan_files(scan: Sheet, extra: dict | None = None) -> dict:
+    """The files written beside ``inspect.json``: the surface sample that lets this output
+    serve as a golden nominal, and ``extra``."""
+    from .golden import SAMPLE_FILE, surface_sample, write_sample
+
+    sample = surface_sample(scan)
+    return {SAMPLE_FILE: lambda path: write_sample(path, sample)} | (extra or {})
+
+
 def inspect_part(
     scan_mesh,
     nominal_mesh=None,
@@ -49,7 +93,8 @@ def inspect_part(
     scan_labels=None,
     nominal_labels=None,
 ):
-    """Measure ``scan_mesh``; against ``nominal_mesh`` when given. Returns the
+    """Measure ``scan_mesh``; against ``nominal_mesh`` when given (a mesh, or a measured
+    :class:`Sheet` such as a golden part's from :func:`load_nominal`). Returns the
     ``inspect.json`` document (and writes it with its files into ``out_dir`` when given).
     ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation."""
     tolerances = tolerances or Tolerances()
@@ -58,8 +103,10 @@ def inspect_part(
         rows = sheet_rows(scan, tolerances)
         document = build_document(scan, rows, tolerances)
         if out_dir is not None:
-            write_outputs(out_dir, document, scan.labels)
+            write_outputs(out_dir, document, scan.labels, _scan_files(scan))
         return document
+    if isinstance(nominal_mesh, Sheet):
+        return inspect_sheets(scan, nominal_mesh, tolerances, out_dir)
     nominal = measure_part(nominal_mesh, nominal_labels)
     return inspect_sheets(scan, nominal, tolerances, out_dir)
 
@@ -78,7 +125,7 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
 
     nominal_mesh = nominal.mesh
     start = time.perf_counter()
-    surface = Surface(nominal_mesh)
+    surface = nominal.surface if nominal.surface is not None else Surface(nominal_mesh)
     alignment = align(scan, nominal, surface)
     aligned = alignment.apply(np.asarray(scan.mesh.vertices, float))
     deviation, nearest_face = surface.closest(aligned)
@@ -123,5 +170,6 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
             props |= {name: colours[:, i] for i, name in enumerate(("red", "green", "blue"))}
             write_ply(path, aligned, faces, vertex_properties=props)
 
-        write_outputs(out_dir, document, scan.labels, {"deviations.ply": deviations_ply})
+        files = _scan_files(scan, {"deviations.ply": deviations_ply})
+        write_outputs(out_dir, document, scan.labels, files)
     return document

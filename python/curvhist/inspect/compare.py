@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .measure import pair_feature, region_features
+from .measure import pair_feature, region_features, size_feature
 from .sheet import Sheet, feature_id
 
 #: A scan region matches the nominal region holding this share of its aligned vertices (and
@@ -45,6 +45,9 @@ def _measure_like(feature: dict, scan: Sheet, match: dict):
     except KeyError:
         return None
     if len(regions) == 1:
+        size = size_feature(regions[0], feature["kind"])
+        if size is not None:
+            return size
         same = [f for f in region_features(regions[0]) if f["kind"] == feature["kind"]]
         return same[0] if same else None
     return pair_feature(feature["kind"], regions[0], regions[1])
@@ -62,6 +65,8 @@ def feature_rows(scan: Sheet, nominal: Sheet, match: dict) -> tuple[list[dict], 
             continue
         scan_labels = [r.label for r in measured["region_measures"]]
         nominal_value = feature["measured"] if _is_size(feature["kind"]) else 0.0
+        nominal_u = feature.get("U", 0.0) if _is_size(feature["kind"]) else 0.0
+        expanded = _combined(measured["U"], nominal_u)
         row = {
             "id": fid,
             "kind": feature["kind"],
@@ -71,14 +76,20 @@ def feature_rows(scan: Sheet, nominal: Sheet, match: dict) -> tuple[list[dict], 
             "nominal": nominal_value,
             "measured": measured["measured"],
             "unit": measured["unit"],
-            "u": measured["u"],
-            "U": measured["U"],
+            "u": 0.5 * expanded,
+            "U": expanded,
             "length": feature["length"],
         }
         if "form" in measured:
             row["form"] = measured["form"]
         rows.append(row)
     return rows, missing
+
+
+def _combined(scan_u: float, nominal_u: float) -> float:
+    """Expanded uncertainty of measured - nominal when the nominal is itself measured (a
+    tessellation or a golden part): the two independent uncertainties in quadrature."""
+    return float(np.hypot(scan_u, nominal_u))
 
 
 def _is_size(kind: str) -> bool:

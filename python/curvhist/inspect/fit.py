@@ -230,6 +230,31 @@ def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
     return Fit(kind, chart.params(theta), theta, cov, sigma, len(points), chart)
 
 
+def refit_theta(fit: Fit, points: np.ndarray) -> np.ndarray:
+    """The least-squares parameters of ``points`` in ``fit``'s chart (so that they compare
+    with ``fit.theta`` component by component), started from ``fit.theta``."""
+    from scipy.optimize import least_squares
+
+    chart = fit.chart
+    sample = _stride(np.asarray(points, float))
+    solution = least_squares(
+        lambda t: chart.distance(chart.params(t), sample),
+        fit.theta,
+        method="lm",
+        x_scale="jac",
+        xtol=1e-12,
+        ftol=1e-12,
+    )
+    return solution.x
+
+
+def with_extra_covariance(fit: Fit, extra: np.ndarray) -> Fit:
+    """``fit`` with ``extra`` added to its parameter covariance."""
+    from dataclasses import replace
+
+    return replace(fit, cov=fit.cov + extra)
+
+
 #: Draws of the Monte Carlo propagation (GUM Supplement 1): enough for a standard uncertainty
 #: within ~6 % (1/sqrt(2 * 128)), and it stays right where a linearisation does not (an angle
 #: or a distance near zero, e.g. parallelism or coaxiality).

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fit import Fit, least_squares_fit, signed_distance, uncertainty
+from .fit import Fit, least_squares_fit, signed_distance, uncertainty, with_extra_covariance
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
@@ -78,15 +78,17 @@ class RegionMeasure:
 BORDER_RINGS = 2
 
 
-def interior_vertices(faces: np.ndarray, labels: np.ndarray, label: int) -> np.ndarray:
-    """The region's vertices at least BORDER_RINGS rings from any other region's faces (fewer
+def interior_vertices(
+    faces: np.ndarray, labels: np.ndarray, label: int, rings: int = BORDER_RINGS
+) -> np.ndarray:
+    """The region's vertices at least ``rings`` rings from any other region's faces (fewer
     rings when that would leave under 30 % of them, or under 20)."""
     inside = labels == label
     ids = np.unique(faces[inside].ravel())
     excluded = np.unique(faces[~inside].ravel())
     own = faces[inside]
     kept = ids
-    for _ in range(BORDER_RINGS):
+    for _ in range(rings):
         interior = np.setdiff1d(ids, excluded, assume_unique=True)
         if len(interior) < max(20, 0.3 * len(ids)):
             break
@@ -95,8 +97,30 @@ def interior_vertices(faces: np.ndarray, labels: np.ndarray, label: int) -> np.n
     return kept
 
 
+def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Type-B covariance of where the region ends (ISO 14253-1 counts every contribution):
+    the region's parameters refitted on ``inner`` (its vertices one ring further from its
+    border) differ from the fit by d; d d^T is the covariance of a segment border that is
+    uncertain by a ring (a blend's run-out, a bleed of the neighbour). Zero when the inner
+    set is the same or too small to fit."""
+    from .fit import refit_theta
+
+    size = len(fit.theta)
+    if len(inner) == len(points) or len(inner) <= max(20, 3 * size):
+        return np.zeros((size, size))
+    try:
+        delta = refit_theta(fit, inner) - fit.theta
+    except (ValueError, np.linalg.LinAlgError):
+        return np.zeros((size, size))
+    return np.outer(delta, delta)
+
+
 def _robust_sigma(values: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(values - np.median(values))))
+
+
+def _outlier_limit(fit: Fit) -> float:
+    return OUTLIER_SIGMAS * max(fit.sigma, 1e-12) * 1.5
 
 
 def fit_region(kind: str, points: np.ndarray, start: dict) -> tuple[Fit, np.ndarray]:
@@ -197,6 +221,9 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
         fit, points = fit_region(kind, points, start)
     except (ValueError, np.linalg.LinAlgError):
         return None
+    inner = mesh.vertices[interior_vertices(mesh.faces, labels, label, BORDER_RINGS + 1)]
+    inner = inner[np.abs(signed_distance(kind, fit.params, inner)) <= _outlier_limit(fit)]
+    fit = with_extra_covariance(fit, border_covariance(fit, kind, points, inner))
     form, sigma = form_error(kind, fit, points)
     length, width = _extent(kind, fit, points)
     area = float(mesh.face_areas()[labels == label].sum())
@@ -223,10 +250,43 @@ SIZE_FUNCTIONS = {
 UNITS = {"half_angle": "deg", "angle": "deg"}
 
 
+#: A cylinder covering less than this share of the turn is a blend (a fillet or a round):
+#: drawings give it a radius (ISO 2768-1 Table 2), not a diameter.
+BLEND_TURN_SHARE = 0.5
+
+
+def turn_share(region: RegionMeasure) -> float:
+    """Share of the full turn about the axis that the region's points cover (36 sectors)."""
+    params = region.fit.params
+    axis = np.asarray(params["axis"], float)
+    w = region.points - _axis_origin(region.type, params)
+    u = np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0]
+    angles = np.arctan2(w @ np.cross(axis, u), w @ u)
+    return len(np.unique(np.floor((angles + np.pi) / (2 * np.pi) * 36))) / 36
+
+
+def _size_functions(region: RegionMeasure) -> dict:
+    if region.type == "cylinder" and turn_share(region) < BLEND_TURN_SHARE:
+        return {"radius": lambda p: p["radius"]}
+    return SIZE_FUNCTIONS.get(region.type, {})
+
+
+def size_feature(region: RegionMeasure, kind: str) -> dict | None:
+    """The size ``kind`` of a region whatever its coverage (a cropped scan of a full cylinder
+    keeps the nominal's diameter), or None when its type has no such size."""
+    functions = SIZE_FUNCTIONS.get(region.type, {}) | (
+        {"radius": lambda p: p["radius"]} if region.type == "cylinder" else {}
+    )
+    if kind not in functions:
+        return None
+    value, u = _value(functions[kind], region)
+    return _feature(kind, kind, (region,), value, u, region.length)
+
+
 def region_features(region: RegionMeasure) -> list[dict]:
     """Size and form features of one region."""
     features = []
-    for kind, function in SIZE_FUNCTIONS.get(region.type, {}).items():
+    for kind, function in _size_functions(region).items():
         value, u = _value(function, region)
         features.append(_feature(kind, kind, (region,), value, u, region.length))
     form = region.form

@@ -81,7 +81,11 @@ def build_document(sheet: Sheet, rows: list[dict], tolerances: Tolerances, **sec
         "point count) propagated by Monte Carlo; U = 2 u (k = 2)",
         "tolerances": tolerances.describe(),
         "noise_sigma": sheet.noise_sigma,
-        "mesh": {"vertices": sheet.mesh.vertex_count, "faces": sheet.mesh.face_count},
+        "mesh": {
+            "vertices": sheet.mesh.vertex_count,
+            "faces": sheet.mesh.face_count,
+            "mean_edge_length": float(sheet.mesh.mean_edge_length),
+        },
         "alignment": None,
         "features": rows,
         "regions": [region_summary(sheet.regions[k]) for k in sorted(sheet.regions)],
@@ -93,19 +97,18 @@ def build_document(sheet: Sheet, rows: list[dict], tolerances: Tolerances, **sec
 
 def write_outputs(out_dir, document: dict, labels: np.ndarray, extra=None) -> dict:
     """``labels.npy`` (int32, one per scan face), the extra files (``{name: writer(path)}``)
-    and ``inspect.json`` last, each atomically."""
-    from ..io import atomic_path
+    and ``inspect.json``, written into a staging folder and swapped in together
+    (:mod:`curvhist.output_folder`: the folder holds this run's files or the old ones)."""
+    from ..output_folder import held
     from ..report.files import write_label_array
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = {"labels": out / "labels.npy"}
-    write_label_array(written["labels"], np.asarray(labels, np.int32))
-    for name, writer in (extra or {}).items():
-        written[name] = out / name
-        with atomic_path(written[name]) as tmp:
-            writer(tmp)
-    written["inspect"] = out / "inspect.json"
-    with atomic_path(written["inspect"]) as tmp:
-        tmp.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
-    return written
+    with held(out_dir) as folder:
+        staging = Path(folder.staging)
+        names = ["labels.npy", *(extra or {}), "inspect.json"]
+        write_label_array(staging / "labels.npy", np.asarray(labels, np.int32))
+        for name, writer in (extra or {}).items():
+            writer(staging / name)
+        text = json.dumps(document, indent=1, allow_nan=False) + "\n"
+        (staging / "inspect.json").write_text(text)
+        folder.commit()
+    return {name: Path(folder.path) / name for name in names}

@@ -23,6 +23,9 @@ class Sheet:
     features: list[dict]
     noise_sigma: float
     timings: dict = field(default_factory=dict)
+    #: The nominal surface for nearest-point queries when it is not the mesh's triangles (a
+    #: golden part's fitted primitives, :mod:`.golden`); None: built from ``mesh``.
+    surface: object = None
 
 
 def _timed(timings: dict, stage: str, function, *args, **kwargs):

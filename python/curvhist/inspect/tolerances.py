@@ -39,6 +39,17 @@ LINEAR_DEVIATIONS = {
     "v": (None, 0.5, 1.0, 1.5, 2.5, 4.0, 6.0, 8.0),
 }
 
+# ---- ISO 2768-1: external radii and chamfer heights (Table 2, "broken edges") -------------
+
+RADIUS_BOUNDS = (3.0, 6.0, math.inf)
+#: Permissible deviations +- mm, from 0.5 mm (classes f and m share a row, c and v too).
+RADIUS_DEVIATIONS = {
+    "f": (0.2, 0.5, 1.0),
+    "m": (0.2, 0.5, 1.0),
+    "c": (0.4, 1.0, 2.0),
+    "v": (0.4, 1.0, 2.0),
+}
+
 # ---- ISO 2768-1: angular sizes (Table 3), by the length of the shorter leg in mm -----------
 
 ANGULAR_BOUNDS = (10.0, 50.0, 120.0, 400.0, math.inf)
@@ -92,6 +103,12 @@ def linear_tolerance(size: float, grade: str = DEFAULT_LINEAR_CLASS) -> float:
     """ISO 2768-1 permissible deviation (+- mm) of a linear size ``size`` (mm). Sizes under
     0.5 mm take the 0.5-3 mm row (the standard says to state them explicitly)."""
     return _lookup(LINEAR_BOUNDS, LINEAR_DEVIATIONS[grade], abs(size), "ISO 2768-1 linear")
+
+
+def blend_radius_tolerance(radius: float, grade: str = DEFAULT_LINEAR_CLASS) -> float:
+    """ISO 2768-1 Table 2 permissible deviation (+- mm) of an external radius (a fillet or
+    round: a torus's minor radius, a partial cylinder's radius) of ``radius`` mm."""
+    return _lookup(RADIUS_BOUNDS, RADIUS_DEVIATIONS[grade], abs(radius), "ISO 2768-1 radius")
 
 
 def angular_tolerance(shorter_leg: float, grade: str = DEFAULT_LINEAR_CLASS) -> float:
@@ -185,7 +202,9 @@ class Tolerances:
 
     def _default(self, kind, nominal, length):
         linear, geometric = self.linear_class, self.geometric_class
-        if kind in ("diameter", "radius", "major_radius", "minor_radius", "distance"):
+        if kind in ("radius", "minor_radius"):
+            return blend_radius_tolerance(nominal, linear), f"ISO 2768-1 {linear} radius"
+        if kind in ("diameter", "major_radius", "distance"):
             return linear_tolerance(nominal, linear), f"ISO 2768-1 {linear} linear"
         if kind in ("angle", "half_angle"):
             return angular_tolerance(length, linear), f"ISO 2768-1 {linear} angular"
