@@ -155,7 +155,14 @@ def _tilt(vertices, ids, gt, primitive, amount_deg):
     perpendicular.sort(key=lambda p: -p["area"])
     partner = perpendicular[0]["id"] if perpendicular else None
     line = np.cross(normal, perpendicular[0]["params"]["normal"]) if perpendicular else None
-    if line is None:
+    if line is None:  # a turned part: the plane's angle to the neighbouring axis changes
+        axes = [
+            p
+            for p in neighbours
+            if p["type"] in ("cylinder", "cone") and abs(np.dot(p["params"]["axis"], normal)) > 0.99
+        ]
+        axes.sort(key=lambda p: -p["area"])
+        partner = axes[0]["id"] if axes else None
         line = np.linalg.svd(np.eye(3) - np.outer(normal, normal))[0][:, 0]
     line /= np.linalg.norm(line)
     centre = vertices[ids].mean(axis=0)
@@ -217,8 +224,8 @@ def noisy(vertices, faces, sigma, generator):
 
 
 def crop(vertices, faces, keep_faces_of, generator):
-    """Faces on one side of a random plane, 60-80 % of the area, the side holding the faces
-    ``keep_faces_of`` (when given)."""
+    """Faces on one side of a random plane, 60-80 % of the area, the side holding at least
+    90 % of each face set of ``keep_faces_of`` (a list, when given; 50 random planes tried)."""
     share = generator.uniform(0.6, 0.8)
     direction = generator.normal(size=3)
     direction /= np.linalg.norm(direction)
@@ -231,11 +238,19 @@ def crop(vertices, faces, keep_faces_of, generator):
         axis=1,
     )
     if keep_faces_of is not None and len(keep_faces_of):
-        height = centroids @ direction
-        order = np.argsort(height)
-        cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
-        if np.median(height[keep_faces_of]) > cut:
-            direction = -direction
+        for _ in range(50):  # a direction whose kept side holds the changed faces
+            height = centroids @ direction
+            order = np.argsort(height)
+            cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
+            if np.median(height[keep_faces_of]) > cut:
+                direction = -direction
+                height = -height
+                order = np.argsort(height)
+                cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
+            if all(np.mean(height[f] <= cut) >= 0.9 for f in keep_faces_of):
+                break
+            direction = generator.normal(size=3)
+            direction /= np.linalg.norm(direction)
     height = centroids @ direction
     order = np.argsort(height)
     cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
@@ -282,7 +297,8 @@ def run_case(part, nominal_mesh, nominal_sheet, gt, labels, change, noise, seed,
     changed, pid, partner = change_part(vertices, faces, labels, gt, change)
     sigma = noise * gt["mesh"]["mean_edge_length"]
     changed = noisy(changed, faces, sigma, generator)
-    keep_faces = _faces_of(labels, pid) if pid is not None else None
+    # the crop keeps the changed primitive and its partner (the relation must stay measurable)
+    keep_faces = [_faces_of(labels, k) for k in (pid, partner) if k is not None] or None
     cropped, cropped_faces, _, share = crop(changed, faces, keep_faces, generator)
     scan = Mesh(rigid_motion(cropped, generator), cropped_faces)
     kind, injected = KINDS.get(change, (None, 0.0))

@@ -122,6 +122,7 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
         match_regions,
         region_deviation_stats,
     )
+    from .datum import datum_alignment
 
     nominal_mesh = nominal.mesh
     start = time.perf_counter()
@@ -131,12 +132,18 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
     deviation, nearest_face = surface.closest(aligned)
     scan.timings["align"] = time.perf_counter() - start
     match = match_regions(scan, nominal, nearest_face)
+    start = time.perf_counter()
+    datums = datum_alignment(
+        scan, nominal, match, alignment.transform, surface, tolerances.datums or None
+    )
+    scan.timings["datum_alignment"] = time.perf_counter() - start
     rows, missing = feature_rows(scan, nominal, match)
     rows = [judge(row, tolerances) for row in rows]
     band = _surface_band(tolerances, nominal)
     faces = np.asarray(scan.mesh.faces)
     sections = {
         "alignment": alignment.to_dict(),
+        "datum_alignment": datums,
         "nominal": {
             "vertices": nominal_mesh.vertex_count,
             "faces": nominal_mesh.face_count,

@@ -224,7 +224,10 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     inner = mesh.vertices[interior_vertices(mesh.faces, labels, label, BORDER_RINGS + 1)]
     inner = inner[np.abs(signed_distance(kind, fit.params, inner)) <= _outlier_limit(fit)]
     fit = with_extra_covariance(fit, border_covariance(fit, kind, points, inner))
-    form, sigma = form_error(kind, fit, points)
+    # the form is evaluated a ring further in when enough remains: a neighbour's run-out at
+    # the border is not the face's form error (a dent or a bend inside the face stays)
+    form_points = inner if len(inner) >= max(50, 0.5 * len(points)) else points
+    form, sigma = form_error(kind, fit, form_points)
     length, width = _extent(kind, fit, points)
     area = float(mesh.face_areas()[labels == label].sum())
     return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form)
@@ -242,10 +245,9 @@ SIZE_FUNCTIONS = {
     "cylinder": {"diameter": lambda p: 2 * p["radius"]},
     "sphere": {"diameter": lambda p: 2 * p["radius"]},
     "cone": {"half_angle": lambda p: math.degrees(p["half_angle"])},
-    "torus": {
-        "major_radius": lambda p: p["major_radius"],
-        "minor_radius": lambda p: p["minor_radius"],
-    },
+    # a torus is a blend (a fillet): its radius is the minor one; the major radius places the
+    # fillet's centre circle, which no drawing dimensions and which follows the segment border
+    "torus": {"minor_radius": lambda p: p["minor_radius"]},
 }
 UNITS = {"half_angle": "deg", "angle": "deg"}
 
@@ -473,9 +475,27 @@ def datum_first(a: RegionMeasure, b: RegionMeasure) -> tuple[RegionMeasure, Regi
     return (a, b) if (a.area, -a.label) >= (b.area, -b.label) else (b, a)
 
 
+#: A cone shorter along its axis than this share of its largest diameter is a chamfer (an
+#: edge break, ISO 2768-1 Table 2), not a countersink or a taper.
+CHAMFER_LENGTH_SHARE = 0.25
+
+
+def is_blend(region: RegionMeasure) -> bool:
+    """A fillet, round or chamfer: a torus, a cylinder covering under BLEND_TURN_SHARE of the
+    turn, a cone shorter than CHAMFER_LENGTH_SHARE of its diameter. Drawings give a blend its
+    size only; its axis locates nothing."""
+    if region.type == "cone":
+        return region.length < CHAMFER_LENGTH_SHARE * region.width
+    return region.type == "torus" or (
+        region.type == "cylinder" and turn_share(region) < BLEND_TURN_SHARE
+    )
+
+
 def related_pairs(regions: dict, neighbours: dict):
-    """``(datum, other, kinds)`` for every pair of regions with a relation to report."""
-    labels = sorted(regions)
+    """``(datum, other, kinds)`` for every pair of regions with a relation to report
+    (blends take part in none: their axis position follows the segment border, not the
+    drawing)."""
+    labels = sorted(label for label, region in regions.items() if not is_blend(region))
     for i, la in enumerate(labels):
         for lb in labels[i + 1 :]:
             a, b = datum_first(regions[la], regions[lb])

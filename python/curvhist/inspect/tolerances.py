@@ -9,6 +9,11 @@ m, c, v; default m) and part 2 (geometrical tolerances, classes H, K, L; default
     geometric = "H"       # ISO 2768-2 class for form and orientation
     surface_band = 0.3    # +- mm band of the per-vertex deviation map
 
+    [datums]              # 3-2-1 datum alignment (default: chosen automatically)
+    A = "N3"              # nominal region labels (a plane or a cylinder axis)
+    B = "N5"
+    C = "N7"
+
     [kinds]
     flatness = 0.05       # every flatness feature: zone 0.05 mm
 
@@ -177,6 +182,7 @@ class Tolerances:
                 f"tolerances: geometric class must be H, K or L: {self.geometric_class}"
             )
         self.surface_band = general.get("surface_band")
+        self.datums = _datums(document.get("datums", {}))
         self.kinds = {k: _number(v, f"kinds.{k}") for k, v in document.get("kinds", {}).items()}
         self.features = {
             k: _number(v.get("tolerance") if isinstance(v, dict) else v, f"features.{k}")
@@ -188,6 +194,7 @@ class Tolerances:
             "linear": f"ISO 2768-1 class {self.linear_class}",
             "geometric": f"ISO 2768-2 class {self.geometric_class}",
             "overrides": {"kinds": self.kinds, "features": self.features},
+            "datums": [f"N{k}" for k in self.datums],
             "decision": "ISO 14253-1, expanded uncertainty k = 2",
         }
 
@@ -224,6 +231,20 @@ class Tolerances:
         # circular run-out and straightness by the flatness table; the smaller of the two.
         zone = min(run_out_tolerance(geometric), flatness_tolerance(length, geometric))
         return zone, f"ISO 2768-2 {geometric} run-out / straightness"
+
+
+def _datums(table: dict) -> list[int]:
+    """``[datums] A = "N3", B = "N5", C = "N7"``: nominal region labels in order A, B, C."""
+    if not isinstance(table, dict) or set(table) - set("ABC"):
+        raise MeshError("tolerances: [datums] takes A, B and C only")
+    labels = []
+    for name in sorted(table):
+        text = str(table[name])
+        digits = text[1:] if text[:1] in ("N", "n") else text
+        if not digits.isdigit():
+            raise MeshError(f'tolerances: datums.{name} must name a nominal region ("N3")')
+        labels.append(int(digits))
+    return labels
 
 
 def _number(value, where: str) -> float:
