@@ -60,7 +60,14 @@ def run_inspect(args) -> int:
         labels = read_labels(args.labels) if args.labels else None
         scan = load(args.mesh)
         nominal = load_nominal(args.nominal) if args.nominal else None
-        document = inspect_part(scan, nominal, tolerances, out_dir=folder, scan_labels=labels)
+        document = inspect_part(
+            scan,
+            nominal,
+            tolerances,
+            out_dir=folder,
+            scan_labels=labels,
+            title=Path(args.mesh).name,
+        )
     if args.json:
         print((Path(args.output) / "inspect.json").read_text(), end="")
     elif not args.quiet:

@@ -75,13 +75,38 @@ def summary_fields(document: dict) -> dict:
     }
 
 
-def _scan_files(scan: Sheet, extra: dict | None = None) -> dict:
-    """The files written beside ``inspect.json``: the surface sample that lets this output
-    serve as a golden nominal, and ``extra``."""
+def _scan_files(scan: Sheet, document: dict, title, vertices=None, deviation=None) -> dict:
+    """The files written beside ``inspect.json``: ``inspect.html``, the surface sample that
+    lets this output serve as a golden nominal and, with a nominal, ``deviations.ply``
+    (``vertices`` in the nominal's frame, their ``deviation``)."""
     from .golden import SAMPLE_FILE, surface_sample, write_sample
+    from .html import write_inspection_html
 
     sample = surface_sample(scan)
-    return {SAMPLE_FILE: lambda path: write_sample(path, sample)} | (extra or {})
+    faces = np.asarray(scan.mesh.faces)
+    shown = np.asarray(scan.mesh.vertices) if vertices is None else vertices
+    files = {
+        "inspect.html": lambda path: write_inspection_html(
+            path, document, shown, faces, scan.labels, deviation, title or "scan"
+        ),
+        SAMPLE_FILE: lambda path: write_sample(path, sample),
+    }
+    if deviation is not None:
+        files["deviations.ply"] = lambda path: _write_deviations(
+            path, shown, faces, deviation, document
+        )
+    return files
+
+
+def _write_deviations(path, vertices, faces, deviation, document) -> None:
+    """``deviations.ply``: per-vertex ``deviation`` and a diverging colour (2 x band)."""
+    from ..io import write_ply
+    from .compare import diverging_colours
+
+    colours = diverging_colours(deviation, document["surface"]["band"])
+    props = {"deviation": deviation.astype(np.float32)}
+    props |= {name: colours[:, i] for i, name in enumerate(("red", "green", "blue"))}
+    write_ply(path, vertices, faces, vertex_properties=props)
 
 
 def inspect_part(
@@ -92,31 +117,34 @@ def inspect_part(
     *,
     scan_labels=None,
     nominal_labels=None,
+    title=None,
 ):
     """Measure ``scan_mesh``; against ``nominal_mesh`` when given (a mesh, or a measured
     :class:`Sheet` such as a golden part's from :func:`load_nominal`). Returns the
     ``inspect.json`` document (and writes it with its files into ``out_dir`` when given).
-    ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation."""
+    ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation;
+    ``title``: the scan's name in ``inspect.html``."""
     tolerances = tolerances or Tolerances()
     scan = measure_part(scan_mesh, scan_labels)
     if nominal_mesh is None:
         rows = sheet_rows(scan, tolerances)
         document = build_document(scan, rows, tolerances)
         if out_dir is not None:
-            write_outputs(out_dir, document, scan.labels, _scan_files(scan))
+            write_outputs(out_dir, document, scan.labels, _scan_files(scan, document, title))
         return document
     if isinstance(nominal_mesh, Sheet):
-        return inspect_sheets(scan, nominal_mesh, tolerances, out_dir)
+        return inspect_sheets(scan, nominal_mesh, tolerances, out_dir, title=title)
     nominal = measure_part(nominal_mesh, nominal_labels)
-    return inspect_sheets(scan, nominal, tolerances, out_dir)
+    return inspect_sheets(scan, nominal, tolerances, out_dir, title=title)
 
 
-def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=None):
+def inspect_sheets(
+    scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=None, *, title=None
+):
     """A measured scan against a measured nominal (the second half of :func:`inspect_part`;
     a nominal measured once serves many scans)."""
     from .align import Surface, align
     from .compare import (
-        diverging_colours,
         extra_regions,
         feature_rows,
         match_regions,
@@ -127,10 +155,13 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
     nominal_mesh = nominal.mesh
     start = time.perf_counter()
     surface = nominal.surface if nominal.surface is not None else Surface(nominal_mesh)
+    scan.timings["nominal_surface"] = time.perf_counter() - start
     alignment = align(scan, nominal, surface)
+    scan.timings["align"] = time.perf_counter() - start - scan.timings["nominal_surface"]
+    start = time.perf_counter()
     aligned = alignment.apply(np.asarray(scan.mesh.vertices, float))
     deviation, nearest_face = surface.closest(aligned)
-    scan.timings["align"] = time.perf_counter() - start
+    scan.timings["deviations"] = time.perf_counter() - start
     match = match_regions(scan, nominal, nearest_face)
     start = time.perf_counter()
     datums = datum_alignment(
@@ -139,6 +170,7 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
     scan.timings["datum_alignment"] = time.perf_counter() - start
     rows, missing = feature_rows(scan, nominal, match)
     rows = [judge(row, tolerances) for row in rows]
+    scan.timings["compare"] = time.perf_counter() - start
     band = _surface_band(tolerances, nominal)
     faces = np.asarray(scan.mesh.faces)
     sections = {
@@ -168,15 +200,6 @@ def inspect_sheets(scan: Sheet, nominal: Sheet, tolerances: Tolerances, out_dir=
     }
     document = build_document(scan, rows, tolerances, **sections)
     if out_dir is not None:
-        colours = diverging_colours(deviation, band)
-
-        def deviations_ply(path):
-            from ..io import write_ply
-
-            props = {"deviation": deviation.astype(np.float32)}
-            props |= {name: colours[:, i] for i, name in enumerate(("red", "green", "blue"))}
-            write_ply(path, aligned, faces, vertex_properties=props)
-
-        files = _scan_files(scan, {"deviations.ply": deviations_ply})
+        files = _scan_files(scan, document, title, aligned, deviation)
         write_outputs(out_dir, document, scan.labels, files)
     return document
