@@ -242,7 +242,7 @@ def crop(vertices, faces, keep_faces_of, generator):
             height = centroids @ direction
             order = np.argsort(height)
             cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
-            if np.median(height[keep_faces_of]) > cut:
+            if np.median(height[np.concatenate(keep_faces_of)]) > cut:
                 direction = -direction
                 height = -height
                 order = np.argsort(height)
@@ -422,6 +422,13 @@ def main() -> None:
         default=0.9,
         help="tolerance of the changed feature as a share of the injected change",
     )
+    parser.add_argument(
+        "--first-case",
+        type=int,
+        default=0,
+        help="number of the first case (its seed; to split a run over processes: "
+        "--parts pocket_block stepped_shaft --first-case 20 gives the cases of the full run)",
+    )
     add_json_out(parser)
     args = parser.parse_args()
     if not DATA.is_dir():
@@ -434,7 +441,7 @@ def main() -> None:
         nominal_sheet = measure_part(nominal_mesh)
         for c, change in enumerate(args.changes):
             for n, noise in enumerate(NOISE):
-                seed = 1000 * len(results) + 10 * c + n
+                seed = 1000 * (args.first_case + len(results)) + 10 * c + n
                 results.append(
                     run_case(
                         part,
