@@ -309,7 +309,8 @@ def run_case(part, nominal_mesh, nominal_sheet, gt, labels, change, noise, seed,
     document = inspect_sheets(measure_part(scan), nominal_sheet, tolerances)
     seconds = time.perf_counter() - start
     case = {"part": part, "change": change, "noise": noise, "crop_share": round(share, 3)}
-    return case | summarise(document, target, injected, sigma, seconds)
+    changed_region = nominal_region_of(nominal_sheet, labels, pid) if pid is not None else None
+    return case | summarise(document, target, injected, sigma, seconds, changed_region)
 
 
 def _row_detail(row) -> dict:
@@ -317,9 +318,12 @@ def _row_detail(row) -> dict:
     return {k: row.get(k) for k in keys}
 
 
-def summarise(document, target, injected, sigma, seconds):
+def summarise(document, target, injected, sigma, seconds, changed_region=None):
+    """One case's figures. Failures of other features on the changed region (a tilted face's
+    parallelism) are the change's consequences; failures elsewhere are false."""
     rows = document["features"]
     failed = [r for r in rows if r["decision"] == "fail"]
+    on_changed = [r for r in failed if r["id"] != target and changed_region in r["nominal_regions"]]
     hit = next((r for r in rows if r["id"] == target), None)
     return {
         "alignment_rms": document["alignment"]["rms"],
@@ -343,11 +347,20 @@ def summarise(document, target, injected, sigma, seconds):
         if hit
         else None,
         "failed": [r["id"] for r in failed],
-        "other_failed": [_row_detail(r) for r in failed if r["id"] != target],
+        "consequence_failed": [r["id"] for r in on_changed],
+        "other_failed": [
+            _row_detail(r) for r in failed if r["id"] != target and r not in on_changed
+        ],
         "other_undecided": sum(r["decision"] == "undecided" and r["id"] != target for r in rows),
-        "other_judged": sum(r["decision"] in ("pass", "fail", "undecided") for r in rows)
-        - (hit is not None),
-        "only_changed_fails": [r["id"] for r in failed] == ([target] if target else []),
+        "other_judged": sum(
+            r["decision"] in ("pass", "fail", "undecided")
+            and r["id"] != target
+            and r not in on_changed
+            for r in rows
+        ),
+        "other_not_judged": sum(r["decision"].startswith("not judged") for r in rows),
+        "only_changed_fails": [r["id"] for r in failed if r not in on_changed]
+        == ([target] if target else []),
         "missing": len(document["missing"]),
         "extra": len(document["extra"]),
         "seconds": seconds,
@@ -369,7 +382,7 @@ def confusion(results) -> dict:
             key = (r["decision_at"] or {}).get(str(factor), "not measured")
             counts[key] = counts.get(key, 0) + 1
     others = table["other features"]
-    for r in results:
+    for r in results:  # every feature but the changed one and its region's consequences
         fails = len(r["other_failed"])
         others["fail"] = others.get("fail", 0) + fails
         others["undecided"] = others.get("undecided", 0) + r["other_undecided"]
@@ -382,6 +395,9 @@ def confusion(results) -> dict:
         "deviation within 20 %": sum(
             r["deviation_error_share"] is not None and r["deviation_error_share"] <= 0.2
             for r in changed
+        ),
+        "consequence failures (other features of the changed region)": sum(
+            len(r.get("consequence_failed", [])) for r in changed
         ),
         "unchanged cases": len(unchanged),
         "unchanged cases with no failure": sum(not r["failed"] for r in unchanged),

@@ -79,6 +79,7 @@ def feature_rows(scan: Sheet, nominal: Sheet, match: dict) -> tuple[list[dict], 
             "u": 0.5 * expanded,
             "U": expanded,
             "length": feature["length"],
+            "border_only": bool(measured["border_only"] or feature.get("border_only")),
         }
         if "form" in measured:
             row["form"] = measured["form"]

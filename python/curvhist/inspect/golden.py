@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import MeshError
 from .fit import Fit, signed_distance
-from .measure import RegionMeasure, interior_vertices
+from .measure import BORDER_RINGS, RegionMeasure, interior_vertices
 from .sheet import Sheet
 
 SAMPLE_FILE = "surface_sample.npz"
@@ -125,6 +125,7 @@ def _region(row: dict, points: np.ndarray) -> RegionMeasure:
         float(row["width"]),
         float(row.get("noise_sigma") or 0.0),
         dict(row.get("form", {})),
+        int(row.get("interior_rings", BORDER_RINGS)),
     )
 
 
@@ -181,6 +182,7 @@ def _feature(row: dict, regions: dict) -> dict | None:
         "measured": float(row["measured"]),
         "length": float(row.get("length") or 0.0),
         "U": float(row.get("U") or 0.0),
+        "border_only": bool(row.get("border_only")),
     }
 
 

@@ -44,6 +44,12 @@ FORM_KINDS = {
 AXIS_TYPES = ("cylinder", "cone", "torus")
 
 
+#: Rings of border vertices left out of a region's fit: segment borders on tangent-continuous
+#: blends (a fillet meeting a plane) are uncertain by about a ring, and a second ring keeps the
+#: flat run-out of the plane out of the fillet's radius.
+BORDER_RINGS = 2
+
+
 @dataclass
 class RegionMeasure:
     """One region's least-squares fit and the quantities measured on it."""
@@ -57,6 +63,13 @@ class RegionMeasure:
     width: float
     noise_sigma: float
     form: dict
+    #: Border rings left out of the fit (BORDER_RINGS, fewer on a region too narrow for it:
+    #: then it is measured from its border, and judged on nothing).
+    rings: int = BORDER_RINGS
+
+    @property
+    def border_only(self) -> bool:
+        return self.rings < BORDER_RINGS
 
     @property
     def extremes(self) -> np.ndarray:
@@ -72,29 +85,28 @@ class RegionMeasure:
         return None if self.type not in AXIS_TYPES else self.fit.params["axis"]
 
 
-#: Rings of border vertices left out of a region's fit: segment borders on tangent-continuous
-#: blends (a fillet meeting a plane) are uncertain by about a ring, and a second ring keeps the
-#: flat run-out of the plane out of the fillet's radius.
-BORDER_RINGS = 2
-
-
 def interior_vertices(
     faces: np.ndarray, labels: np.ndarray, label: int, rings: int = BORDER_RINGS
 ) -> np.ndarray:
     """The region's vertices at least ``rings`` rings from any other region's faces (fewer
     rings when that would leave under 30 % of them, or under 20)."""
+    return interior_with_rings(faces, labels, label, rings)[0]
+
+
+def interior_with_rings(faces, labels, label: int, rings: int = BORDER_RINGS):
+    """(:func:`interior_vertices`, the number of rings actually left out)."""
     inside = labels == label
     ids = np.unique(faces[inside].ravel())
     excluded = np.unique(faces[~inside].ravel())
     own = faces[inside]
-    kept = ids
+    kept, done = ids, 0
     for _ in range(rings):
         interior = np.setdiff1d(ids, excluded, assume_unique=True)
         if len(interior) < max(20, 0.3 * len(ids)):
             break
-        kept = interior
+        kept, done = interior, done + 1
         excluded = np.union1d(excluded, own[np.isin(own, excluded).any(axis=1)].ravel())
-    return kept
+    return kept, done
 
 
 def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray) -> np.ndarray:
@@ -212,7 +224,8 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     kind, label = primitive["type"], int(primitive["label"])
     if kind not in FORM_KINDS or not primitive.get("params"):
         return None
-    points = mesh.vertices[interior_vertices(mesh.faces, labels, label)]
+    interior, rings = interior_with_rings(mesh.faces, labels, label)
+    points = mesh.vertices[interior]
     if kind != "plane" and _nearly_flat(kind, primitive["params"], points):
         kind, start = "plane", _plane_start(points)
     else:
@@ -230,7 +243,7 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     form, sigma = form_error(kind, fit, form_points)
     length, width = _extent(kind, fit, points)
     area = float(mesh.face_areas()[labels == label].sum())
-    return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form)
+    return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form, rings)
 
 
 # ---- single-region features ---------------------------------------------------------------
@@ -309,6 +322,7 @@ def _feature(kind, iso, regions, value, u, length) -> dict:
         "U": COVERAGE * float(u),
         "unit": UNITS.get(kind, "mm"),
         "length": float(length),
+        "border_only": any(r.border_only for r in regions),
     }
 
 
@@ -494,8 +508,12 @@ def is_blend(region: RegionMeasure) -> bool:
 def related_pairs(regions: dict, neighbours: dict):
     """``(datum, other, kinds)`` for every pair of regions with a relation to report
     (blends take part in none: their axis position follows the segment border, not the
-    drawing)."""
-    labels = sorted(label for label, region in regions.items() if not is_blend(region))
+    drawing; nor do regions too narrow to have an interior)."""
+    labels = sorted(
+        label
+        for label, region in regions.items()
+        if not is_blend(region) and not region.border_only
+    )
     for i, la in enumerate(labels):
         for lb in labels[i + 1 :]:
             a, b = datum_first(regions[la], regions[lb])

@@ -22,6 +22,14 @@ def judge(row: dict, tolerances: Tolerances) -> dict:
     if nominal is None and SIDES[row["kind"]] == "zone":
         nominal = 0.0
     row["nominal"] = nominal
+    if row.get("border_only"):
+        # narrower than 2 x BORDER_RINGS + 1 rings: fitted on its border, where the neighbour's
+        # run-out biases it by more than the fit's uncertainty shows (measured on 3 mm fillets
+        # of 1.3 mm meshes: +0.7 mm and +13 mm in radius)
+        row.update(deviation=None if nominal is None else row["measured"] - nominal)
+        row.update(tolerance=None, tolerance_source=None, **{"pass": None})
+        row["decision"] = "not judged (region has no interior)"
+        return row
     if nominal is None:
         row.update(deviation=None, tolerance=None, tolerance_source=None)
         row.update(decision="not judged (no nominal)", **{"pass": None})
@@ -65,6 +73,7 @@ def _row(feature: dict, fid: str, labels, nominal) -> dict:
         "u": feature["u"],
         "U": feature["U"],
         "length": feature["length"],
+        "border_only": feature["border_only"],
         **({"form": feature["form"]} if "form" in feature else {}),
     }
 

@@ -119,5 +119,6 @@ def region_summary(region: RegionMeasure) -> dict:
         "width": region.width,
         "fit_sigma": region.fit.sigma,
         "noise_sigma": region.noise_sigma,
+        "interior_rings": region.rings,
         "form": {k: region.form[k] for k in ("kind", "value", "rms", "rms_raw", "method")},
     }
