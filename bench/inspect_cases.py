@@ -28,6 +28,7 @@ import argparse
 import json
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -404,6 +405,36 @@ def confusion(results) -> dict:
     }
 
 
+def _regions_of(feature_id: str) -> list[int]:
+    return [int(part[1:]) for part in feature_id.split(":", 1)[1].split("-")]
+
+
+def rescore(paths) -> dict:
+    """The confusion table of earlier runs' JSON files (pooled), failures split into the
+    change's consequences and false ones as :func:`summarise` does (runs from before that
+    split; the changed region is found again from the nominal's segmentation)."""
+    cases = [c for path in paths for c in json.loads(Path(path).read_text())["cases"]]
+    regions = {}
+    for part in sorted({c["part"] for c in cases}):
+        gt = json.loads((DATA / f"{part}.gt.json").read_text())
+        labels = np.load(DATA / f"{part}.labels.npy")
+        mesh = load(DATA / f"{part}.ply")
+        sheet = measure_part(mesh)
+        for change in CHANGES:
+            _, pid, _ = change_part(np.asarray(mesh.vertices), mesh.faces, labels, gt, change)
+            regions[part, change] = None if pid is None else nominal_region_of(sheet, labels, pid)
+    for c in cases:
+        changed = regions[c["part"], c["change"]]
+        others = [f for f in c["failed"] if f != c["changed_feature"]]
+        consequences = [f for f in others if changed in _regions_of(f)]
+        c["consequence_failed"] = consequences
+        c["other_failed"] = [row for row in c["other_failed"] if row["id"] not in consequences]
+        c["only_changed_fails"] = [f for f in c["failed"] if f not in consequences] == (
+            [c["changed_feature"]] if c["changed_feature"] else []
+        )
+    return {"confusion": confusion(cases), "cases": cases}
+
+
 def markdown(results) -> str:
     lines = [
         "| part | change | noise | crop | align rms / sigma | changed feature | decision "
@@ -445,10 +476,19 @@ def main() -> None:
         help="number of the first case (its seed; to split a run over processes: "
         "--parts pocket_block stepped_shaft --first-case 20 gives the cases of the full run)",
     )
+    parser.add_argument(
+        "--rescore", nargs="+", metavar="JSON", help="only pool and rescore these runs' JSON"
+    )
     add_json_out(parser)
     args = parser.parse_args()
     if not DATA.is_dir():
         raise SystemExit(f"synthetic data not found: {DATA}")
+    if args.rescore:
+        pooled = rescore(args.rescore)
+        if args.markdown:
+            Path(args.markdown).write_text(markdown(pooled["cases"]) + "\n")
+        emit(pooled, args.json_out)
+        return
     results = []
     for part in args.parts:
         gt = json.loads((DATA / f"{part}.gt.json").read_text())
@@ -476,8 +516,6 @@ def main() -> None:
                     print("    other fail", json.dumps(row), flush=True)
     table = markdown(results)
     if args.markdown:
-        from pathlib import Path
-
         Path(args.markdown).write_text(table + "\n")
     summary = confusion(results)
     print(json.dumps(summary), flush=True)
