@@ -343,7 +343,10 @@ def summarise(document, target, injected, sigma, seconds, changed_region=None):
         # the decision the same measurement gets at other tolerances (ISO 14253-1 proves a
         # failure only when |deviation| - U exceeds the tolerance)
         "decision_at": {
-            str(f): decide(hit["kind"], hit["deviation"], hit["U"], f * injected) for f in FACTORS
+            str(f): hit["decision"]
+            if hit["decision"].startswith("not judged")
+            else decide(hit["kind"], hit["deviation"], hit["U"], f * injected)
+            for f in FACTORS
         }
         if hit
         else None,
@@ -392,7 +395,9 @@ def confusion(results) -> dict:
     return table | {
         "changed cases": len(changed),
         "changed feature fails": sum(r["changed_decision"] == "fail" for r in changed),
-        "changed feature fails alone": sum(r["only_changed_fails"] for r in changed),
+        "changed feature fails alone": sum(
+            r["changed_decision"] == "fail" and r["only_changed_fails"] for r in changed
+        ),
         "deviation within 20 %": sum(
             r["deviation_error_share"] is not None and r["deviation_error_share"] <= 0.2
             for r in changed

@@ -63,13 +63,14 @@ class RegionMeasure:
     width: float
     noise_sigma: float
     form: dict
-    #: Border rings left out of the fit (BORDER_RINGS, fewer on a region too narrow for it:
-    #: then it is measured from its border, and judged on nothing).
+    #: Border rings left out of the fit (BORDER_RINGS, fewer on a region too narrow for it;
+    #: none: it is measured from its border only, and judged on nothing).
     rings: int = BORDER_RINGS
 
     @property
     def border_only(self) -> bool:
-        return self.rings < BORDER_RINGS
+        """No vertex of the region is a ring away from its border."""
+        return self.rings == 0
 
     @property
     def extremes(self) -> np.ndarray:
@@ -112,13 +113,13 @@ def interior_with_rings(faces, labels, label: int, rings: int = BORDER_RINGS):
 def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray) -> np.ndarray:
     """Type-B covariance of where the region ends (ISO 14253-1 counts every contribution):
     the region's parameters refitted on ``inner`` (its vertices one ring further from its
-    border) differ from the fit by d; d d^T is the covariance of a segment border that is
-    uncertain by a ring (a blend's run-out, a bleed of the neighbour). Zero when the inner
-    set is the same or too small to fit."""
+    border, or one ring nearer on a narrow region) differ from the fit by d; d d^T is the
+    covariance of a segment border that is uncertain by a ring (a blend's run-out, a bleed of
+    the neighbour). Zero when the other set is the same or too small to fit."""
     from .fit import refit_theta
 
     size = len(fit.theta)
-    if len(inner) == len(points) or len(inner) <= max(20, 3 * size):
+    if len(inner) == len(points) or len(inner) <= 3 * size:
         return np.zeros((size, size))
     try:
         delta = refit_theta(fit, inner) - fit.theta
@@ -234,7 +235,12 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
         fit, points = fit_region(kind, points, start)
     except (ValueError, np.linalg.LinAlgError):
         return None
-    inner = mesh.vertices[interior_vertices(mesh.faces, labels, label, BORDER_RINGS + 1)]
+    # one ring further in; on a region too narrow for that, one ring less (the border term
+    # then compares the fit with the one that keeps the outermost ring it left out)
+    other, more = interior_with_rings(mesh.faces, labels, label, rings + 1)
+    if more <= rings and rings > 0:
+        other = interior_vertices(mesh.faces, labels, label, rings - 1)
+    inner = mesh.vertices[other]
     inner = inner[np.abs(signed_distance(kind, fit.params, inner)) <= _outlier_limit(fit)]
     fit = with_extra_covariance(fit, border_covariance(fit, kind, points, inner))
     # the form is evaluated a ring further in when enough remains: a neighbour's run-out at

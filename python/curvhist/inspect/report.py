@@ -23,9 +23,8 @@ def judge(row: dict, tolerances: Tolerances) -> dict:
         nominal = 0.0
     row["nominal"] = nominal
     if row.get("border_only"):
-        # narrower than 2 x BORDER_RINGS + 1 rings: fitted on its border, where the neighbour's
-        # run-out biases it by more than the fit's uncertainty shows (measured on 3 mm fillets
-        # of 1.3 mm meshes: +0.7 mm and +13 mm in radius)
+        # no vertex a ring from the border: fitted on its border only, where the neighbour's
+        # run-out biases it by more than the fit's uncertainty shows
         row.update(deviation=None if nominal is None else row["measured"] - nominal)
         row.update(tolerance=None, tolerance_source=None, **{"pass": None})
         row["decision"] = "not judged (region has no interior)"
