@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fit import Fit, least_squares_fit, signed_distance, uncertainty
+from .fit import Fit, least_squares_fit, signed_distance, uncertainty, with_extra_covariance
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
@@ -44,6 +44,12 @@ FORM_KINDS = {
 AXIS_TYPES = ("cylinder", "cone", "torus")
 
 
+#: Rings of border vertices left out of a region's fit: segment borders on tangent-continuous
+#: blends (a fillet meeting a plane) are uncertain by about a ring, and a second ring keeps the
+#: flat run-out of the plane out of the fillet's radius.
+BORDER_RINGS = 2
+
+
 @dataclass
 class RegionMeasure:
     """One region's least-squares fit and the quantities measured on it."""
@@ -57,6 +63,14 @@ class RegionMeasure:
     width: float
     noise_sigma: float
     form: dict
+    #: Border rings left out of the fit (BORDER_RINGS, fewer on a region too narrow for it;
+    #: none: it is measured from its border only, and judged on nothing).
+    rings: int = BORDER_RINGS
+
+    @property
+    def border_only(self) -> bool:
+        """No vertex of the region is a ring away from its border."""
+        return self.rings == 0
 
     @property
     def extremes(self) -> np.ndarray:
@@ -72,31 +86,54 @@ class RegionMeasure:
         return None if self.type not in AXIS_TYPES else self.fit.params["axis"]
 
 
-#: Rings of border vertices left out of a region's fit: segment borders on tangent-continuous
-#: blends (a fillet meeting a plane) are uncertain by about a ring, and a second ring keeps the
-#: flat run-out of the plane out of the fillet's radius.
-BORDER_RINGS = 2
-
-
-def interior_vertices(faces: np.ndarray, labels: np.ndarray, label: int) -> np.ndarray:
-    """The region's vertices at least BORDER_RINGS rings from any other region's faces (fewer
+def interior_vertices(
+    faces: np.ndarray, labels: np.ndarray, label: int, rings: int = BORDER_RINGS
+) -> np.ndarray:
+    """The region's vertices at least ``rings`` rings from any other region's faces (fewer
     rings when that would leave under 30 % of them, or under 20)."""
+    return interior_with_rings(faces, labels, label, rings)[0]
+
+
+def interior_with_rings(faces, labels, label: int, rings: int = BORDER_RINGS):
+    """(:func:`interior_vertices`, the number of rings actually left out)."""
     inside = labels == label
     ids = np.unique(faces[inside].ravel())
     excluded = np.unique(faces[~inside].ravel())
     own = faces[inside]
-    kept = ids
-    for _ in range(BORDER_RINGS):
+    kept, done = ids, 0
+    for _ in range(rings):
         interior = np.setdiff1d(ids, excluded, assume_unique=True)
         if len(interior) < max(20, 0.3 * len(ids)):
             break
-        kept = interior
+        kept, done = interior, done + 1
         excluded = np.union1d(excluded, own[np.isin(own, excluded).any(axis=1)].ravel())
-    return kept
+    return kept, done
+
+
+def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Type-B covariance of where the region ends (ISO 14253-1 counts every contribution):
+    the region's parameters refitted on ``inner`` (its vertices one ring further from its
+    border, or one ring nearer on a narrow region) differ from the fit by d; d d^T is the
+    covariance of a segment border that is uncertain by a ring (a blend's run-out, a bleed of
+    the neighbour). Zero when the other set is the same or too small to fit."""
+    from .fit import refit_theta
+
+    size = len(fit.theta)
+    if len(inner) == len(points) or len(inner) <= 3 * size:
+        return np.zeros((size, size))
+    try:
+        delta = refit_theta(fit, inner) - fit.theta
+    except (ValueError, np.linalg.LinAlgError):
+        return np.zeros((size, size))
+    return np.outer(delta, delta)
 
 
 def _robust_sigma(values: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(values - np.median(values))))
+
+
+def _outlier_limit(fit: Fit) -> float:
+    return OUTLIER_SIGMAS * max(fit.sigma, 1e-12) * 1.5
 
 
 def fit_region(kind: str, points: np.ndarray, start: dict) -> tuple[Fit, np.ndarray]:
@@ -188,7 +225,8 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     kind, label = primitive["type"], int(primitive["label"])
     if kind not in FORM_KINDS or not primitive.get("params"):
         return None
-    points = mesh.vertices[interior_vertices(mesh.faces, labels, label)]
+    interior, rings = interior_with_rings(mesh.faces, labels, label)
+    points = mesh.vertices[interior]
     if kind != "plane" and _nearly_flat(kind, primitive["params"], points):
         kind, start = "plane", _plane_start(points)
     else:
@@ -197,10 +235,21 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
         fit, points = fit_region(kind, points, start)
     except (ValueError, np.linalg.LinAlgError):
         return None
-    form, sigma = form_error(kind, fit, points)
+    # one ring further in; on a region too narrow for that, one ring less (the border term
+    # then compares the fit with the one that keeps the outermost ring it left out)
+    other, more = interior_with_rings(mesh.faces, labels, label, rings + 1)
+    if more <= rings and rings > 0:
+        other = interior_vertices(mesh.faces, labels, label, rings - 1)
+    inner = mesh.vertices[other]
+    inner = inner[np.abs(signed_distance(kind, fit.params, inner)) <= _outlier_limit(fit)]
+    fit = with_extra_covariance(fit, border_covariance(fit, kind, points, inner))
+    # the form is evaluated a ring further in when enough remains: a neighbour's run-out at
+    # the border is not the face's form error (a dent or a bend inside the face stays)
+    form_points = inner if len(inner) >= max(50, 0.5 * len(points)) else points
+    form, sigma = form_error(kind, fit, form_points)
     length, width = _extent(kind, fit, points)
     area = float(mesh.face_areas()[labels == label].sum())
-    return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form)
+    return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form, rings)
 
 
 # ---- single-region features ---------------------------------------------------------------
@@ -215,18 +264,50 @@ SIZE_FUNCTIONS = {
     "cylinder": {"diameter": lambda p: 2 * p["radius"]},
     "sphere": {"diameter": lambda p: 2 * p["radius"]},
     "cone": {"half_angle": lambda p: math.degrees(p["half_angle"])},
-    "torus": {
-        "major_radius": lambda p: p["major_radius"],
-        "minor_radius": lambda p: p["minor_radius"],
-    },
+    # a torus is a blend (a fillet): its radius is the minor one; the major radius places the
+    # fillet's centre circle, which no drawing dimensions and which follows the segment border
+    "torus": {"minor_radius": lambda p: p["minor_radius"]},
 }
 UNITS = {"half_angle": "deg", "angle": "deg"}
+
+
+#: A cylinder covering less than this share of the turn is a blend (a fillet or a round):
+#: drawings give it a radius (ISO 2768-1 Table 2), not a diameter.
+BLEND_TURN_SHARE = 0.5
+
+
+def turn_share(region: RegionMeasure) -> float:
+    """Share of the full turn about the axis that the region's points cover (36 sectors)."""
+    params = region.fit.params
+    axis = np.asarray(params["axis"], float)
+    w = region.points - _axis_origin(region.type, params)
+    u = np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0]
+    angles = np.arctan2(w @ np.cross(axis, u), w @ u)
+    return len(np.unique(np.floor((angles + np.pi) / (2 * np.pi) * 36))) / 36
+
+
+def _size_functions(region: RegionMeasure) -> dict:
+    if region.type == "cylinder" and turn_share(region) < BLEND_TURN_SHARE:
+        return {"radius": lambda p: p["radius"]}
+    return SIZE_FUNCTIONS.get(region.type, {})
+
+
+def size_feature(region: RegionMeasure, kind: str) -> dict | None:
+    """The size ``kind`` of a region whatever its coverage (a cropped scan of a full cylinder
+    keeps the nominal's diameter), or None when its type has no such size."""
+    functions = SIZE_FUNCTIONS.get(region.type, {}) | (
+        {"radius": lambda p: p["radius"]} if region.type == "cylinder" else {}
+    )
+    if kind not in functions:
+        return None
+    value, u = _value(functions[kind], region)
+    return _feature(kind, kind, (region,), value, u, region.length)
 
 
 def region_features(region: RegionMeasure) -> list[dict]:
     """Size and form features of one region."""
     features = []
-    for kind, function in SIZE_FUNCTIONS.get(region.type, {}).items():
+    for kind, function in _size_functions(region).items():
         value, u = _value(function, region)
         features.append(_feature(kind, kind, (region,), value, u, region.length))
     form = region.form
@@ -247,6 +328,7 @@ def _feature(kind, iso, regions, value, u, length) -> dict:
         "U": COVERAGE * float(u),
         "unit": UNITS.get(kind, "mm"),
         "length": float(length),
+        "border_only": any(r.border_only for r in regions),
     }
 
 
@@ -413,9 +495,31 @@ def datum_first(a: RegionMeasure, b: RegionMeasure) -> tuple[RegionMeasure, Regi
     return (a, b) if (a.area, -a.label) >= (b.area, -b.label) else (b, a)
 
 
+#: A cone shorter along its axis than this share of its largest diameter is a chamfer (an
+#: edge break, ISO 2768-1 Table 2), not a countersink or a taper.
+CHAMFER_LENGTH_SHARE = 0.25
+
+
+def is_blend(region: RegionMeasure) -> bool:
+    """A fillet, round or chamfer: a torus, a cylinder covering under BLEND_TURN_SHARE of the
+    turn, a cone shorter than CHAMFER_LENGTH_SHARE of its diameter. Drawings give a blend its
+    size only; its axis locates nothing."""
+    if region.type == "cone":
+        return region.length < CHAMFER_LENGTH_SHARE * region.width
+    return region.type == "torus" or (
+        region.type == "cylinder" and turn_share(region) < BLEND_TURN_SHARE
+    )
+
+
 def related_pairs(regions: dict, neighbours: dict):
-    """``(datum, other, kinds)`` for every pair of regions with a relation to report."""
-    labels = sorted(regions)
+    """``(datum, other, kinds)`` for every pair of regions with a relation to report
+    (blends take part in none: their axis position follows the segment border, not the
+    drawing; nor do regions too narrow to have an interior)."""
+    labels = sorted(
+        label
+        for label, region in regions.items()
+        if not is_blend(region) and not region.border_only
+    )
     for i, la in enumerate(labels):
         for lb in labels[i + 1 :]:
             a, b = datum_first(regions[la], regions[lb])

@@ -12,7 +12,7 @@ from ..jsonsafe import json_safe
 from .sheet import Sheet, feature_id, region_summary
 from .tolerances import SIDES, Tolerances, decide
 
-INSPECT_SCHEMA_VERSION = "1.0"
+INSPECT_SCHEMA_VERSION = "1.1"
 
 
 def judge(row: dict, tolerances: Tolerances) -> dict:
@@ -22,6 +22,13 @@ def judge(row: dict, tolerances: Tolerances) -> dict:
     if nominal is None and SIDES[row["kind"]] == "zone":
         nominal = 0.0
     row["nominal"] = nominal
+    if row.get("border_only"):
+        # no vertex a ring from the border: fitted on its border only, where the neighbour's
+        # run-out biases it by more than the fit's uncertainty shows
+        row.update(deviation=None if nominal is None else row["measured"] - nominal)
+        row.update(tolerance=None, tolerance_source=None, **{"pass": None})
+        row["decision"] = "not judged (region has no interior)"
+        return row
     if nominal is None:
         row.update(deviation=None, tolerance=None, tolerance_source=None)
         row.update(decision="not judged (no nominal)", **{"pass": None})
@@ -65,6 +72,7 @@ def _row(feature: dict, fid: str, labels, nominal) -> dict:
         "u": feature["u"],
         "U": feature["U"],
         "length": feature["length"],
+        "border_only": feature["border_only"],
         **({"form": feature["form"]} if "form" in feature else {}),
     }
 
@@ -81,7 +89,11 @@ def build_document(sheet: Sheet, rows: list[dict], tolerances: Tolerances, **sec
         "point count) propagated by Monte Carlo; U = 2 u (k = 2)",
         "tolerances": tolerances.describe(),
         "noise_sigma": sheet.noise_sigma,
-        "mesh": {"vertices": sheet.mesh.vertex_count, "faces": sheet.mesh.face_count},
+        "mesh": {
+            "vertices": sheet.mesh.vertex_count,
+            "faces": sheet.mesh.face_count,
+            "mean_edge_length": float(sheet.mesh.mean_edge_length),
+        },
         "alignment": None,
         "features": rows,
         "regions": [region_summary(sheet.regions[k]) for k in sorted(sheet.regions)],
@@ -93,19 +105,18 @@ def build_document(sheet: Sheet, rows: list[dict], tolerances: Tolerances, **sec
 
 def write_outputs(out_dir, document: dict, labels: np.ndarray, extra=None) -> dict:
     """``labels.npy`` (int32, one per scan face), the extra files (``{name: writer(path)}``)
-    and ``inspect.json`` last, each atomically."""
-    from ..io import atomic_path
+    and ``inspect.json``, written into a staging folder and swapped in together
+    (:mod:`curvhist.output_folder`: the folder holds this run's files or the old ones)."""
+    from ..output_folder import held
     from ..report.files import write_label_array
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = {"labels": out / "labels.npy"}
-    write_label_array(written["labels"], np.asarray(labels, np.int32))
-    for name, writer in (extra or {}).items():
-        written[name] = out / name
-        with atomic_path(written[name]) as tmp:
-            writer(tmp)
-    written["inspect"] = out / "inspect.json"
-    with atomic_path(written["inspect"]) as tmp:
-        tmp.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
-    return written
+    with held(out_dir) as folder:
+        staging = Path(folder.staging)
+        names = ["labels.npy", *(extra or {}), "inspect.json"]
+        write_label_array(staging / "labels.npy", np.asarray(labels, np.int32))
+        for name, writer in (extra or {}).items():
+            writer(staging / name)
+        text = json.dumps(document, indent=1, allow_nan=False) + "\n"
+        (staging / "inspect.json").write_text(text)
+        folder.commit()
+    return {name: Path(folder.path) / name for name in names}

@@ -23,6 +23,9 @@ class Sheet:
     features: list[dict]
     noise_sigma: float
     timings: dict = field(default_factory=dict)
+    #: The nominal surface for nearest-point queries when it is not the mesh's triangles (a
+    #: golden part's fitted primitives, :mod:`.golden`); None: built from ``mesh``.
+    surface: object = None
 
 
 def _timed(timings: dict, stage: str, function, *args, **kwargs):
@@ -116,5 +119,6 @@ def region_summary(region: RegionMeasure) -> dict:
         "width": region.width,
         "fit_sigma": region.fit.sigma,
         "noise_sigma": region.noise_sigma,
+        "interior_rings": region.rings,
         "form": {k: region.form[k] for k in ("kind", "value", "rms", "rms_raw", "method")},
     }

@@ -9,6 +9,11 @@ m, c, v; default m) and part 2 (geometrical tolerances, classes H, K, L; default
     geometric = "H"       # ISO 2768-2 class for form and orientation
     surface_band = 0.3    # +- mm band of the per-vertex deviation map
 
+    [datums]              # 3-2-1 datum alignment (default: chosen automatically)
+    A = "N3"              # nominal region labels (a plane or a cylinder axis)
+    B = "N5"
+    C = "N7"
+
     [kinds]
     flatness = 0.05       # every flatness feature: zone 0.05 mm
 
@@ -37,6 +42,17 @@ LINEAR_DEVIATIONS = {
     "m": (0.1, 0.1, 0.2, 0.3, 0.5, 0.8, 1.2, 2.0),
     "c": (0.2, 0.3, 0.5, 0.8, 1.2, 2.0, 3.0, 4.0),
     "v": (None, 0.5, 1.0, 1.5, 2.5, 4.0, 6.0, 8.0),
+}
+
+# ---- ISO 2768-1: external radii and chamfer heights (Table 2, "broken edges") -------------
+
+RADIUS_BOUNDS = (3.0, 6.0, math.inf)
+#: Permissible deviations +- mm, from 0.5 mm (classes f and m share a row, c and v too).
+RADIUS_DEVIATIONS = {
+    "f": (0.2, 0.5, 1.0),
+    "m": (0.2, 0.5, 1.0),
+    "c": (0.4, 1.0, 2.0),
+    "v": (0.4, 1.0, 2.0),
 }
 
 # ---- ISO 2768-1: angular sizes (Table 3), by the length of the shorter leg in mm -----------
@@ -92,6 +108,12 @@ def linear_tolerance(size: float, grade: str = DEFAULT_LINEAR_CLASS) -> float:
     """ISO 2768-1 permissible deviation (+- mm) of a linear size ``size`` (mm). Sizes under
     0.5 mm take the 0.5-3 mm row (the standard says to state them explicitly)."""
     return _lookup(LINEAR_BOUNDS, LINEAR_DEVIATIONS[grade], abs(size), "ISO 2768-1 linear")
+
+
+def blend_radius_tolerance(radius: float, grade: str = DEFAULT_LINEAR_CLASS) -> float:
+    """ISO 2768-1 Table 2 permissible deviation (+- mm) of an external radius (a fillet or
+    round: a torus's minor radius, a partial cylinder's radius) of ``radius`` mm."""
+    return _lookup(RADIUS_BOUNDS, RADIUS_DEVIATIONS[grade], abs(radius), "ISO 2768-1 radius")
 
 
 def angular_tolerance(shorter_leg: float, grade: str = DEFAULT_LINEAR_CLASS) -> float:
@@ -160,6 +182,7 @@ class Tolerances:
                 f"tolerances: geometric class must be H, K or L: {self.geometric_class}"
             )
         self.surface_band = general.get("surface_band")
+        self.datums = _datums(document.get("datums", {}))
         self.kinds = {k: _number(v, f"kinds.{k}") for k, v in document.get("kinds", {}).items()}
         self.features = {
             k: _number(v.get("tolerance") if isinstance(v, dict) else v, f"features.{k}")
@@ -171,6 +194,7 @@ class Tolerances:
             "linear": f"ISO 2768-1 class {self.linear_class}",
             "geometric": f"ISO 2768-2 class {self.geometric_class}",
             "overrides": {"kinds": self.kinds, "features": self.features},
+            "datums": [f"N{k}" for k in self.datums],
             "decision": "ISO 14253-1, expanded uncertainty k = 2",
         }
 
@@ -185,7 +209,9 @@ class Tolerances:
 
     def _default(self, kind, nominal, length):
         linear, geometric = self.linear_class, self.geometric_class
-        if kind in ("diameter", "radius", "major_radius", "minor_radius", "distance"):
+        if kind in ("radius", "minor_radius"):
+            return blend_radius_tolerance(nominal, linear), f"ISO 2768-1 {linear} radius"
+        if kind in ("diameter", "major_radius", "distance"):
             return linear_tolerance(nominal, linear), f"ISO 2768-1 {linear} linear"
         if kind in ("angle", "half_angle"):
             return angular_tolerance(length, linear), f"ISO 2768-1 {linear} angular"
@@ -205,6 +231,20 @@ class Tolerances:
         # circular run-out and straightness by the flatness table; the smaller of the two.
         zone = min(run_out_tolerance(geometric), flatness_tolerance(length, geometric))
         return zone, f"ISO 2768-2 {geometric} run-out / straightness"
+
+
+def _datums(table: dict) -> list[int]:
+    """``[datums] A = "N3", B = "N5", C = "N7"``: nominal region labels in order A, B, C."""
+    if not isinstance(table, dict) or set(table) - set("ABC"):
+        raise MeshError("tolerances: [datums] takes A, B and C only")
+    labels = []
+    for name in sorted(table):
+        text = str(table[name])
+        digits = text[1:] if text[:1] in ("N", "n") else text
+        if not digits.isdigit():
+            raise MeshError(f'tolerances: datums.{name} must name a nominal region ("N3")')
+        labels.append(int(digits))
+    return labels
 
 
 def _number(value, where: str) -> float:
