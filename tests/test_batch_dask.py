@@ -188,7 +188,8 @@ def test_a_worker_killed_mid_batch_loses_no_part(tmp_path):
 
 
 def test_interrupted_batch_resumes_without_recomputing(tmp_path):
-    paths = write_parts(tmp_path / "in", 5, size=64)
+    # Enough parts that the interrupt lands before the last one, however fast the worker.
+    paths = write_parts(tmp_path / "in", 16, size=64)
     out = tmp_path / "out"
     running = subprocess.Popen(
         _cli(str(tmp_path / "in"), "-o", str(out), "--workers", "1", "--no-html"),
