@@ -178,3 +178,17 @@ def test_uncertainty_of_a_diameter_shrinks_as_one_over_root_n():
     # five parameters; 2/n for a full circle of points).
     assert spread[0] == pytest.approx(2 * 0.01 * math.sqrt(1 / 400), rel=0.5)
     assert spread[0] / spread[1] == pytest.approx(2.0, rel=0.25)
+
+
+def test_a_plane_refit_keeps_the_outward_side():
+    """A curved fit re-measured as a plane starts from the least-squares plane, whose singular
+    vector has an arbitrary sign: the start takes the mesh's outward side, so plane-to-plane
+    angles do not read 180 deg minus the true angle (a chamfer once came out at 125 deg)."""
+    from curvhist.inspect.measure import _plane_start
+
+    rng = np.random.default_rng(3)
+    points = np.c_[rng.uniform(-5, 5, (200, 2)), 1e-3 * rng.standard_normal(200)] + [0, 0, 2]
+    for outward in ([0.1, 0.0, 1.0], [0.0, 0.2, -1.0]):
+        start = _plane_start(points, np.array(outward))
+        assert start["normal"] @ np.array(outward) > 0.99
+        assert abs(start["normal"] @ points.mean(axis=0) - start["offset"]) < 1e-12

@@ -214,9 +214,14 @@ def _nearly_flat(kind: str, params: dict, points: np.ndarray) -> bool:
     return radius is not None and radius > FLAT_RADIUS_RATIO * extent
 
 
-def _plane_start(points: np.ndarray) -> dict:
+def _plane_start(points: np.ndarray, outward: np.ndarray) -> dict:
+    """The least-squares plane through ``points``, its normal on the side of ``outward`` (the
+    mesh's mean normal there): the singular vector's sign is arbitrary, and plane-to-plane
+    angles read the normals' directions."""
     centre = points.mean(axis=0)
     normal = np.linalg.svd(points - centre, full_matrices=False)[2][2]
+    if float(normal @ outward) < 0:
+        normal = -normal
     return {"normal": normal, "offset": float(normal @ centre)}
 
 
@@ -228,7 +233,8 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     interior, rings = interior_with_rings(mesh.faces, labels, label)
     points = mesh.vertices[interior]
     if kind != "plane" and _nearly_flat(kind, primitive["params"], points):
-        kind, start = "plane", _plane_start(points)
+        outward = mesh.vertex_normals()[interior].sum(axis=0)
+        kind, start = "plane", _plane_start(points, outward)
     else:
         start = primitive["params"]
     try:
