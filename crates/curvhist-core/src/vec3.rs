@@ -33,6 +33,22 @@ pub fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// Length of the diagonal of the axis-aligned bounding box of `points` (0 when empty).
+pub fn bounding_box_diagonal(points: &[Vec3]) -> f64 {
+    if points.is_empty() {
+        return 0.0;
+    }
+    let mut low = [f64::INFINITY; 3];
+    let mut high = [f64::NEG_INFINITY; 3];
+    for point in points {
+        for axis in 0..3 {
+            low[axis] = low[axis].min(point[axis]);
+            high[axis] = high[axis].max(point[axis]);
+        }
+    }
+    norm(sub(high, low))
+}
+
 /// Unit vector, or `None` for a (near) zero vector.
 #[inline]
 pub fn normalized(a: Vec3) -> Option<Vec3> {

@@ -111,7 +111,7 @@ pub(crate) fn within(
     vertices: Vec<Vec3>,
     relative_tolerance: f64,
 ) -> Result<(Vec<Vec3>, Vec<u32>)> {
-    let tolerance = relative_tolerance * bounding_box_diagonal(&vertices);
+    let tolerance = relative_tolerance * vec3::bounding_box_diagonal(&vertices);
     if tolerance <= 0.0 || !tolerance.is_finite() {
         let identity = (0..vertices.len() as u32).collect();
         return Ok((vertices, identity));
@@ -132,21 +132,6 @@ pub(crate) fn within(
         map.push(index);
     }
     Ok((kept, map))
-}
-
-fn bounding_box_diagonal(vertices: &[Vec3]) -> f64 {
-    let mut low = [f64::INFINITY; 3];
-    let mut high = [f64::NEG_INFINITY; 3];
-    for point in vertices {
-        for axis in 0..3 {
-            low[axis] = low[axis].min(point[axis]);
-            high[axis] = high[axis].max(point[axis]);
-        }
-    }
-    if vertices.is_empty() {
-        return 0.0;
-    }
-    vec3::norm(vec3::sub(high, low))
 }
 
 /// Kept vertices by grid cube: an open-addressing table from cube coordinates to the first

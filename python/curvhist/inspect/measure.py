@@ -214,6 +214,12 @@ def _nearly_flat(kind: str, params: dict, points: np.ndarray) -> bool:
     return radius is not None and radius > FLAT_RADIUS_RATIO * extent
 
 
+def _area_normal(mesh, faces: np.ndarray) -> np.ndarray:
+    """Sum of the selected faces' area vectors (right-hand rule: the mesh's outward side)."""
+    corners = mesh.vertices[mesh.faces[faces]]
+    return np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]).sum(axis=0)
+
+
 def _plane_start(points: np.ndarray, outward: np.ndarray) -> dict:
     """The least-squares plane through ``points``, its normal on the side of ``outward`` (the
     mesh's mean normal there): the singular vector's sign is arbitrary, and plane-to-plane
@@ -233,8 +239,7 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     interior, rings = interior_with_rings(mesh.faces, labels, label)
     points = mesh.vertices[interior]
     if kind != "plane" and _nearly_flat(kind, primitive["params"], points):
-        outward = mesh.vertex_normals()[interior].sum(axis=0)
-        kind, start = "plane", _plane_start(points, outward)
+        kind, start = "plane", _plane_start(points, _area_normal(mesh, labels == label))
     else:
         start = primitive["params"]
     try:

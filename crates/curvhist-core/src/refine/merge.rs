@@ -156,21 +156,9 @@ fn fit_union(
 pub fn fit_from(ctx: &Context<'_>, starts: &[Shape], faces: &[u32]) -> Option<Shape> {
     let vertices = ctx.vertices_of(faces);
     let points = sample(ctx, &vertices, ctx.options.fit_points);
-    let size = bounding_diagonal(&points).max(ctx.topology.mean_edge_length);
+    let size = crate::vec3::bounding_box_diagonal(&points).max(ctx.topology.mean_edge_length);
     let options = FitOptions { scale_floor: 1e-9 * size, ..FitOptions::default() };
     fit_best(starts, &points, size, &options).map(|f| f.shape)
-}
-
-fn bounding_diagonal(points: &[crate::Vec3]) -> f64 {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in points {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f64>().sqrt()
 }
 
 /// Give every connected piece of a label but its largest to the label it shares most edges
