@@ -6,8 +6,8 @@ binary STL, the formats of scanners and CAD exports, are parsed with numpy (one 
 call, no Python loop over elements); measured by ``bench/bench_load.py`` for 1M triangles on 2
 cores: binary STL read + weld + repair 0.41 s against 2.19 s for ``trimesh.load`` with its
 default processing. The text formats (ASCII PLY, ASCII STL, OBJ, OFF) are read by
-:mod:`curvhist.text_formats`, also vectorized. Welding and the other repairs run in the Rust
-core (:func:`curvhist._core.repair_mesh`).
+:mod:`curvhist.text_formats` (one module per format), also vectorized. Welding and the other
+repairs run in the Rust core (:func:`curvhist._core.repair_mesh`).
 
 Outputs are written to a temporary name in the target folder and renamed, so a failure never
 leaves a half-written file.
