@@ -86,7 +86,10 @@ class OutputFolder:
     :class:`OutputFolderError` otherwise); :attr:`staging` is where the files go;
     :meth:`commit` swaps them in. Leaving without a commit removes the staging folder."""
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, ends_command: bool = False):
+        """``ends_command``: the command line's folder, whose swap ends the run (see
+        :meth:`commit`); leave False when calling from Python."""
+        self.ends_command = ends_command
         given = Path(path)  # "." or "a/..": the folder's own name is needed for the swap
         self.path = Path(os.path.abspath(given)) if given.name in ("", "..") else given
         self.lock = self.path.parent / f".{self.path.name}.curvhist-lock"
@@ -184,11 +187,16 @@ class OutputFolder:
         return self._staging
 
     def commit(self) -> None:
-        """Swap the staging folder in: old folder renamed away, new one in, old removed."""
+        """Swap the staging folder in: old folder renamed away, new one in, old removed.
+
+        Ctrl-C during the two renames is held back. From Python it is raised after them
+        (the new folder is in place). For the command line (``ends_command``) the swap is the
+        end of the run: Ctrl-C from then on is ignored, so the command exits 0 with the whole
+        folder, never 130 (or killed by the signal in the interpreter's teardown) with it."""
         staging = self.staging
         names = sorted(entry.name for entry in staging.iterdir())
         (staging / MARKER).write_text(json.dumps({"written_by": "curvhist", "files": names}))
-        with _deferred_interrupt():
+        with _deferred_interrupt(ignore_after=self.ends_command):
             old = None
             if self.path.exists():
                 old = self.path.parent / f"{staging.name}-old"
@@ -216,8 +224,10 @@ def _current_umask() -> int:
 
 
 @contextmanager
-def _deferred_interrupt():
-    """Ctrl-C inside the block is raised after it (the swap is not left half done)."""
+def _deferred_interrupt(ignore_after: bool = False):
+    """Ctrl-C inside the block is raised after it (the swap is not left half done); with
+    ``ignore_after``, once the block has succeeded, Ctrl-C is dropped and ignored from then on
+    (the handler is never given back)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -225,8 +235,13 @@ def _deferred_interrupt():
     previous = signal.signal(signal.SIGINT, lambda *_: received.append(True))
     try:
         yield
-    finally:
+    except BaseException:
         signal.signal(signal.SIGINT, previous)
+        raise
+    if ignore_after:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return
+    signal.signal(signal.SIGINT, previous)
     if received:
         raise KeyboardInterrupt
 

@@ -11,8 +11,11 @@ their argparse ``type``), :mod:`~curvhist.cli.commands` (what each subcommand do
 from __future__ import annotations
 
 import os
+import signal
 import sys
+import threading
 import warnings
+from contextlib import contextmanager
 
 from ..errors import MeshError
 from .parser import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_OK, build_parser
@@ -39,6 +42,11 @@ def main(argv: list[str] | None = None) -> int:
         if not stop.code:
             raise
         return int(stop.code)
+    with _interrupt_handler_kept(argv is not None):
+        return _run(args, argv)
+
+
+def _run(args, argv: list[str] | None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always")
@@ -55,6 +63,20 @@ def main(argv: list[str] | None = None) -> int:
     except BaseException as error:  # noqa: BLE001 - a Rust panic arrives as BaseException
         print(f"curvhist: internal error: {type(error).__name__}: {error}", file=sys.stderr)
         return EXIT_INTERNAL
+
+
+@contextmanager
+def _interrupt_handler_kept(keep: bool):
+    """A command ignores Ctrl-C once its output folder is swapped in (the run has finished:
+    :meth:`~curvhist.output_folder.OutputFolder.commit`); called from Python (``keep``), the
+    caller's handler is given back afterwards."""
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.getsignal(signal.SIGINT) if keep and main_thread else None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):

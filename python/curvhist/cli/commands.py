@@ -108,7 +108,7 @@ def run_analyze(args) -> int:
     labels = read_labels(args.labels) if args.labels else None
     primitives = _read_primitives(args.primitives) if args.primitives else None
     with (
-        OutputFolder(args.output) as folder,
+        OutputFolder(args.output, ends_command=True) as folder,
         Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress,
     ):
         # matplotlib and plotly import during the Rust stages (which release the GIL)
@@ -176,7 +176,9 @@ def run_histogram(args) -> int:
 def run_segment(args) -> int:
     from ..segment import segment, write_segmentation
 
-    with OutputFolder(args.output) as folder:  # checked and locked before the work
+    with OutputFolder(
+        args.output, ends_command=True
+    ) as folder:  # checked and locked before the work
         mesh = _load(args)
         result = segment(
             mesh,
@@ -199,7 +201,9 @@ def run_primitives(args) -> int:
     from ..primitives import primitives
     from ..report.files import write_label_array
 
-    with OutputFolder(args.output) as folder:  # checked and locked before the work
+    with OutputFolder(
+        args.output, ends_command=True
+    ) as folder:  # checked and locked before the work
         mesh, labels = _regions(args)
         found = primitives(mesh, labels, rings=args.rings, mode=args.tolerances)
         staging = folder.staging

@@ -55,7 +55,9 @@ def run_inspect(args) -> int:
     from ..mesh import load
     from ..output_folder import OutputFolder
 
-    with OutputFolder(args.output) as folder:  # checked and locked before the work
+    with OutputFolder(
+        args.output, ends_command=True
+    ) as folder:  # checked and locked before the work
         tolerances = read_tolerances(args.tolerances)
         labels = read_labels(args.labels) if args.labels else None
         scan = load(args.mesh)
