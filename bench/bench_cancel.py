@@ -10,7 +10,9 @@ that far into the stage, and the script records
 * ``latency``: seconds from the signal to the child's exit,
 * the stage that was running when the signal was sent,
 * whether the child said one line, ``curvhist: interrupted``, exited 130 and left no output
-  folder (nor a staging folder beside it).
+  folder (nor a staging folder beside it): outcome "interrupted"; or, the signal coming after
+  the output folder was swapped in (which ends the run), exited 0 with the whole folder:
+  "finished"; anything else is "undefined". Latencies are of the interrupted runs.
 
 Run (prints one JSON document)::
 
@@ -23,6 +25,7 @@ The test ``tests/test_cli_conventions.py::test_ctrl_c_in_every_stage_of_analyze`
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import statistics
@@ -119,7 +122,7 @@ def _answer(child: subprocess.Popen, out: Path, occurrence: int, delay: float) -
         child.wait()
     seen += [line.split()[1] for line in rest.splitlines() if line.startswith("stage ")]
     leftovers = sorted(p.name for p in out.parent.iterdir())  # out has a folder of its own
-    return {
+    answer = {
         "stage": seen[occurrence],
         "delay": round(delay, 3),
         "latency": round(latency, 3),
@@ -127,6 +130,21 @@ def _answer(child: subprocess.Popen, out: Path, occurrence: int, delay: float) -
         "stderr": stderr.strip(),
         "leftovers": leftovers,
     }
+    return {**answer, "outcome": outcome(answer, out)}
+
+
+def outcome(answer: dict, out: Path) -> str:
+    """'interrupted' (exit 130, the one line, nothing left), 'finished' (exit 0 with the whole
+    folder: the signal came after the swap, which ends the run) or 'undefined'."""
+    if answer["returncode"] == 130:
+        clean = answer["stderr"] == "curvhist: interrupted" and answer["leftovers"] == []
+        return "interrupted" if clean else "undefined"
+    if answer["returncode"] == 0 and answer["leftovers"] == [out.name]:
+        marker = out / ".curvhist"
+        files = json.loads(marker.read_text())["files"] if marker.exists() else None
+        if files is not None and sorted(files + [marker.name]) == sorted(os.listdir(out)):
+            return "finished"
+    return "undefined"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -153,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
                 run.update(fraction=fraction, stage_seconds=round(seconds, 3))
                 runs.append(run)
                 print(run, file=sys.stderr, flush=True)
-    latencies = [r["latency"] for r in runs if "latency" in r]
+    latencies = [r["latency"] for r in runs if r.get("outcome") == "interrupted"]
+    outcomes = [r.get("outcome", "finished before the signal") for r in runs]
     emit(
         {
             "benchmark": "cancel",
@@ -161,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
             "triangles": args.triangles,
             "stages": [{"stage": n, "seconds": round(s, 3)} for n, s in stages],
             "runs": runs,
+            "outcomes": {name: outcomes.count(name) for name in sorted(set(outcomes))},
             "latency_median": round(statistics.median(latencies), 3),
             "latency_max": max(latencies),
             "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
