@@ -116,13 +116,16 @@ def test_ctrl_c_in_every_stage_of_analyze(tmp_path):
             out = tmp_path / f"run{occurrence}-{attempt}" / "out"
             out.parent.mkdir()
             answer = interrupt(mesh, out, occurrence, seconds / 3)
+            if answer["outcome"] == "finished":  # past the swap of the last stage: exit 0
+                assert occurrence == len(stages) - 1, answer
+                break
             assert answer["returncode"] == 130, answer
             assert answer["stderr"] == "curvhist: interrupted", answer
             assert answer["leftovers"] == [], answer
             latencies.append(answer["latency"])
             if answer["latency"] < 0.5:
                 break
-        answers.append((name, min(latencies)))
+        answers.append((name, min(latencies, default=0.0)))
     slow = [(name, latency) for name, latency in answers if latency >= 0.5]
     assert not slow, f"Ctrl-C answered after 0.5 s or more: {slow} (all: {answers})"
 
