@@ -1,6 +1,7 @@
 """Property tests of the readers: random corruptions of valid small files in every format
 (truncation, byte flips, inserted and deleted bytes, header digits changed) never crash, never
-hang and never load with fewer faces than the header declares. The seed files are the fuzz
+hang, never load with fewer faces than the header declares, and are refused with one line
+that starts with the file's name and passes on no numpy or operating-system wording. The seed files are the fuzz
 corpus of ``bench/fuzz_readers.py``; the inputs that fuzzer found crashing are tests below.
 """
 
@@ -42,11 +43,35 @@ def load_or_mesh_error(path: Path):
             raw = curvhist.io.read_mesh_file(path)
             curvhist.load(path)
         return raw
-    except curvhist.MeshError:
+    except curvhist.MeshError as error:
+        assert_plain_message(str(error), path)
         return None
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
+
+
+#: Wording of numpy, Python or the operating system that a message must not pass on.
+LEAKED_WORDS = (
+    "unmatched data",
+    "cannot reshape",
+    "allow_pickle",
+    "errno",
+    "out of bounds",
+    "could not convert",
+    "invalid literal",
+    "traceback",
+    "numpy",
+    "dtype",
+)
+
+
+def assert_plain_message(message: str, path: Path) -> None:
+    """One line, starting with the file's name, in the user's terms."""
+    assert "\n" not in message, message
+    assert message.startswith(f"{path.name}: "), message
+    leaked = [word for word in LEAKED_WORDS if word in message.lower()]
+    assert not leaked, f"{message!r} says {leaked}"
 
 
 @st.composite
