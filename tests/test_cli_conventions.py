@@ -222,3 +222,14 @@ def test_report_json_is_the_same_for_every_thread_count(tmp_path, threads):
     assert reports["1"] == reports[threads]
     labels = [np.load(tmp_path / f"t{c}" / "labels.npy") for c in ("1", threads)]
     assert np.array_equal(*labels)
+
+
+def test_make_demo_says_only_its_summary(tmp_path):
+    """`make demo` runs `curvhist analyze $(SAMPLE) -o out`: off a terminal (no progress bar)
+    it prints the summary on standard output and nothing on standard error (no warning of
+    numpy, matplotlib or the repairs)."""
+    recipe = (REPO / "Makefile").read_text().split("\ndemo:", 1)[1].splitlines()[1]
+    assert recipe.strip() == "@$(VENV)/bin/curvhist analyze $(SAMPLE) -o out"
+    result = run_cli("analyze", str(SAMPLE), "-o", str(tmp_path / "out"))
+    assert result.returncode == 0 and result.stderr == "", result.stderr
+    assert "report.json" in result.stdout

@@ -1,8 +1,9 @@
 """Property tests of the readers: random corruptions of valid small files in every format
 (truncation, byte flips, inserted and deleted bytes, header digits changed) never crash, never
 hang, never load with fewer faces than the header declares, and are refused with one line
-that starts with the file's name and passes on no numpy or operating-system wording. The seed files are the fuzz
-corpus of ``bench/fuzz_readers.py``; the inputs that fuzzer found crashing are tests below.
+that starts with the file's name and passes on no numpy or operating-system wording. The
+seed files are the fuzz corpus of ``bench/fuzz_readers.py``; the inputs that fuzzer found
+crashing are tests below.
 """
 
 from __future__ import annotations
