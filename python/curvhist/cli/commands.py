@@ -176,9 +176,8 @@ def run_histogram(args) -> int:
 def run_segment(args) -> int:
     from ..segment import segment, write_segmentation
 
-    with OutputFolder(
-        args.output, ends_command=True
-    ) as folder:  # checked and locked before the work
+    # Checked and locked before the work; its swap ends the command (Ctrl-C then ignored).
+    with OutputFolder(args.output, ends_command=True) as folder:
         mesh = _load(args)
         result = segment(
             mesh,
@@ -201,9 +200,8 @@ def run_primitives(args) -> int:
     from ..primitives import primitives
     from ..report.files import write_label_array
 
-    with OutputFolder(
-        args.output, ends_command=True
-    ) as folder:  # checked and locked before the work
+    # Checked and locked before the work; its swap ends the command (Ctrl-C then ignored).
+    with OutputFolder(args.output, ends_command=True) as folder:
         mesh, labels = _regions(args)
         found = primitives(mesh, labels, rings=args.rings, mode=args.tolerances)
         staging = folder.staging

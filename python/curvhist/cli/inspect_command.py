@@ -55,9 +55,8 @@ def run_inspect(args) -> int:
     from ..mesh import load
     from ..output_folder import OutputFolder
 
-    with OutputFolder(
-        args.output, ends_command=True
-    ) as folder:  # checked and locked before the work
+    # Checked and locked before the work; its swap ends the command (Ctrl-C then ignored).
+    with OutputFolder(args.output, ends_command=True) as folder:
         tolerances = read_tolerances(args.tolerances)
         labels = read_labels(args.labels) if args.labels else None
         scan = load(args.mesh)

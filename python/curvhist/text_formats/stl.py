@@ -5,8 +5,8 @@ Two readers with one verdict. A valid file of one solid, the common case, is rea
 :func:`_one_solid_vertices` with bytes methods (``split``, list slices, ``float``: C loops over
 Python's own tokens, no per-byte numpy pass); it checks the same grammar, token by token, and
 answers None for anything else. Then :func:`_read_by_tokens` reads the file again with
-:class:`Tokens`, which knows every token's line: it accepts what the first reader missed
-(several solids, keywords in other places are refused by both) or raises naming the line,
+:class:`Tokens`, which knows every token's line: it accepts what the fast path leaves to it
+(several solids, a 'solid' word inside the solid's name lines) or raises naming the line,
 facet and keyword. Both convert numbers with Python's correctly rounded dtoa (``float``,
 ``numpy.fromstring``), so a file both accept gives the same bits. Measured by
 ``bench/bench_load.py --ascii-stl``.
