@@ -6,7 +6,7 @@ Two readers with one verdict. A valid file of one solid, the common case, is rea
 Python's own tokens, no per-byte numpy pass); it checks the same grammar, token by token, and
 answers None for anything else. Then :func:`_read_by_tokens` reads the file again with
 :class:`Tokens`, which knows every token's line: it accepts what the fast path leaves to it
-(several solids, a 'solid' word inside the solid's name lines) or raises naming the line,
+(several solids, 4 KB of white space at either end) or raises naming the line,
 facet and keyword. Both convert numbers with Python's correctly rounded dtoa (``float``,
 ``numpy.fromstring``), so a file both accept gives the same bits. Measured by
 ``bench/bench_load.py --ascii-stl``.
