@@ -198,7 +198,7 @@ fn check_inputs(mesh: &Mesh, topology: &Topology, normals: &[Vec3], rings: usize
             found: adjacency.len(),
         });
     }
-    let consistent = adjacency.offsets.last() == Some(&adjacency.indices.len())
+    let consistent = adjacency.offsets.last().map(|&o| o as usize) == Some(adjacency.indices.len())
         && adjacency.offsets.windows(2).all(|w| w[0] <= w[1])
         && adjacency.indices.iter().all(|&v| (v as usize) < vertex_count);
     if !consistent {

@@ -19,6 +19,9 @@ pub enum Error {
     NoEdgeLength,
     /// More vertices or faces than 32-bit indices can address.
     MeshTooLarge { vertices: usize, faces: usize, limit: u64 },
+    /// A table of the topology (e.g. the faces around the edges of a non-manifold fan) would
+    /// hold more entries than its 32-bit offsets can address.
+    TopologyTooLarge { what: &'static str, entries: u64 },
     /// An array of rows has the wrong shape (e.g. faces that are not triangles).
     ArrayShape { what: &'static str, expected: &'static str, found: Vec<usize> },
     /// An option or argument is outside its valid range (or an unknown name).
@@ -53,6 +56,7 @@ impl Error {
             | Error::FaceIndexOutOfRange { .. }
             | Error::NoEdgeLength
             | Error::MeshTooLarge { .. }
+            | Error::TopologyTooLarge { .. }
             | Error::ArrayShape { .. } => ErrorClass::Input,
             Error::InvalidParameter(_)
             | Error::LengthMismatch { .. }
@@ -84,6 +88,12 @@ impl fmt::Display for Error {
                 f,
                 "the core supports fewer than {limit} vertices and faces, the mesh has \
                  {vertices} and {faces}"
+            ),
+            Error::TopologyTooLarge { what, entries } => write!(
+                f,
+                "the mesh's {what} would hold {entries} entries, more than the core's 32-bit \
+                 topology can address ({})",
+                u32::MAX
             ),
             Error::ArrayShape { what, expected, found } => {
                 write!(f, "{what} must have shape {expected}, got {found:?}")

@@ -92,7 +92,7 @@ pub fn bilateral_filter(
     check(mesh, topology, options)?;
     let faces = mesh.faces();
     let centroids = face_centroids(mesh.vertices(), faces);
-    let neighbourhood = vertex_sharing_faces(faces, topology);
+    let neighbourhood = vertex_sharing_faces(faces, topology)?;
     let spacing = mean_adjacent_centroid_distance(&centroids, topology);
     let sigma_s = options.sigma_spatial * spacing;
     let weights =
@@ -145,7 +145,8 @@ fn face_areas(vertices: &[Vec3], faces: &[[u32; 3]]) -> Vec<f64> {
 }
 
 /// For each face, the faces sharing at least one vertex with it (itself included), ascending.
-fn vertex_sharing_faces(faces: &[[u32; 3]], topology: &Topology) -> Csr {
+/// [`Error::TopologyTooLarge`] when the rows hold more than `u32::MAX` entries in all.
+fn vertex_sharing_faces(faces: &[[u32; 3]], topology: &Topology) -> Result<Csr> {
     let rows: Vec<Vec<u32>> = faces
         .par_iter()
         .map(|face| {
@@ -157,11 +158,17 @@ fn vertex_sharing_faces(faces: &[[u32; 3]], topology: &Topology) -> Csr {
         })
         .collect();
     let mut offsets = Vec::with_capacity(rows.len() + 1);
+    let mut total = 0u64;
     offsets.push(0);
     for row in &rows {
-        offsets.push(offsets.last().copied().unwrap_or(0) + row.len());
+        total += row.len() as u64;
+        let entries = u32::try_from(total).map_err(|_| Error::TopologyTooLarge {
+            what: "vertex-sharing face neighbourhoods",
+            entries: total,
+        })?;
+        offsets.push(entries);
     }
-    Csr { offsets, indices: rows.concat() }
+    Ok(Csr { offsets, indices: rows.concat() })
 }
 
 /// Mean distance between the centroids of edge-adjacent faces (1 for a mesh without any).
@@ -216,7 +223,7 @@ fn filter_normals(
             if !own.iter().all(|c| c.is_finite()) {
                 return own;
             }
-            let start = neighbourhood.offsets[f];
+            let start = neighbourhood.row_start(f);
             let sum = neighbourhood.row(f).iter().enumerate().fold([0.0; 3], |sum, (k, &g)| {
                 let n = normals[g as usize];
                 if !n.iter().all(|c| c.is_finite()) {

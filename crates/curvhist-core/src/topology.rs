@@ -4,17 +4,23 @@
 //! Everything is built by counting sorts over the faces (no hashing), so the cost is linear in
 //! the mesh size. Degenerate faces are tolerated: a corner repeating an earlier corner of the
 //! same face is ignored, and so is an edge from a vertex to itself.
+//!
+//! Row offsets are `u32`, like the indices: half the memory of `usize` offsets. A table that
+//! would hold more than `u32::MAX` entries (more than 1.4 billion faces, or a non-manifold fan
+//! of tens of thousands of faces on one edge, whose face adjacency grows with the square of the
+//! fan) is refused with [`Error::TopologyTooLarge`] instead of overflowing.
 
 use rayon::prelude::*;
-use std::convert::Infallible;
 
+use crate::cancel;
+use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::vec3;
 
 /// Compressed sparse rows: row `i` is `indices[offsets[i]..offsets[i + 1]]`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Csr {
-    pub offsets: Vec<usize>,
+    pub offsets: Vec<u32>,
     pub indices: Vec<u32>,
 }
 
@@ -26,10 +32,15 @@ impl Csr {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Position in `indices` of the first entry of row `i`.
+    #[inline]
+    pub fn row_start(&self, i: usize) -> usize {
+        self.offsets[i] as usize
+    }
     /// Entries of row `i`.
     #[inline]
     pub fn row(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
 }
 
@@ -54,37 +65,75 @@ pub struct Topology {
     pub non_manifold_edge_count: usize,
 }
 
+/// Whether a build looks at the cancel flag ([`Topology::try_build`]) or not
+/// ([`Topology::build`], for tests and tools that never cancel).
+#[derive(Debug, Clone, Copy)]
+struct Interrupt {
+    enabled: bool,
+}
+
+impl Interrupt {
+    /// [`cancel::check_every`] at item `index` of a serial loop.
+    #[inline]
+    fn check_every(self, index: usize) -> Result<()> {
+        if self.enabled {
+            cancel::check_every(index)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// [`cancel::check`], between phases and after a parallel phase that stopped early.
+    fn check(self) -> Result<()> {
+        if self.enabled {
+            cancel::check()
+        } else {
+            Ok(())
+        }
+    }
+
+    /// For a parallel phase's tasks: skip the work, [`Interrupt::check`] reports it after.
+    #[inline]
+    fn requested(self) -> bool {
+        self.enabled && cancel::is_requested()
+    }
+}
+
 impl Topology {
-    /// Build the topology of a mesh. Never panics: non-manifold edges, isolated vertices,
-    /// several components and degenerate faces are all accepted.
+    /// Build the topology of a mesh. Non-manifold edges, isolated vertices, several
+    /// components and degenerate faces are all accepted.
+    ///
+    /// Panics when a table would exceed 32-bit offsets (see the module documentation): for
+    /// tests and tools; the library's own callers use [`Topology::try_build`].
     pub fn build(mesh: &Mesh) -> Topology {
-        let Ok(topology) = Self::build_with_checkpoint(mesh, || Ok::<(), Infallible>(()));
-        topology
+        match Self::build_with(mesh, Interrupt { enabled: false }) {
+            Ok(topology) => topology,
+            Err(error) => panic!("{error}"),
+        }
     }
 
-    /// [`Topology::build`] that stops with [`crate::Error::Cancelled`] between its phases once
+    /// [`Topology::build`] that returns [`Error::TopologyTooLarge`] instead of panicking, and
+    /// stops with [`Error::Cancelled`] (within a few thousand items of its loops) once
     /// [`crate::cancel::request`] was called.
-    pub fn try_build(mesh: &Mesh) -> crate::Result<Topology> {
-        Self::build_with_checkpoint(mesh, crate::cancel::check)
+    pub fn try_build(mesh: &Mesh) -> Result<Topology> {
+        Self::build_with(mesh, Interrupt { enabled: true })
     }
 
-    fn build_with_checkpoint<E>(
-        mesh: &Mesh,
-        checkpoint: impl Fn() -> Result<(), E>,
-    ) -> Result<Topology, E> {
+    fn build_with(mesh: &Mesh, interrupt: Interrupt) -> Result<Topology> {
         let vertex_count = mesh.vertex_count();
         let faces = mesh.faces();
         // The stages are independent once the edges are known: run them side by side.
         let (vertex_faces, edges) = rayon::join(
-            || vertex_faces(faces, vertex_count),
-            || EdgeTable::build(faces, vertex_count),
+            || vertex_faces(faces, vertex_count, interrupt),
+            || EdgeTable::build(faces, vertex_count, interrupt),
         );
-        checkpoint()?;
+        let (vertex_faces, edges) = (vertex_faces?, edges?);
+        interrupt.check()?;
         let ((vertex_neighbors, face_neighbors), (boundary_vertex, mean_edge_length)) = rayon::join(
             || {
                 rayon::join(
-                    || edges.vertex_neighbors(vertex_count),
-                    || edges.face_neighbors(faces.len()),
+                    || edges.vertex_neighbors(vertex_count, interrupt),
+                    || edges.face_neighbors(faces.len(), interrupt),
                 )
             },
             || {
@@ -94,6 +143,8 @@ impl Topology {
                 )
             },
         );
+        let (vertex_neighbors, face_neighbors) = (vertex_neighbors?, face_neighbors?);
+        interrupt.check()?;
         Ok(Topology {
             vertex_neighbors,
             vertex_faces,
@@ -196,53 +247,75 @@ fn face_edges(face: &[u32; 3]) -> impl Iterator<Item = (u32, u32)> + '_ {
     })
 }
 
-/// Row offsets from row lengths (exclusive prefix sum).
-fn offsets_from_counts(counts: &[u32]) -> Vec<usize> {
+/// Row offsets from row lengths (exclusive prefix sum); [`Error::TopologyTooLarge`] (naming
+/// the table, `what`) when the total does not fit the `u32` offsets.
+fn offsets_from_counts(counts: &[u32], what: &'static str) -> Result<Vec<u32>> {
+    let total: u64 = counts.iter().map(|&count| u64::from(count)).sum();
+    if total > u64::from(u32::MAX) {
+        return Err(Error::TopologyTooLarge { what, entries: total });
+    }
     let mut offsets = Vec::with_capacity(counts.len() + 1);
-    let mut total = 0usize;
+    let mut running = 0u32;
     offsets.push(0);
     for &count in counts {
-        total += count as usize;
-        offsets.push(total);
+        running += count; // no overflow: the total fits
+        offsets.push(running);
     }
-    offsets
+    Ok(offsets)
 }
 
-/// Apply `f` to every row of a CSR-shaped buffer, rows in parallel (rows are disjoint).
-fn par_for_each_row<T: Send, F: Fn(&mut [T]) + Sync>(offsets: &[usize], data: &mut [T], f: &F) {
+/// Append `value` to row `row` of a CSR being filled: `cursor[row]` is the row's next free
+/// position.
+#[inline]
+fn push_to_row(indices: &mut [u32], cursor: &mut [u32], row: usize, value: u32) {
+    indices[cursor[row] as usize] = value;
+    cursor[row] += 1;
+}
+
+/// Apply `f` to every row of a CSR-shaped buffer, rows in parallel (rows are disjoint); the
+/// tasks not yet started skip their rows once a stop is requested.
+fn par_for_each_row<T: Send, F: Fn(&mut [T]) + Sync>(
+    offsets: &[u32],
+    data: &mut [T],
+    f: &F,
+    interrupt: Interrupt,
+) {
     const ROWS_PER_TASK: usize = 8192;
     let rows = offsets.len() - 1;
-    let base = offsets[0];
+    let base = offsets[0] as usize;
+    let range = |row: usize| offsets[row] as usize - base..offsets[row + 1] as usize - base;
     if rows <= ROWS_PER_TASK {
-        for row in 0..rows {
-            f(&mut data[offsets[row] - base..offsets[row + 1] - base]);
+        if !interrupt.requested() {
+            (0..rows).for_each(|row| f(&mut data[range(row)]));
         }
         return;
     }
     let middle = rows / 2;
-    let (left, right) = data.split_at_mut(offsets[middle] - base);
+    let (left, right) = data.split_at_mut(offsets[middle] as usize - base);
     rayon::join(
-        || par_for_each_row(&offsets[..=middle], left, f),
-        || par_for_each_row(&offsets[middle..], right, f),
+        || par_for_each_row(&offsets[..=middle], left, f, interrupt),
+        || par_for_each_row(&offsets[middle..], right, f, interrupt),
     );
 }
 
 /// Faces of each vertex; filling in face order leaves every row sorted.
-fn vertex_faces(faces: &[[u32; 3]], vertex_count: usize) -> Csr {
+fn vertex_faces(faces: &[[u32; 3]], vertex_count: usize, interrupt: Interrupt) -> Result<Csr> {
     let mut counts = vec![0u32; vertex_count];
-    for face in faces {
+    for (f, face) in faces.iter().enumerate() {
+        interrupt.check_every(f)?;
         distinct_corners(face).for_each(|v| counts[v as usize] += 1);
     }
-    let offsets = offsets_from_counts(&counts);
+    let offsets = offsets_from_counts(&counts, "vertex-face incidences")?;
+    drop(counts);
     let mut cursor = offsets[..vertex_count].to_vec();
-    let mut indices = vec![0u32; offsets[vertex_count]];
+    let mut indices = vec![0u32; offsets[vertex_count] as usize];
     for (f, face) in faces.iter().enumerate() {
+        interrupt.check_every(f)?;
         for v in distinct_corners(face) {
-            indices[cursor[v as usize]] = f as u32;
-            cursor[v as usize] += 1;
+            push_to_row(&mut indices, &mut cursor, v as usize, f as u32);
         }
     }
-    Csr { offsets, indices }
+    Ok(Csr { offsets, indices })
 }
 
 /// The unique edges, sorted by (lower, upper) endpoint, with the distinct faces of each.
@@ -252,20 +325,23 @@ struct EdgeTable {
 }
 
 impl EdgeTable {
-    fn build(faces: &[[u32; 3]], vertex_count: usize) -> EdgeTable {
-        let (offsets, mut keys) = half_edges_by_lower_vertex(faces, vertex_count);
-        par_for_each_row(&offsets, &mut keys, &|row: &mut [u64]| row.sort_unstable());
+    fn build(faces: &[[u32; 3]], vertex_count: usize, interrupt: Interrupt) -> Result<EdgeTable> {
+        let (offsets, mut keys) = half_edges_by_lower_vertex(faces, vertex_count, interrupt)?;
+        par_for_each_row(&offsets, &mut keys, &|row: &mut [u64]| row.sort_unstable(), interrupt);
+        interrupt.check()?;
 
         let mut endpoints = Vec::with_capacity(keys.len() / 2);
         let mut edge_offsets = Vec::with_capacity(keys.len() / 2 + 1);
         let mut edge_faces = Vec::with_capacity(keys.len());
         for lower in 0..vertex_count {
-            let row = &keys[offsets[lower]..offsets[lower + 1]];
+            interrupt.check_every(lower)?;
+            let row = &keys[offsets[lower] as usize..offsets[lower + 1] as usize];
             for (i, &key) in row.iter().enumerate() {
                 let (upper, face) = unpack(key);
                 let previous = (i > 0).then(|| unpack(row[i - 1]));
                 if previous.map(|(u, _)| u) != Some(upper) {
-                    edge_offsets.push(edge_faces.len());
+                    // fits: at most one edge and one face entry per key, keys.len() <= u32::MAX
+                    edge_offsets.push(edge_faces.len() as u32);
                     endpoints.push([lower as u32, upper]);
                     edge_faces.push(face);
                 } else if previous.map(|(_, f)| f) != Some(face) {
@@ -273,8 +349,8 @@ impl EdgeTable {
                 }
             }
         }
-        edge_offsets.push(edge_faces.len());
-        EdgeTable { endpoints, faces: Csr { offsets: edge_offsets, indices: edge_faces } }
+        edge_offsets.push(edge_faces.len() as u32);
+        Ok(EdgeTable { endpoints, faces: Csr { offsets: edge_offsets, indices: edge_faces } })
     }
 
     fn len(&self) -> usize {
@@ -287,46 +363,55 @@ impl EdgeTable {
 
     /// One-ring rows. Edges come sorted by lower endpoint, so each row receives first its
     /// lower neighbours in ascending order, then its upper ones: rows are sorted as filled.
-    fn vertex_neighbors(&self, vertex_count: usize) -> Csr {
+    fn vertex_neighbors(&self, vertex_count: usize, interrupt: Interrupt) -> Result<Csr> {
         let mut counts = vec![0u32; vertex_count];
-        for &[a, b] in &self.endpoints {
+        for (edge, &[a, b]) in self.endpoints.iter().enumerate() {
+            interrupt.check_every(edge)?;
             counts[a as usize] += 1;
             counts[b as usize] += 1;
         }
-        let offsets = offsets_from_counts(&counts);
+        let offsets = offsets_from_counts(&counts, "vertex one-rings")?;
+        drop(counts);
         let mut cursor = offsets[..vertex_count].to_vec();
-        let mut indices = vec![0u32; offsets[vertex_count]];
-        for &[a, b] in &self.endpoints {
-            indices[cursor[a as usize]] = b;
-            cursor[a as usize] += 1;
-            indices[cursor[b as usize]] = a;
-            cursor[b as usize] += 1;
+        let mut indices = vec![0u32; offsets[vertex_count] as usize];
+        for (edge, &[a, b]) in self.endpoints.iter().enumerate() {
+            interrupt.check_every(edge)?;
+            push_to_row(&mut indices, &mut cursor, a as usize, b);
+            push_to_row(&mut indices, &mut cursor, b as usize, a);
         }
-        Csr { offsets, indices }
+        Ok(Csr { offsets, indices })
     }
 
     /// Faces sharing an edge with each face; a face touching another along two edges (folded
     /// degenerate faces) lists it once.
-    fn face_neighbors(&self, face_count: usize) -> Csr {
+    fn face_neighbors(&self, face_count: usize, interrupt: Interrupt) -> Result<Csr> {
         let mut counts = vec![0u32; face_count];
         for edge in 0..self.len() {
+            interrupt.check_every(edge)?;
             let sharing = self.faces.row(edge);
-            sharing.iter().for_each(|&f| counts[f as usize] += sharing.len() as u32 - 1);
+            let others = sharing.len() as u32 - 1;
+            // saturating: a count past u32::MAX makes the total too large, refused below
+            sharing
+                .iter()
+                .for_each(|&f| counts[f as usize] = counts[f as usize].saturating_add(others));
         }
-        let offsets = offsets_from_counts(&counts);
+        let offsets = offsets_from_counts(&counts, "face adjacencies")?;
+        drop(counts);
         let mut cursor = offsets[..face_count].to_vec();
-        let mut indices = vec![0u32; offsets[face_count]];
+        let mut indices = vec![0u32; offsets[face_count] as usize];
         for edge in 0..self.len() {
+            interrupt.check_every(edge)?;
             let sharing = self.faces.row(edge);
             for &f in sharing {
                 for &g in sharing.iter().filter(|&&g| g != f) {
-                    indices[cursor[f as usize]] = g;
-                    cursor[f as usize] += 1;
+                    push_to_row(&mut indices, &mut cursor, f as usize, g);
                 }
             }
         }
-        par_for_each_row(&offsets, &mut indices, &|row: &mut [u32]| row.sort_unstable());
-        remove_duplicates_in_sorted_rows(Csr { offsets, indices })
+        drop(cursor);
+        par_for_each_row(&offsets, &mut indices, &|row: &mut [u32]| row.sort_unstable(), interrupt);
+        interrupt.check()?;
+        remove_duplicates_in_sorted_rows(Csr { offsets, indices }, interrupt)
     }
 
     fn boundary_vertices(&self, vertex_count: usize) -> Vec<bool> {
@@ -359,21 +444,29 @@ impl EdgeTable {
 
 /// Every (edge, face) incidence as a key `upper << 32 | face`, grouped in rows by the edge's
 /// lower endpoint (counting sort).
-fn half_edges_by_lower_vertex(faces: &[[u32; 3]], vertex_count: usize) -> (Vec<usize>, Vec<u64>) {
+fn half_edges_by_lower_vertex(
+    faces: &[[u32; 3]],
+    vertex_count: usize,
+    interrupt: Interrupt,
+) -> Result<(Vec<u32>, Vec<u64>)> {
     let mut counts = vec![0u32; vertex_count];
-    for face in faces {
+    for (f, face) in faces.iter().enumerate() {
+        interrupt.check_every(f)?;
         face_edges(face).for_each(|(lower, _)| counts[lower as usize] += 1);
     }
-    let offsets = offsets_from_counts(&counts);
+    let offsets = offsets_from_counts(&counts, "edge-face incidences")?;
+    drop(counts);
     let mut cursor = offsets[..vertex_count].to_vec();
-    let mut keys = vec![0u64; offsets[vertex_count]];
+    let mut keys = vec![0u64; offsets[vertex_count] as usize];
     for (f, face) in faces.iter().enumerate() {
+        interrupt.check_every(f)?;
         for (lower, upper) in face_edges(face) {
-            keys[cursor[lower as usize]] = (upper as u64) << 32 | f as u64;
-            cursor[lower as usize] += 1;
+            let row = lower as usize;
+            keys[cursor[row] as usize] = (upper as u64) << 32 | f as u64;
+            cursor[row] += 1;
         }
     }
-    (offsets, keys)
+    Ok((offsets, keys))
 }
 
 #[inline]
@@ -381,18 +474,48 @@ fn unpack(key: u64) -> (u32, u32) {
     ((key >> 32) as u32, key as u32)
 }
 
-fn remove_duplicates_in_sorted_rows(csr: Csr) -> Csr {
-    let mut offsets = Vec::with_capacity(csr.offsets.len());
-    let mut indices = Vec::with_capacity(csr.indices.len());
-    offsets.push(0);
-    for row in 0..csr.len() {
-        let start = indices.len();
-        for &value in csr.row(row) {
-            if indices.len() == start || indices.last() != Some(&value) {
-                indices.push(value);
+/// Rows without their repeated entries, in place (each row's distinct entries moved to the
+/// front of the space left by the earlier rows).
+fn remove_duplicates_in_sorted_rows(csr: Csr, interrupt: Interrupt) -> Result<Csr> {
+    let Csr { mut offsets, mut indices } = csr;
+    let mut kept = 0usize;
+    let mut row_start = 0usize;
+    for row in 0..offsets.len() - 1 {
+        interrupt.check_every(row)?;
+        let row_end = offsets[row + 1] as usize;
+        let new_start = kept;
+        for position in row_start..row_end {
+            let value = indices[position];
+            if kept == new_start || indices[kept - 1] != value {
+                indices[kept] = value;
+                kept += 1;
             }
         }
-        offsets.push(indices.len());
+        row_start = row_end;
+        offsets[row + 1] = kept as u32; // kept <= row_end: fits
     }
-    Csr { offsets, indices }
+    indices.truncate(kept);
+    indices.shrink_to_fit();
+    Ok(Csr { offsets, indices })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_up_to_u32_max_fit_and_one_more_is_refused() {
+        assert_eq!(offsets_from_counts(&[3, 0, 2], "t").unwrap(), vec![0, 3, 3, 5]);
+        let full = offsets_from_counts(&[u32::MAX - 1, 1], "t").unwrap();
+        assert_eq!(full, vec![0, u32::MAX - 1, u32::MAX]);
+        let over = offsets_from_counts(&[u32::MAX, 1], "rows").unwrap_err();
+        assert_eq!(over, Error::TopologyTooLarge { what: "rows", entries: 1 << 32 });
+    }
+
+    #[test]
+    fn repeated_entries_leave_their_rows_in_place() {
+        let csr = Csr { offsets: vec![0, 3, 3, 6], indices: vec![1, 1, 2, 0, 4, 4] };
+        let unique = remove_duplicates_in_sorted_rows(csr, Interrupt { enabled: false }).unwrap();
+        assert_eq!(unique, Csr { offsets: vec![0, 2, 2, 4], indices: vec![1, 2, 0, 4] });
+    }
 }

@@ -1,7 +1,11 @@
 //! Welding for the load-time repair ([`crate::repair`]): merge bit-identical vertices
 //! ([`exact`]), then vertices closer than a share of the bounding-box diagonal ([`within`]).
+//!
 //! Both keep the first occurrences in input order, so the result does not depend on the
 //! thread count, and both look at the cancel flag every [`cancel::CHECK_INTERVAL`] vertices.
+//! Their parallel parts sort with a total order (ties broken by the vertex index).
+
+use rayon::prelude::*;
 
 use crate::cancel;
 use crate::error::Result;
@@ -16,73 +20,49 @@ const NONE: u32 = u32::MAX;
 // ---------------------------------------------------------------------------------------------
 
 /// Merge bit-identical vertices. Returns the distinct vertices in order of first occurrence and,
-/// for each input vertex, the index of its distinct vertex.
+/// for each input vertex, the index of its distinct vertex. A parallel sort of the coordinate
+/// bits puts equal vertices next to each other, their first occurrence at the head of the run.
 pub(crate) fn exact(vertices: Vec<Vec3>) -> Result<(Vec<Vec3>, Vec<u32>)> {
-    let mut table = DistinctVertices::with_capacity_for(vertices.len());
-    let mut map = Vec::with_capacity(vertices.len());
-    for (i, &point) in vertices.iter().enumerate() {
-        cancel::check_every(i)?;
-        map.push(table.index_of(point));
+    let mut keyed: Vec<([u64; 3], u32)> = vertices
+        .par_iter()
+        .enumerate()
+        .map(|(i, &point)| (coordinate_bits(point), i as u32))
+        .collect();
+    keyed.par_sort_unstable();
+    cancel::check()?;
+    // The first occurrence of every coordinate triple heads its run of equal keys.
+    let mut first = vec![0u32; vertices.len()];
+    for run in keyed.chunk_by(|a, b| a.0 == b.0) {
+        run.iter().for_each(|&(_, i)| first[i as usize] = run[0].1);
     }
-    Ok((table.vertices, map))
+    drop(keyed);
+    number_in_input_order(vertices, first)
+}
+
+/// Turn `representative[i]` (the earliest vertex `i` merges into, `i` itself when kept) into
+/// the kept vertices in input order and each vertex's index among them.
+fn number_in_input_order(
+    vertices: Vec<Vec3>,
+    mut representative: Vec<u32>,
+) -> Result<(Vec<Vec3>, Vec<u32>)> {
+    let mut kept = Vec::new();
+    for i in 0..vertices.len() {
+        cancel::check_every(i)?;
+        let earliest = representative[i] as usize;
+        representative[i] = if earliest == i {
+            kept.push(vertices[i]);
+            kept.len() as u32 - 1
+        } else {
+            representative[earliest] // earliest < i: already renumbered
+        };
+    }
+    Ok((kept, representative))
 }
 
 /// The bit patterns of the coordinates, with `-0.0` taken as `0.0` so both weld together.
 #[inline]
 fn coordinate_bits(point: Vec3) -> [u64; 3] {
     point.map(|c| if c == 0.0 { 0 } else { c.to_bits() })
-}
-
-/// The distinct vertices seen so far, in order, found through an open-addressing hash table of
-/// their indices (linear probing, kept at most half full).
-struct DistinctVertices {
-    vertices: Vec<Vec3>,
-    slots: Vec<u32>,
-}
-
-impl DistinctVertices {
-    fn with_capacity_for(expected: usize) -> Self {
-        // A soup repeats each vertex about six times: start small and grow if needed.
-        let slot_count = (expected / 2).max(16).next_power_of_two();
-        DistinctVertices { vertices: Vec::new(), slots: vec![NONE; slot_count] }
-    }
-
-    /// The index of the vertex with the coordinates of `point`, appended if new.
-    #[inline]
-    fn index_of(&mut self, point: Vec3) -> u32 {
-        let key = coordinate_bits(point);
-        let mask = self.slots.len() - 1;
-        let mut slot = hash_bits(key) as usize & mask;
-        loop {
-            match self.slots[slot] {
-                NONE => return self.insert(point, slot),
-                index if coordinate_bits(self.vertices[index as usize]) == key => return index,
-                _ => slot = (slot + 1) & mask,
-            }
-        }
-    }
-
-    fn insert(&mut self, point: Vec3, free_slot: usize) -> u32 {
-        let index = self.vertices.len() as u32;
-        self.vertices.push(point);
-        self.slots[free_slot] = index;
-        if 2 * self.vertices.len() > self.slots.len() {
-            self.rebuild_slots(2 * self.slots.len());
-        }
-        index
-    }
-
-    fn rebuild_slots(&mut self, slot_count: usize) {
-        let mask = slot_count - 1;
-        self.slots = vec![NONE; slot_count];
-        for (index, &point) in self.vertices.iter().enumerate() {
-            let mut slot = hash_bits(coordinate_bits(point)) as usize & mask;
-            while self.slots[slot] != NONE {
-                slot = (slot + 1) & mask;
-            }
-            self.slots[slot] = index as u32;
-        }
-    }
 }
 
 /// A well-mixed 64-bit hash of three coordinate bit patterns (splitmix64 finalizer per word).
@@ -103,6 +83,11 @@ fn hash_bits(key: [u64; 3]) -> u64 {
 /// Merge vertices closer than `relative_tolerance` times the bounding-box diagonal. Returns the
 /// kept vertices (in input order) and, for each input vertex, its kept vertex.
 ///
+/// Each vertex, in input order, goes to the lowest-index earlier kept vertex within the
+/// tolerance, or is kept itself. On a scan no two vertices are that close (the default
+/// tolerance is far below any vertex spacing): a parallel sweep ([`has_close_pair`]) proves
+/// it and the vertices come back unchanged; otherwise the sequential rule runs:
+///
 /// Kept vertices are filed in a grid of cubes of side `4 * tolerance`; a vertex looks only in
 /// the cubes its tolerance ball touches (1 to 8, about 2 on average), so the cost is linear.
 /// Among the kept vertices within the tolerance the lowest index wins, whatever the order in
@@ -113,6 +98,10 @@ pub(crate) fn within(
 ) -> Result<(Vec<Vec3>, Vec<u32>)> {
     let tolerance = relative_tolerance * vec3::bounding_box_diagonal(&vertices);
     if tolerance <= 0.0 || !tolerance.is_finite() {
+        let identity = (0..vertices.len() as u32).collect();
+        return Ok((vertices, identity));
+    }
+    if !has_close_pair(&vertices, tolerance)? {
         let identity = (0..vertices.len() as u32).collect();
         return Ok((vertices, identity));
     }
@@ -221,4 +210,40 @@ impl CellGrid {
         }
         best
     }
+}
+
+/// Successors in x order a vertex compares itself with before [`has_close_pair`] gives up and
+/// answers "maybe" (many vertices with nearly the same x, e.g. a CAD mesh's axis-aligned
+/// planes): the sequential weld then decides, so the answer is never wrong, only slower.
+const SWEEP_WINDOW: usize = 32;
+
+/// Whether two vertices may lie within `tolerance` of each other: `false` proves that none
+/// do. The vertices are sorted by x (parallel sort, ties by index); each is compared with
+/// its successors until their x differs by more than the tolerance.
+fn has_close_pair(vertices: &[Vec3], tolerance: f64) -> Result<bool> {
+    let mut by_x: Vec<(f64, u32)> =
+        vertices.par_iter().enumerate().map(|(i, p)| (p[0], i as u32)).collect();
+    by_x.par_sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    cancel::check()?;
+    let close_to_next = |start: usize| {
+        let (x, i) = by_x[start];
+        let point = vertices[i as usize];
+        let successors = &by_x[start + 1..];
+        for (count, &(other_x, j)) in successors.iter().enumerate() {
+            if other_x - x > tolerance {
+                return false;
+            }
+            let offset = vec3::sub(vertices[j as usize], point);
+            if count == SWEEP_WINDOW || vec3::dot(offset, offset) <= tolerance * tolerance {
+                return true;
+            }
+        }
+        false
+    };
+    let found = (0..by_x.len())
+        .into_par_iter()
+        .with_min_len(cancel::CHECK_INTERVAL)
+        .any(|start| !cancel::is_requested() && close_to_next(start));
+    cancel::check()?;
+    Ok(found)
 }

@@ -185,3 +185,33 @@ fn ring_neighborhoods_grow_like_the_hexagonal_lattice() {
     }
     assert!(topology.ring_neighborhood(10_000, 2, &mut scratch).is_empty());
 }
+
+/// A fan of `k` triangles around the edge (0, 1): vertices 0, 1 and one apex per triangle.
+fn fan(k: u32) -> Mesh {
+    let mut vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]];
+    let angle = |i: u32| std::f64::consts::TAU * f64::from(i) / f64::from(k);
+    vertices.extend((0..k).map(|i| [0.5, angle(i).cos(), angle(i).sin()]));
+    Mesh::new(vertices, (0..k).map(|i| [0, 1, i + 2]).collect()).unwrap()
+}
+
+#[test]
+fn offsets_of_a_fan_are_exact_32_bit_prefix_sums() {
+    let topology = Topology::try_build(&fan(5)).unwrap();
+    // each of the 5 faces shares the edge (0, 1) with the 4 others
+    assert_eq!(topology.face_neighbors.offsets, vec![0, 4, 8, 12, 16, 20]);
+    assert_eq!(topology.face_neighbors.row(2), &[0, 1, 3, 4]);
+    assert_eq!(topology.vertex_faces.offsets, vec![0, 5, 10, 11, 12, 13, 14, 15]);
+    assert_eq!(topology.non_manifold_edge_count, 1);
+    assert_eq!(topology.vertex_faces.row_start(2), 10);
+}
+
+#[test]
+fn a_face_adjacency_beyond_32_bits_is_an_error_not_a_panic() {
+    // 65537 faces on one edge: 65537 * 65536 = 2^32 + 65536 face-neighbour entries
+    let error = Topology::try_build(&fan(65_537)).unwrap_err();
+    assert!(
+        matches!(error, curvhist_core::Error::TopologyTooLarge { entries: 4_295_032_832, .. }),
+        "{error:?}"
+    );
+    assert!(error.to_string().contains("face adjacencies"), "{error}");
+}

@@ -110,3 +110,26 @@ fn negative_or_infinite_tolerance_is_refused() {
         assert!(matches!(result, Err(Error::InvalidParameter(_))), "{bad}");
     }
 }
+
+#[test]
+fn a_close_pair_among_many_vertices_of_equal_x_is_welded() {
+    // A 20 x 20 grid in the plane x = 0, so that every vertex has hundreds of successors of
+    // equal x (more than the parallel sweep compares), and one extra vertex very close to
+    // vertex 210, far from it in input order.
+    let mut vertices: Vec<Vec3> =
+        (0..400).map(|i| [0.0, f64::from(i % 20), f64::from(i / 20)]).collect();
+    vertices.push([0.0, 10.0, 10.0 + 1e-12]);
+    let mut faces = Vec::new();
+    for row in 0..19u32 {
+        for column in 0..19u32 {
+            let corner = row * 20 + column;
+            faces.push([corner, corner + 1, corner + 21]);
+            faces.push([corner, corner + 21, corner + 20]);
+        }
+    }
+    faces[0] = [400, 1, 21]; // the extra vertex replaces vertex 0 in the first face
+    let mesh = Mesh::new(vertices, faces).unwrap();
+    let repaired = repair(mesh, tolerant(1e-9)).unwrap();
+    assert_eq!(repaired.report.near_welded_vertices, 1);
+    assert_eq!(repaired.vertex_map[400], repaired.vertex_map[210]);
+}
