@@ -106,17 +106,18 @@ class Mesh:
         given: a ``trimesh.Trimesh`` (or anything with ``.vertices`` and ``.faces``) or a
         ``(vertices, faces)`` pair.
     faces : (m, 3) int
-        Vertex indices of each triangle (0-based); converted to int64. Float arrays are
+        Vertex indices of each triangle (0-based), any integer type. Float arrays are
         accepted only when every value is a whole number; bool arrays are refused.
 
     Raises :class:`MeshError` for an empty mesh, NaN or infinite coordinates, indices that are
-    not whole numbers or out of range. The arrays are stored read-only: the Rust side holds
-    the same mesh.
+    not whole numbers or out of range. The arrays are read-only views of the mesh the Rust
+    side holds (the mesh is held once).
 
     Attributes
     ----------
     vertices : (n, 3) float64
-    faces : (m, 3) int64
+    faces : (m, 3) int32
+        (int64 for a mesh of more than 2^31 - 1 vertices.)
     repairs : RepairReport
         What :func:`load` repaired (all zeros for a mesh built directly).
     face_origin : (m,) int64 or None
@@ -137,12 +138,15 @@ class Mesh:
         source: str | None = None,
         _core_mesh=None,
     ):
-        if _core_mesh is None:  # a user's arrays: copy, so later changes to them cannot desync
+        if _core_mesh is None:  # a user's arrays: the core copies them
             if faces is None:
                 vertices, faces = _mesh_arrays(vertices)
             vertices = _as_array(vertices, np.float64, "vertices")
             faces = _as_indices(faces)
             _core_mesh = _core.CoreMesh(vertices, faces)
+            # Hold the mesh once: numpy views the core's copy (later changes to the user's
+            # arrays cannot desync it).
+            vertices, faces = _core_mesh.vertices(), _core_mesh.faces()
         self._core = _core_mesh
         vertices.flags.writeable = False
         faces.flags.writeable = False
@@ -243,7 +247,7 @@ def _as_indices(faces) -> np.ndarray:
 
 def _as_array(values, dtype, what: str) -> np.ndarray:
     try:
-        array = np.array(values, dtype=dtype, order="C", copy=True)
+        array = np.asarray(values, dtype=dtype, order="C")  # the core copies it
     except (TypeError, ValueError, OverflowError) as error:
         raise MeshError(f"{what} cannot be converted to {np.dtype(dtype).name}: {error}") from None
     if array.ndim != 2 or array.shape[1] != 3:

@@ -108,6 +108,16 @@ impl CoreMesh {
         Ok(CoreMesh::with_mesh(mesh))
     }
 
+    /// The mesh's vertices, (n, 3) float64, viewing the core's (no copy).
+    fn vertices<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        vertices_view(slf)
+    }
+
+    /// The mesh's faces, (m, 3) int32 viewing the core's (int64 copy past 2^31 vertices).
+    fn faces<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        faces_view(slf)
+    }
+
     /// Turn curvature sharing on (keep each curvature computed, hand it to later requests)
     /// or off (forget the kept ones; arrays already returned stay valid).
     fn share_curvature(&self, on: bool) {
@@ -242,7 +252,7 @@ fn report_dict<'py>(py: Python<'py>, r: &RepairReport) -> PyResult<Bound<'py, Py
 type RepairOutput<'py> = (
     Bound<'py, CoreMesh>,
     Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<i64>>,
+    Bound<'py, PyAny>,
     Bound<'py, PyDict>,
     Bound<'py, PyArray1<u32>>,
     Bound<'py, PyArray1<u32>>,
@@ -271,9 +281,9 @@ fn repair_mesh<'py>(
     };
     let repaired = without_gil(py, || repair::repair(mesh, options)).or_raise()?;
     let report = report_dict(py, &repaired.report)?;
-    let faces_out = faces_array(py, repaired.mesh.faces())?;
     let core = Bound::new(py, CoreMesh::with_mesh(repaired.mesh))?;
     let vertices_out = vertices_view(&core)?;
+    let faces_out = faces_view(&core)?;
     Ok((
         core,
         vertices_out,
@@ -293,6 +303,23 @@ fn vertices_view<'py>(core: &Bound<'py, CoreMesh>) -> PyResult<Bound<'py, PyArra
     // SAFETY: the vertices live in the frozen CoreMesh that `core` holds; they are never
     // changed or moved while it lives.
     Ok(unsafe { PyArray2::borrow_from_array(&view, core.clone().into_any()) })
+}
+
+/// The core mesh's faces as an (m, 3) int32 array viewing them (no second copy; numpy's
+/// signed type, so that index arithmetic behaves as usual). Indices are below the vertex
+/// count, so the u32 bits read as the same int32 values when the mesh has fewer than 2^31
+/// vertices; a larger mesh gets an int64 copy.
+fn faces_view<'py>(core: &Bound<'py, CoreMesh>) -> PyResult<Bound<'py, PyAny>> {
+    let mesh = &core.get().mesh;
+    if mesh.vertex_count() > i32::MAX as usize {
+        return Ok(faces_array(core.py(), mesh.faces())?.into_any());
+    }
+    let flat: &[i32] = bytemuck::cast_slice(mesh.faces().as_flattened());
+    let view = ArrayView2::from_shape((mesh.face_count(), 3), flat)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    // SAFETY: as for `vertices_view`: the faces live in the frozen CoreMesh that `core`
+    // holds and are never changed or moved while it lives.
+    Ok(unsafe { PyArray2::borrow_from_array(&view, core.clone().into_any()) }.into_any())
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
