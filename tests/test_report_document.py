@@ -188,3 +188,20 @@ def test_objects_shaped_like_the_primitives_stage_render(tmp_path):
     assert report["quality"]["verdict"] == "unknown" and report["quality"]["noise_sigma"] is None
     assert "region_table" not in report["quality"]
     assert 'data-verdict="unknown"' in (tmp_path / "report.html").read_text()
+
+
+def test_face_mean_curvature_is_the_mean_of_the_finite_corners():
+    from types import SimpleNamespace
+
+    from curvhist.report.style import face_mean_curvature
+
+    values = np.array([np.nan, np.nan, np.nan, 1.0, -2.0, 0.5])
+    faces = np.array([[0, 1, 2], [1, 2, 3], [3, 4, 0], [3, 4, 5]], np.int32)
+    result = SimpleNamespace(
+        mesh=SimpleNamespace(faces=faces),
+        curvature=SimpleNamespace(normalized=lambda name: values * 1.0),
+    )
+    expected = [np.nan, 1.0, -0.5, (1.0 - 2.0 + 0.5) / 3]
+    np.testing.assert_array_equal(face_mean_curvature(result), expected)
+    np.testing.assert_array_equal(face_mean_curvature(result, np.array([3, 1])), expected[:0:-2])
+    assert np.isnan(values[:3]).all()  # the curvature itself is not changed

@@ -58,11 +58,23 @@ def type_codes(regions: list[dict], labels: np.ndarray) -> np.ndarray:
 
 def face_mean_curvature(result, faces: np.ndarray | None = None) -> np.ndarray:
     """Per face of ``result.mesh`` (those indexed by ``faces``, default all), the mean of its
-    vertices' normalized mean curvature (NaN where all are NaN)."""
+    vertices' normalized mean curvature (NaN where all are NaN).
+
+    Summed corner by corner, in the order of a sum over the (face, corner) table, so that
+    the temporaries are one value per face rather than three (80 MB less at 1M faces)."""
     values = result.curvature.normalized("mean")
-    corners = values[result.mesh.faces if faces is None else result.mesh.faces[faces]]
-    finite = np.isfinite(corners)
-    count = finite.sum(axis=1)
-    total = np.where(finite, corners, 0.0).sum(axis=1)
+    table = result.mesh.faces if faces is None else result.mesh.faces[faces]
+    total = count = None
+    for corner in range(3):
+        value = values[table[:, corner]]
+        finite = np.isfinite(value)
+        value[~finite] = 0.0
+        if total is None:
+            total, count = value, finite.astype(np.int8)
+        else:
+            total += value
+            count += finite
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+        total /= np.maximum(count, 1)
+    total[count == 0] = np.nan
+    return total
