@@ -6,7 +6,8 @@ use super::noise::Noise;
 use super::region::{flood, Region};
 use super::residual::{Residual, Surface};
 use super::seeds::Proposal;
-use super::{GROWTH_ROUNDS, SEED_PATCH_FACES, UPGRADES, UPGRADE_GAIN};
+use super::verdict::structured;
+use super::{GROWTH_ROUNDS, LACK_OF_FIT, SEED_PATCH_FACES, UPGRADES, UPGRADE_GAIN};
 use crate::fitting::{Fit, PrimitiveType, Shape};
 
 /// Grows `patch` over the free faces within the noise of its refitted primitive until the
@@ -26,7 +27,11 @@ pub(super) fn grow(
             break;
         };
         match grow_with(region, free, larger, upgraded, noise) {
-            Some((m, s)) if m.len() > members.len() => (members, shape) = (m, s),
+            // An upgrade that bridges primitives (structured residuals) is what the verdict
+            // would reject: the simpler part stays.
+            Some((m, s)) if m.len() > members.len() && !structured(region, &m, &s, LACK_OF_FIT) => {
+                (members, shape) = (m, s)
+            }
             _ => break,
         }
     }
@@ -63,8 +68,13 @@ pub(super) fn grow_with(
             return None;
         }
         let stable = grown.len() <= members.len() + members.len() / 50;
-        members = grown;
-        shape = refit_same_type(region, &members, shape, noise);
+        let refit = refit_same_type(region, &grown, shape, noise);
+        // Growth that bridges two primitives leaves structured residuals (at high noise the
+        // tilt tolerance passes a 45-degree crease): the part stops before it.
+        if structured(region, &grown, &refit, LACK_OF_FIT) {
+            break;
+        }
+        (members, shape) = (grown, refit);
         if stable {
             break;
         }

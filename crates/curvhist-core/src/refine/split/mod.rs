@@ -52,7 +52,7 @@ use fit::fit_members;
 use noise::Noise;
 use region::Region;
 use seeds::propose;
-use verdict::{explained_share, fits_as_one, lack_of_fit};
+use verdict::{explained_share, fits_as_one, structured};
 
 /// What [`split_region`] needs about the mesh and its noise.
 pub struct SplitContext<'a> {
@@ -99,6 +99,8 @@ const DISTANCE_SIGMAS: f64 = 3.0;
 const TILT_SIGMAS: f64 = 3.5;
 /// Faces per patch of the lack-of-fit test.
 const LACK_OF_FIT_PATCH_FACES: usize = 12;
+/// Levels of re-splitting a structured part ([`split_parts`]).
+const RESPLIT_DEPTH: usize = 1;
 /// Largest lack-of-fit ratio of a part of a split (1 for pure noise).
 const LACK_OF_FIT: f64 = 3.0;
 /// Tests for "one primitive explains these faces" (the whole region, or the union of two
@@ -115,38 +117,53 @@ const ONE_PRIMITIVE_LACK_OF_FIT: f64 = 3.0;
 /// empty vector when the region is not made of primitives (free-form: keep it whole, type it
 /// "other") or cannot be analysed (too small, invalid face indices).
 pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
-    let Some(region) = Region::build(ctx, faces) else {
+    let Some(mut out) = split_parts(ctx, faces, RESPLIT_DEPTH) else {
         return Vec::new();
     };
+    out.iter_mut().for_each(|p: &mut Vec<u32>| p.sort_unstable());
+    out.sort_by_key(|p| p[0]);
+    out
+}
+
+/// [`split_region`]'s work: `None` for a free form. A part whose residuals are structured
+/// (lack of fit above [`LACK_OF_FIT`]: it holds two primitives one fit bridges) is split the
+/// same way once more (`depth` levels, its own seeds and growth); the split stands only when
+/// no part is structured after that (a free form is structured everywhere: left whole).
+fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Vec<Vec<u32>>> {
+    let region = Region::build(ctx, faces)?;
     if region.len() < 2 * MIN_PART_FACES {
-        return Vec::new();
+        return None;
     }
     let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
     let all: Vec<u32> = (0..region.len() as u32).collect();
     if fit_members(&region, &all, &[], &noise)
         .is_some_and(|shape| fits_as_one(&region, &all, &shape, &noise))
     {
-        return vec![region.faces.clone()];
+        return Some(vec![region.faces.clone()]);
     }
-    let Some(proposed) = propose(&region, &noise) else {
-        return Vec::new();
-    };
-    let mut shapes = proposed;
+    let mut shapes = propose(&region, &noise)?;
     let mut labels = assign(&region, &mut shapes, &noise);
     if merge_parts(&region, &mut labels, &mut shapes, &noise) {
         labels = assign(&region, &mut shapes, &noise);
     }
     let parts = connected_parts(&region, &mut labels);
-    let structured =
-        parts.iter().any(|p| lack_of_fit(&region, p, &shapes[labels[p[0] as usize]]) > LACK_OF_FIT);
-    if structured || explained_share(&region, &labels, &shapes, &noise) < EXPLAINED_SHARE {
-        return Vec::new();
+    let explained = explained_share(&region, &labels, &shapes, &noise);
+    if explained < EXPLAINED_SHARE {
+        return None;
     }
-    let mut out: Vec<Vec<u32>> = parts
-        .into_iter()
-        .map(|part| part.into_iter().map(|f| region.faces[f as usize]).collect())
-        .collect();
-    out.iter_mut().for_each(|p: &mut Vec<u32>| p.sort_unstable());
-    out.sort_by_key(|p| p[0]);
-    out
+    let mut out: Vec<Vec<u32>> = Vec::new();
+    for part in parts {
+        let global: Vec<u32> = part.iter().map(|&f| region.faces[f as usize]).collect();
+        if structured(&region, &part, &shapes[labels[part[0] as usize]], LACK_OF_FIT) {
+            match (depth > 0).then(|| split_parts(ctx, &global, depth - 1)).flatten() {
+                Some(pieces) => {
+                    out.extend(pieces);
+                    continue;
+                }
+                None => return None,
+            }
+        }
+        out.push(global);
+    }
+    Some(out)
 }

@@ -182,3 +182,58 @@ fn bad_input_gives_no_split() {
     assert!(split_region(&ctx, &[0, 1, u32::MAX]).is_empty());
     assert!(split_region(&ctx, &[0, 1, 2]).is_empty());
 }
+
+/// A plane (z = 0, u < FOLD), a narrow 45-degree chamfer CHAMFER edges wide, and a vertical
+/// wall, as a grid over the unfolded profile (u is arc length). Returns the mesh and, per face,
+/// the facet it lies on (0, 1, 2).
+const FOLD: f64 = 20.0;
+const CHAMFER: f64 = 3.0;
+
+fn chamfered_fold(noise: f64, seed: u64) -> (Mesh, Vec<usize>) {
+    let r = std::f64::consts::FRAC_1_SQRT_2;
+    let (mesh, centres) =
+        grid_mesh(2 * FOLD as usize + CHAMFER as usize, 24, noise, seed, |u, v| {
+            let s = u - FOLD;
+            let t = s - CHAMFER;
+            if s <= 0.0 {
+                ([u, v, 0.0], [0.0, 0.0, 1.0])
+            } else if t <= 0.0 {
+                ([FOLD + r * s, v, r * s], [-r, 0.0, r])
+            } else {
+                let edge = [FOLD + r * CHAMFER, v, r * CHAMFER];
+                ([edge[0], v, edge[2] + t], [-1.0, 0.0, 0.0])
+            }
+        });
+    let facet = centres
+        .iter()
+        .map(|c| usize::from(c[0] > FOLD) + usize::from(c[0] > FOLD + CHAMFER))
+        .collect();
+    (mesh, facet)
+}
+
+#[test]
+fn a_noisy_chamfered_fold_splits_into_its_facets() {
+    // At noise 0.15 the tilt tolerance (3.5 tilt sigmas, about 44 degrees) lets a fit grow
+    // across the 45-degree creases: one part bridging plane, chamfer and wall has structured
+    // residuals and must not be taken.
+    let (mesh, facet) = chamfered_fold(0.15, 5);
+    let parts = split_all(&mesh, 0.15);
+    assert!(parts.len() >= 2, "split into {} parts", parts.len());
+    for side in [0, 2] {
+        let faces = facet.iter().filter(|&&f| f == side).count();
+        let best = parts
+            .iter()
+            .map(|p| p.iter().filter(|&&f| facet[f as usize] == side).count())
+            .max()
+            .unwrap_or(0);
+        let purity = |p: &Vec<u32>| {
+            p.iter().filter(|&&f| facet[f as usize] == side).count() as f64 / p.len() as f64
+        };
+        let home = parts
+            .iter()
+            .max_by_key(|p| p.iter().filter(|&&f| facet[f as usize] == side).count())
+            .unwrap();
+        assert!(best * 10 >= 9 * faces, "facet {side}: only {best} of {faces} faces in one part");
+        assert!(purity(home) >= 0.9, "facet {side}'s part is {:.2} pure", purity(home));
+    }
+}

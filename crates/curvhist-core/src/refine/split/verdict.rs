@@ -20,7 +20,13 @@ pub(super) fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise
             .filter(|&f| Residual::of(region, f, &surface).within(noise)),
     );
     within >= ONE_PRIMITIVE_SHARE * total
-        && lack_of_fit(region, members, shape) <= ONE_PRIMITIVE_LACK_OF_FIT
+        && !structured(region, members, shape, ONE_PRIMITIVE_LACK_OF_FIT)
+}
+
+/// True when the residuals of `part` under `shape` have spatial structure: lack-of-fit ratio
+/// above `limit`.
+pub(super) fn structured(region: &Region, part: &[u32], shape: &Shape, limit: f64) -> bool {
+    lack_of_fit(region, part, shape) > limit
 }
 
 /// Lack-of-fit ratio of `part` against `shape` (one-way analysis of variance of the vertex
