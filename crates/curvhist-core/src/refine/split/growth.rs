@@ -29,7 +29,9 @@ pub(super) fn grow(
         match grow_with(region, free, larger, upgraded, noise) {
             // An upgrade that bridges primitives (structured residuals) is what the verdict
             // would reject: the simpler part stays.
-            Some((m, s)) if m.len() > members.len() && !structured(region, &m, &s, LACK_OF_FIT) => {
+            Some((m, s))
+                if m.len() > members.len() && !structured(region, &m, &s, noise, LACK_OF_FIT) =>
+            {
                 (members, shape) = (m, s)
             }
             _ => break,
@@ -71,7 +73,7 @@ pub(super) fn grow_with(
         let refit = refit_same_type(region, &grown, shape, noise);
         // Growth that bridges two primitives leaves structured residuals (at high noise the
         // tilt tolerance passes a 45-degree crease): the part stops before it.
-        if structured(region, &grown, &refit, LACK_OF_FIT) {
+        if structured(region, &grown, &refit, noise, LACK_OF_FIT) {
             break;
         }
         (members, shape) = (grown, refit);

@@ -154,7 +154,7 @@ fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Ve
     let mut out: Vec<Vec<u32>> = Vec::new();
     for part in parts {
         let global: Vec<u32> = part.iter().map(|&f| region.faces[f as usize]).collect();
-        if structured(&region, &part, &shapes[labels[part[0] as usize]], LACK_OF_FIT) {
+        if structured(&region, &part, &shapes[labels[part[0] as usize]], &noise, LACK_OF_FIT) {
             match (depth > 0).then(|| split_parts(ctx, &global, depth - 1)).flatten() {
                 Some(pieces) => {
                     out.extend(pieces);

@@ -20,13 +20,21 @@ pub(super) fn fits_as_one(region: &Region, members: &[u32], shape: &Shape, noise
             .filter(|&f| Residual::of(region, f, &surface).within(noise)),
     );
     within >= ONE_PRIMITIVE_SHARE * total
-        && !structured(region, members, shape, ONE_PRIMITIVE_LACK_OF_FIT)
+        && lack_of_fit(region, members, shape) <= ONE_PRIMITIVE_LACK_OF_FIT
 }
 
-/// True when the residuals of `part` under `shape` have spatial structure: lack-of-fit ratio
-/// above `limit`.
-pub(super) fn structured(region: &Region, part: &[u32], shape: &Shape, limit: f64) -> bool {
-    lack_of_fit(region, part, shape) > limit
+/// True when the residuals of `part` under `shape` have spatial structure beyond the noise:
+/// lack-of-fit ratio above `limit`, the within-patch variance floored by the noise variance.
+/// On a clean mesh the residuals are tessellation and fit error, smooth but far below the
+/// noise floor: without the floor every part would count as structured.
+pub(super) fn structured(
+    region: &Region,
+    part: &[u32],
+    shape: &Shape,
+    noise: &Noise,
+    limit: f64,
+) -> bool {
+    lack_of_fit_above(region, part, shape, noise.sigma * noise.sigma) > limit
 }
 
 /// Lack-of-fit ratio of `part` against `shape` (one-way analysis of variance of the vertex
@@ -36,6 +44,11 @@ pub(super) fn structured(region: &Region, part: &[u32], shape: &Shape, limit: f6
 /// smooth, spatially coherent residuals that survive the patch averaging, so the ratio grows
 /// with the patch size. Independent of the noise level given. 0 for parts too small to test.
 pub(super) fn lack_of_fit(region: &Region, part: &[u32], shape: &Shape) -> f64 {
+    lack_of_fit_above(region, part, shape, f64::MIN_POSITIVE)
+}
+
+/// [`lack_of_fit`] with the within-patch variance at least `min_variance`.
+fn lack_of_fit_above(region: &Region, part: &[u32], shape: &Shape, min_variance: f64) -> f64 {
     let prepared = shape.prepared();
     let mut in_part = vec![false; region.len()];
     part.iter().for_each(|&f| in_part[f as usize] = true);
@@ -68,7 +81,7 @@ pub(super) fn lack_of_fit(region: &Region, part: &[u32], shape: &Shape) -> f64 {
     let mean = patch_sums.iter().map(|s| s.1).sum::<f64>() / count;
     let between: f64 = patch_sums.iter().map(|s| s.0 * (s.1 / s.0 - mean).powi(2)).sum();
     let within: f64 = patch_sums.iter().map(|s| s.2 - s.1 * s.1 / s.0).sum();
-    let ratio = (between / (patches - 1.0)) / (within / (count - patches)).max(f64::MIN_POSITIVE);
+    let ratio = (between / (patches - 1.0)) / (within / (count - patches)).max(min_variance);
     if ratio.is_finite() {
         ratio
     } else {
