@@ -52,7 +52,7 @@ use fit::fit_members;
 use noise::Noise;
 use region::Region;
 use seeds::propose;
-use verdict::{explained_share, fits_as_one, structured};
+use verdict::{explained_share, fits_as_one, lack_of_fit, structured};
 
 /// What [`split_region`] needs about the mesh and its noise.
 pub struct SplitContext<'a> {
@@ -154,7 +154,11 @@ fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Ve
     let mut out: Vec<Vec<u32>> = Vec::new();
     for part in parts {
         let global: Vec<u32> = part.iter().map(|&f| region.faces[f as usize]).collect();
-        if structured(&region, &part, &shapes[labels[part[0] as usize]], &noise, LACK_OF_FIT) {
+        let shape = &shapes[labels[part[0] as usize]];
+        if !noise.measured && lack_of_fit(&region, &part, shape) > LACK_OF_FIT {
+            return None; // a clean mesh: the verdict of the unfloored ratio, no re-split
+        }
+        if structured(&region, &part, shape, &noise, LACK_OF_FIT) {
             match (depth > 0).then(|| split_parts(ctx, &global, depth - 1)).flatten() {
                 Some(pieces) => {
                     out.extend(pieces);

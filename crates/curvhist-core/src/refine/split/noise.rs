@@ -7,6 +7,8 @@ pub(super) struct Noise {
     /// Vertex noise along the normal, floored at 2% of an edge (noise-free meshes still have
     /// rounding and fitting error), mesh units.
     pub(super) sigma: f64,
+    /// Whether the measured noise is above that floor (a noisy mesh, not a clean tessellation).
+    pub(super) measured: bool,
     /// Standard deviation of a face's mean corner distance: sigma / sqrt(3).
     pub(super) face_sigma: f64,
     /// Standard deviation of one tilt component of a face normal, radians: for corners moved
@@ -29,6 +31,7 @@ impl Noise {
         let tilt = (2f64.sqrt() * sigma / edge).max(0.02);
         Noise {
             sigma,
+            measured: noise_sigma.is_finite() && noise_sigma > floor,
             face_sigma,
             tilt,
             distance_tolerance: DISTANCE_SIGMAS * face_sigma,
