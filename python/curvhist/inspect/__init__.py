@@ -172,7 +172,6 @@ def inspect_sheets(
     rows = [judge(row, tolerances) for row in rows]
     scan.timings["compare"] = time.perf_counter() - start
     band = _surface_band(tolerances, nominal)
-    faces = np.asarray(scan.mesh.faces)
     sections = {
         "alignment": alignment.to_dict(),
         "datum_alignment": datums,
@@ -195,7 +194,7 @@ def inspect_sheets(
                 zip(("p1", "p50", "p99"), np.quantile(deviation, [0.01, 0.5, 0.99]).tolist())
             ),
             "outside_share": float(np.mean(np.abs(deviation) > band)),
-            "regions": region_deviation_stats(scan.labels, faces, deviation, band),
+            "regions": region_deviation_stats(scan.region_index(), deviation, band),
         },
     }
     document = build_document(scan, rows, tolerances, **sections)

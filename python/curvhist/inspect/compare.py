@@ -17,11 +17,11 @@ def match_regions(scan: Sheet, nominal: Sheet, nominal_face_of_vertex: np.ndarra
     """``{nominal label: scan label}``: each scan region votes with its vertices for the
     nominal region of their nearest nominal face; the majority (>= MATCH_SHARE, same type)
     wins, and each nominal region keeps its largest scan region."""
-    faces = np.asarray(scan.mesh.faces)
+    index = scan.region_index()
     nominal_labels = np.asarray(nominal.labels)[nominal_face_of_vertex]
     matches: dict[int, tuple[float, int]] = {}
     for label, region in scan.regions.items():
-        vertices = np.unique(faces[scan.labels == label].ravel())
+        vertices = index.vertices(label)
         votes = nominal_labels[vertices]
         votes = votes[votes >= 0]
         if len(votes) == 0:
@@ -109,12 +109,12 @@ def extra_regions(scan: Sheet, match: dict) -> list[dict]:
     ]
 
 
-def region_deviation_stats(labels: np.ndarray, faces, deviation, band: float) -> list[dict]:
-    """Per scan region: mean, std, min, max of its vertices' signed deviations and the share
-    outside +- ``band``."""
+def region_deviation_stats(index, deviation, band: float) -> list[dict]:
+    """Per scan region (``index``: :class:`~.regions.RegionIndex`): mean, std, min, max of
+    its vertices' signed deviations and the share outside +- ``band``."""
     stats = []
-    for label in np.unique(labels[labels >= 0]):
-        values = deviation[np.unique(faces[labels == label].ravel())]
+    for label in index.region_labels[index.region_labels >= 0]:
+        values = deviation[index.vertices(label)]
         stats.append(
             {
                 "label": int(label),

@@ -31,9 +31,15 @@ def _frame(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _axis(frame, alpha, beta) -> np.ndarray:
+    """The unit axis of the chart at (alpha, beta); arrays of them give (n, 3) axes."""
     a0, u, v = frame
-    a = a0 + alpha * u + beta * v
-    return a / np.linalg.norm(a)
+    a = a0 + np.multiply.outer(alpha, u) + np.multiply.outer(beta, v)
+    return a / np.linalg.norm(a, axis=-1, keepdims=True)
+
+
+def _scalar(value):
+    """A float for one parameter set, the array for a batch of them (n draws)."""
+    return float(value) if np.ndim(value) == 0 else np.asarray(value, float)
 
 
 def _radial(points, point, axis):
@@ -57,8 +63,9 @@ class _Plane:
         return np.array([0.0, 0.0, float(params["offset"])])
 
     def params(self, theta):
-        n = _axis(self.frame, theta[0], theta[1])
-        return {"normal": n, "offset": float(theta[2]), "point": n * theta[2]}
+        theta = np.asarray(theta, float)
+        n = _axis(self.frame, theta[..., 0], theta[..., 1])
+        return {"normal": n, "offset": _scalar(theta[..., 2]), "point": n * theta[..., 2, None]}
 
     @staticmethod
     def distance(params, points):
@@ -75,7 +82,8 @@ class _Sphere:
         return np.array([*params["center"], params["radius"]], float)
 
     def params(self, theta):
-        return {"center": np.asarray(theta[:3], float), "radius": float(theta[3])}
+        theta = np.asarray(theta, float)
+        return {"center": theta[..., :3], "radius": _scalar(theta[..., 3])}
 
     @staticmethod
     def distance(params, points):
@@ -93,11 +101,13 @@ class _Cylinder:
         return np.array([0.0, 0.0, 0.0, 0.0, float(params["radius"])])
 
     def params(self, theta):
+        theta = np.asarray(theta, float)
         _, u, v = self.frame
+        across = np.multiply.outer(theta[..., 2], u) + np.multiply.outer(theta[..., 3], v)
         return {
-            "axis": _axis(self.frame, theta[0], theta[1]),
-            "point": self.origin + theta[2] * u + theta[3] * v,
-            "radius": float(theta[4]),
+            "axis": _axis(self.frame, theta[..., 0], theta[..., 1]),
+            "point": self.origin + across,
+            "radius": _scalar(theta[..., 4]),
         }
 
     @staticmethod
@@ -116,12 +126,13 @@ class _Cone:
         return np.array([*params["apex"], 0.0, 0.0, float(params["half_angle"])])
 
     def params(self, theta):
-        angle = float(theta[5])
+        theta = np.asarray(theta, float)
+        angle = _scalar(theta[..., 5])
         return {
-            "apex": np.asarray(theta[:3], float),
-            "axis": _axis(self.frame, theta[3], theta[4]),
+            "apex": theta[..., :3],
+            "axis": _axis(self.frame, theta[..., 3], theta[..., 4]),
             "half_angle": angle,
-            "half_angle_deg": float(np.degrees(angle)),
+            "half_angle_deg": _scalar(np.degrees(angle)),
         }
 
     @staticmethod
@@ -142,11 +153,12 @@ class _Torus:
         return np.array([*params["center"], 0.0, 0.0, major, minor])
 
     def params(self, theta):
+        theta = np.asarray(theta, float)
         return {
-            "center": np.asarray(theta[:3], float),
-            "axis": _axis(self.frame, theta[3], theta[4]),
-            "major_radius": float(theta[5]),
-            "minor_radius": float(theta[6]),
+            "center": theta[..., :3],
+            "axis": _axis(self.frame, theta[..., 3], theta[..., 4]),
+            "major_radius": _scalar(theta[..., 5]),
+            "minor_radius": _scalar(theta[..., 6]),
         }
 
     @staticmethod
@@ -264,14 +276,15 @@ PROPAGATION_DRAWS = 128
 def uncertainty(function, *fits: Fit) -> float:
     """Standard uncertainty of ``function(params_1, params_2, ...)``: its standard deviation
     over parameters drawn from the fits' Gaussian covariances (independent fits), seeded so
-    that the result is reproducible."""
+    that the result is reproducible. ``function`` takes the parameters of all draws at once
+    (arrays with a leading axis of PROPAGATION_DRAWS, as the charts give them for a batch of
+    ``theta``) and returns one value per draw."""
     generator = np.random.default_rng(0)
     draws = [
         generator.multivariate_normal(f.theta, f.cov, PROPAGATION_DRAWS, method="eigh")
         for f in fits
     ]
-    values = [
-        function(*(f.params_at(d[i]) for f, d in zip(fits, draws)))
-        for i in range(PROPAGATION_DRAWS)
-    ]
+    values = np.broadcast_to(
+        function(*(f.params_at(d) for f, d in zip(fits, draws))), (PROPAGATION_DRAWS,)
+    )
     return float(np.std(values, ddof=1))

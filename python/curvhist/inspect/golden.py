@@ -19,7 +19,8 @@ import numpy as np
 
 from ..errors import MeshError
 from .fit import Fit, signed_distance
-from .measure import BORDER_RINGS, RegionMeasure, interior_vertices
+from .measure import BORDER_RINGS, RegionMeasure
+from .regions import sorted_unique
 from .sheet import Sheet
 
 SAMPLE_FILE = "surface_sample.npz"
@@ -32,9 +33,9 @@ MIN_REGION_POINTS = 100
 def surface_sample(sheet: Sheet) -> dict:
     """``{"points", "normals", "labels"}`` of the measured regions' interior vertices."""
     mesh = sheet.mesh
-    faces = np.asarray(mesh.faces)
     normals = np.asarray(mesh.vertex_normals())
-    chosen = {k: interior_vertices(faces, sheet.labels, k) for k in sorted(sheet.regions)}
+    index = sheet.region_index()
+    chosen = {k: index.interior(k, BORDER_RINGS)[0] for k in sorted(sheet.regions)}
     total = sum(len(ids) for ids in chosen.values())
     stride = max(1, math.ceil(total / SAMPLE_POINTS))
     ids, labels = [], []
@@ -86,7 +87,7 @@ class PrimitiveSurface:
         _, nearest = self.tree.query(points)
         distance = np.empty(len(points))
         owner = self.labels[nearest]
-        for label in np.unique(owner):
+        for label in sorted_unique(owner):
             rows = owner == label
             region = self.regions[int(label)]
             distance[rows] = self.signs[int(label)] * signed_distance(

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fit import Fit, least_squares_fit, signed_distance, uncertainty, with_extra_covariance
+from .regions import RegionIndex
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
@@ -90,24 +91,9 @@ def interior_vertices(
     faces: np.ndarray, labels: np.ndarray, label: int, rings: int = BORDER_RINGS
 ) -> np.ndarray:
     """The region's vertices at least ``rings`` rings from any other region's faces (fewer
-    rings when that would leave under 30 % of them, or under 20)."""
-    return interior_with_rings(faces, labels, label, rings)[0]
-
-
-def interior_with_rings(faces, labels, label: int, rings: int = BORDER_RINGS):
-    """(:func:`interior_vertices`, the number of rings actually left out)."""
-    inside = labels == label
-    ids = np.unique(faces[inside].ravel())
-    excluded = np.unique(faces[~inside].ravel())
-    own = faces[inside]
-    kept, done = ids, 0
-    for _ in range(rings):
-        interior = np.setdiff1d(ids, excluded, assume_unique=True)
-        if len(interior) < max(20, 0.3 * len(ids)):
-            break
-        kept, done = interior, done + 1
-        excluded = np.union1d(excluded, own[np.isin(own, excluded).any(axis=1)].ravel())
-    return kept, done
+    rings when that would leave under 30 % of them, or under 20). One region of one mesh;
+    for many, build one :class:`~.regions.RegionIndex` and ask it."""
+    return RegionIndex(faces, labels).interior(label, rings)[0]
 
 
 def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray) -> np.ndarray:
@@ -231,15 +217,17 @@ def _plane_start(points: np.ndarray, outward: np.ndarray) -> dict:
     return {"normal": normal, "offset": float(normal @ centre)}
 
 
-def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
-    """A region's measurement, or None when it has no fitted primitive (type other)."""
+def measure_region(mesh, index: RegionIndex, primitive) -> RegionMeasure | None:
+    """A region's measurement, or None when it has no fitted primitive (type other);
+    ``index``: the regions of the mesh's labels."""
     kind, label = primitive["type"], int(primitive["label"])
     if kind not in FORM_KINDS or not primitive.get("params"):
         return None
-    interior, rings = interior_with_rings(mesh.faces, labels, label)
+    interior, rings = index.interior(label, BORDER_RINGS)
     points = mesh.vertices[interior]
+    own_faces = index.faces_of(label)
     if kind != "plane" and _nearly_flat(kind, primitive["params"], points):
-        kind, start = "plane", _plane_start(points, _area_normal(mesh, labels == label))
+        kind, start = "plane", _plane_start(points, _area_normal(mesh, own_faces))
     else:
         start = primitive["params"]
     try:
@@ -248,9 +236,9 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
         return None
     # one ring further in; on a region too narrow for that, one ring less (the border term
     # then compares the fit with the one that keeps the outermost ring it left out)
-    other, more = interior_with_rings(mesh.faces, labels, label, rings + 1)
+    other, more = index.interior(label, rings + 1)
     if more <= rings and rings > 0:
-        other = interior_vertices(mesh.faces, labels, label, rings - 1)
+        other = index.interior(label, rings - 1)[0]
     inner = mesh.vertices[other]
     inner = inner[np.abs(signed_distance(kind, fit.params, inner)) <= _outlier_limit(fit)]
     fit = with_extra_covariance(fit, border_covariance(fit, kind, points, inner))
@@ -259,7 +247,7 @@ def measure_region(mesh, labels, primitive) -> RegionMeasure | None:
     form_points = inner if len(inner) >= max(50, 0.5 * len(points)) else points
     form, sigma = form_error(kind, fit, form_points)
     length, width = _extent(kind, fit, points)
-    area = float(mesh.face_areas()[labels == label].sum())
+    area = float(mesh.face_areas()[own_faces].sum())
     return RegionMeasure(label, kind, fit, area, points, length, width, sigma, form, rings)
 
 
@@ -274,7 +262,7 @@ def _value(function, *regions) -> tuple[float, float]:
 SIZE_FUNCTIONS = {
     "cylinder": {"diameter": lambda p: 2 * p["radius"]},
     "sphere": {"diameter": lambda p: 2 * p["radius"]},
-    "cone": {"half_angle": lambda p: math.degrees(p["half_angle"])},
+    "cone": {"half_angle": lambda p: np.degrees(p["half_angle"])},
     # a torus is a blend (a fillet): its radius is the minor one; the major radius places the
     # fillet's centre circle, which no drawing dimensions and which follows the segment border
     "torus": {"minor_radius": lambda p: p["minor_radius"]},
@@ -294,7 +282,8 @@ def turn_share(region: RegionMeasure) -> float:
     w = region.points - _axis_origin(region.type, params)
     u = np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0]
     angles = np.arctan2(w @ np.cross(axis, u), w @ u)
-    return len(np.unique(np.floor((angles + np.pi) / (2 * np.pi) * 36))) / 36
+    sectors = np.floor((angles + np.pi) / (2 * np.pi) * 36).astype(np.int64)
+    return np.count_nonzero(np.bincount(np.clip(sectors, 0, 35), minlength=36)) / 36
 
 
 def _size_functions(region: RegionMeasure) -> dict:
@@ -346,15 +335,24 @@ def _feature(kind, iso, regions, value, u, length) -> dict:
 # ---- pair features ------------------------------------------------------------------------
 
 
-def _angle(a, b) -> float:
+# Every function of parameters below takes one parameter set (vectors of shape (3,)) or a
+# batch of draws (shape (n, 3), scalars (n,)) and returns one value per set: the Monte Carlo
+# propagation (:func:`.fit.uncertainty`) evaluates all its draws in one call.
+
+
+def _dot(a, b):
+    return np.sum(np.multiply(a, b), axis=-1)
+
+
+def _angle(a, b):
     """Angle between two vectors, degrees in [0, 180]."""
-    return math.degrees(math.atan2(np.linalg.norm(np.cross(a, b)), float(np.dot(a, b))))
+    return np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), _dot(a, b)))
 
 
-def _line_angle(a, b) -> float:
+def _line_angle(a, b):
     """Angle between two lines (sign-free), degrees in [0, 90]."""
     angle = _angle(a, b)
-    return min(angle, 180 - angle)
+    return np.minimum(angle, 180 - angle)
 
 
 def _axis_origin(kind: str, params: dict) -> np.ndarray:
@@ -362,16 +360,23 @@ def _axis_origin(kind: str, params: dict) -> np.ndarray:
 
 
 def _distance_to_line(points, origin, axis) -> np.ndarray:
+    """Distances of ``points`` ((k, 3), or (n, k, 3) for a batch) to the line through
+    ``origin`` along ``axis`` ((3,) or (n, 3)): (k,) or (n, k)."""
+    origin, axis = np.asarray(origin)[..., None, :], np.asarray(axis)[..., None, :]
     w = np.atleast_2d(points) - origin
-    return np.linalg.norm(w - np.outer(w @ axis, axis), axis=1)
+    return np.linalg.norm(w - _dot(w, axis)[..., None] * axis, axis=-1)
+
+
+def _foot(point, origin, axis):
+    """The foot of ``point`` on the line through ``origin`` along ``axis``."""
+    return origin + np.asarray(axis) * _dot(point - origin, axis)[..., None]
 
 
 def _axis_ends(region: RegionMeasure, params: dict) -> np.ndarray:
     """The two ends of the region's axis segment: the feet on the axis of its two extreme
     points along the fitted axis (chosen once, so that a draw of ``params`` costs nothing)."""
-    origin, axis = _axis_origin(region.type, params), params["axis"]
-    extremes = region.extremes
-    return origin + np.outer((extremes - origin) @ axis, axis)
+    origin, axis = _axis_origin(region.type, params), np.asarray(params["axis"])
+    return _foot(region.extremes, origin[..., None, :], axis[..., None, :])
 
 
 def pair_kinds(a: RegionMeasure, b: RegionMeasure, adjacent: bool) -> list[str]:
@@ -420,20 +425,20 @@ def _plane_pair(kind, a, b):
         span = float(np.ptp(b.points @ a.fit.params["normal"]))
 
         def zone(p, q):
-            cos = abs(float(p["normal"] @ q["normal"]))
-            return span * cos / math.sqrt(max(1 - cos**2, 1e-12))
+            cos = np.abs(_dot(p["normal"], q["normal"]))
+            return span * cos / np.sqrt(np.maximum(1 - cos**2, 1e-12))
 
         return zone, "perpendicularity", min(a.length, b.length)
     if kind == "parallelism":
         return (
-            (lambda p, q: b.length * math.sin(math.radians(_line_angle(p["normal"], q["normal"])))),
+            (lambda p, q: b.length * np.sin(np.radians(_line_angle(p["normal"], q["normal"])))),
             "parallelism",
             b.length,
         )
 
     def distance(p, q):
-        one = abs(float(p["normal"] @ centre_b) - p["offset"])
-        two = abs(float(q["normal"] @ centre_a) - q["offset"])
+        one = np.abs(_dot(p["normal"], centre_b) - p["offset"])
+        two = np.abs(_dot(q["normal"], centre_a) - q["offset"])
         return 0.5 * (one + two)
 
     return distance, "distance (plane to plane)", 0.0
@@ -447,14 +452,13 @@ def _axis_pair(kind, a, b):
 
         def coaxial(p, q):
             ends = _axis_ends(b, q)
-            return 2 * float(_distance_to_line(ends, _axis_origin(a.type, p), p["axis"]).max())
+            return 2 * _distance_to_line(ends, _axis_origin(a.type, p), p["axis"]).max(axis=-1)
 
         return coaxial, "coaxiality", b.length
 
     def distance(p, q):
-        origin, axis = _axis_origin(b.type, q), q["axis"]
-        foot = origin + axis * float((centre_b - origin) @ axis)
-        return float(_distance_to_line(foot, _axis_origin(a.type, p), p["axis"])[0])
+        foot = _foot(centre_b, _axis_origin(b.type, q), q["axis"])
+        return _distance_to_line(foot[..., None, :], _axis_origin(a.type, p), p["axis"])[..., 0]
 
     return distance, "distance (axis to axis)", 0.0
 
@@ -475,9 +479,7 @@ def _axis_plane(kind, a, b):
     if kind == "perpendicularity":
         return (
             ordered(
-                lambda p, q: (
-                    other.length * math.sin(math.radians(_line_angle(p["normal"], q["axis"])))
-                )
+                lambda p, q: other.length * np.sin(np.radians(_line_angle(p["normal"], q["axis"])))
             ),
             "perpendicularity (axis to plane)",
             min(plane.length, other.length),
@@ -485,9 +487,8 @@ def _axis_plane(kind, a, b):
     centre = other.points.mean(axis=0)
 
     def distance(p, q):
-        origin, axis = _axis_origin(other.type, q), q["axis"]
-        foot = origin + axis * float((centre - origin) @ axis)
-        return abs(float(p["normal"] @ foot) - p["offset"])
+        foot = _foot(centre, _axis_origin(other.type, q), q["axis"])
+        return np.abs(_dot(p["normal"], foot) - p["offset"])
 
     return ordered(distance), "distance (axis to plane)", 0.0
 

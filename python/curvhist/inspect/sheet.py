@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .measure import RegionMeasure, measure_region, pair_feature, region_features, related_pairs
+from .regions import RegionIndex
 
 
 @dataclass
@@ -26,6 +27,14 @@ class Sheet:
     #: The nominal surface for nearest-point queries when it is not the mesh's triangles (a
     #: golden part's fitted primitives, :mod:`.golden`); None: built from ``mesh``.
     surface: object = None
+    #: The regions of ``labels`` (:class:`~.regions.RegionIndex`); None: built when asked.
+    index: object = None
+
+    def region_index(self):
+        """The :class:`~.regions.RegionIndex` of the labels (built once)."""
+        if self.index is None:
+            self.index = RegionIndex(self.mesh.faces, self.labels, self.mesh.vertex_count)
+        return self.index
 
 
 def _timed(timings: dict, stage: str, function, *args, **kwargs):
@@ -87,9 +96,10 @@ def measure_part(mesh, labels=None) -> Sheet:
     timings: dict = {}
     labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels)
     start = time.perf_counter()
+    index = RegionIndex(mesh.faces, labels, mesh.vertex_count)
     regions = {}
     for primitive in found:
-        measured = measure_region(mesh, labels, primitive)
+        measured = measure_region(mesh, index, primitive)
         if measured is not None:
             regions[measured.label] = measured
     timings["refit"] = time.perf_counter() - start
@@ -100,7 +110,7 @@ def measure_part(mesh, labels=None) -> Sheet:
     for a, b, kinds in related_pairs(regions, neighbours):
         features += [pair_feature(kind, a, b) for kind in kinds]
     timings["measure"] = time.perf_counter() - start
-    return Sheet(mesh, labels, regions, neighbours, features, noise, timings)
+    return Sheet(mesh, labels, regions, neighbours, features, noise, timings, index=index)
 
 
 def feature_id(kind: str, labels, prefix: str = "R") -> str:

@@ -1,0 +1,113 @@
+"""What makes ``curvhist inspect`` linear in the mesh size: one region index per labelled mesh
+(region vertices, ring depths) instead of whole-mesh passes per region, and the Monte Carlo
+uncertainty evaluated on all its draws at once. Both must give what the per-region and
+per-draw computations gave."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from curvhist.inspect.fit import least_squares_fit
+from curvhist.inspect.measure import RegionMeasure, _pair_function
+from curvhist.inspect.regions import MAX_DEPTH, RegionIndex, sorted_unique
+from support import rng
+from test_inspect_fit import cylinder_set, plane_set
+
+
+def grid(columns: int, rows: int):
+    """(vertices, faces) of a flat grid of unit squares, two triangles each."""
+    x, y = np.meshgrid(np.arange(columns + 1), np.arange(rows + 1), indexing="ij")
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], 1).astype(float)
+    index = np.arange(x.size).reshape(x.shape)
+    a, b = index[:-1, :-1].ravel(), index[1:, :-1].ravel()
+    c, d = index[1:, 1:].ravel(), index[:-1, 1:].ravel()
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return vertices, faces
+
+
+def reference_interior(faces, labels, label, rings):
+    """The region's interior by whole-mesh set operations, ring after ring (what inspect did
+    per region before the index)."""
+    inside = labels == label
+    ids = set(faces[inside].ravel().tolist())
+    excluded = set(faces[~inside].ravel().tolist())
+    own = faces[inside]
+    kept, done = sorted(ids), 0
+    for _ in range(rings):
+        interior = sorted(ids - excluded)
+        if len(interior) < max(20, 0.3 * len(ids)):
+            break
+        kept, done = interior, done + 1
+        touching = [f for f in own.tolist() if excluded.intersection(f)]
+        excluded |= {v for f in touching for v in f}
+    return np.array(kept, np.int64), done
+
+
+def test_ring_depth_of_a_grid_split_in_two_counts_columns_from_the_border():
+    vertices, faces = grid(12, 5)
+    column = np.round(vertices[faces].mean(axis=1)[:, 0] - 0.5).astype(int)
+    labels = (column >= 5).astype(np.int64)  # the border is the vertex column x = 5
+    index = RegionIndex(faces, labels, len(vertices))
+    expected = np.minimum(np.abs(vertices[:, 0] - 5), MAX_DEPTH).astype(int)
+    np.testing.assert_array_equal(index.depth, expected)
+    np.testing.assert_array_equal(index.vertices(0), np.flatnonzero(vertices[:, 0] <= 5))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_interior_matches_the_per_region_set_computation(seed):
+    vertices, faces = grid(30, 20)
+    centres = vertices[faces].mean(axis=1)
+    seeds = rng(seed).uniform(0, 30, (7, 2))
+    nearest = np.argmin(((centres[:, None, :2] - seeds[None]) ** 2).sum(-1), axis=1)
+    labels = nearest.astype(np.int64)
+    labels[rng(seed + 9).random(len(labels)) < 0.02] = -1  # a few unlabelled faces
+    index = RegionIndex(faces, labels, len(vertices))
+    for label in range(7):
+        for rings in range(4):
+            kept, done = index.interior(label, rings)
+            want, want_done = reference_interior(faces, labels, label, rings)
+            assert done == want_done
+            np.testing.assert_array_equal(kept, want)
+        np.testing.assert_array_equal(index.faces_of(label), np.flatnonzero(labels == label))
+
+
+def test_sorted_unique_is_numpy_unique():
+    values = rng(3).integers(-50, 10**9, 5000)
+    np.testing.assert_array_equal(sorted_unique(values), np.unique(values))
+    assert sorted_unique(np.zeros(0, int)).size == 0
+
+
+def _region(label, kind, points, truth) -> RegionMeasure:
+    fit = least_squares_fit(kind, points, truth)
+    # a wide covariance so that the draws move the geometry visibly
+    fit.cov = fit.cov + 1e-4 * np.eye(len(fit.theta))
+    span = float(np.ptp(points, axis=0).max())
+    return RegionMeasure(label, kind, fit, 1.0 + label, points, span, span, 0.0, {})
+
+
+PAIRS = {
+    ("plane", "plane"): ("angle", "perpendicularity", "parallelism", "distance"),
+    ("cylinder", "cylinder"): ("angle", "coaxiality", "distance"),
+    ("plane", "cylinder"): ("angle", "perpendicularity", "distance"),
+}
+
+
+@pytest.mark.parametrize("types", list(PAIRS))
+def test_batched_pair_functions_equal_the_per_draw_values(types):
+    sets = {"plane": plane_set, "cylinder": cylinder_set}
+    a = _region(0, types[0], *sets[types[0]](1))
+    b = _region(1, types[1], *sets[types[1]](2))
+    draws = [
+        rng(5 + i).multivariate_normal(r.fit.theta, r.fit.cov, 16) for i, r in enumerate((a, b))
+    ]
+    for kind in PAIRS[types]:
+        function = _pair_function(kind, a, b)[0]
+        batch = function(a.fit.params_at(draws[0]), b.fit.params_at(draws[1]))
+        assert np.shape(batch) == (16,)
+        single = [
+            float(function(a.fit.params_at(draws[0][i]), b.fit.params_at(draws[1][i])))
+            for i in range(16)
+        ]
+        np.testing.assert_allclose(batch, single, rtol=1e-12, atol=1e-12)
+        assert np.std(single) > 0  # the draws do move the value
