@@ -1,31 +1,44 @@
-"""Speed of ``curvhist inspect`` on a large scan against its nominal, with each stage's share,
-and an acceptance run on a real mesh against itself moved and perturbed (issue 11).
+"""Speed of ``curvhist inspect`` on large scans against their nominal, beside ``curvhist
+analyze`` of the same scan, with each stage's share; and an acceptance run on a real mesh
+against itself moved and perturbed (issue 11).
 
-Speed: the real CAD tessellation ``--mesh`` (default the 257K-face gmsh RookTargetv12 of
-../shared/data/real) subdivided ``--subdivide`` times (each x4 faces; default 1 -> 1.03M
-faces) is the nominal; the scan is the same mesh with Gaussian noise of ``--noise`` mm along
-the vertex normals and a random rigid motion. The nominal is measured (segmentation,
-primitives, refits) like the scan; stages are timed inside ``inspect`` (``timings``) and the
-folder write outside it.
+Speed, per ``--cases MESH:K`` (a real CAD tessellation of ../shared/data/real/labelled_mesh
+subdivided K times, x4 faces each; default ``occ_RookTargetv12:0``, 89K faces, and
+``gmsh_RookTargetv12:1``, 1.03M faces): the subdivided mesh is the nominal; the scan is it
+with Gaussian noise of ``--noise`` mm along the vertex normals and a random rigid motion.
+Timed, interleaved in one process (every run on a fresh copy of the meshes):
+
+* ``analyze_seconds``: :func:`curvhist.analyze` of the scan (all stages, no files);
+* ``inspect_seconds``: what ``curvhist inspect SCAN --nominal NOMINAL -o DIR`` does after
+  loading: nominal and scan segmented and measured, aligned, compared, the folder written;
+  its stages (scan and nominal) in ``inspect_stages``;
+* ``inspect_scan_seconds``: the same with the nominal measured once beforehand (a batch
+  measures it once per worker): the scan's share;
+* ``after_analyze_seconds``: the inspection of the scan that ``analyze`` has just analysed
+  (``scan_analysis``: its regions and primitives reused), the nominal measured beforehand:
+  what ``curvhist batch --nominal`` adds to each part's analysis.
 
 Acceptance: ``--acceptance`` (default the ABC FlatTargetv3 tessellation, 32K faces) against
 itself with noise 0.02 mm, a random rigid motion and a crop to about 70 % of its area:
 the verdict, the failed features and the alignment RMS against the noise.
 
-    .venv/bin/python bench/bench_inspect.py [--subdivide 1] [--json-out FILE]
+    .venv/bin/python bench/bench_inspect.py [--cases occ_RookTargetv12:0 gmsh_RookTargetv12:1]
+        [--skip-acceptance] [--json-out FILE]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from _common import add_json_out, emit, machine_info, shared_data
-from curvhist.inspect import inspect_part, inspect_sheets, measure_part, summary_fields
-from curvhist.inspect.report import write_outputs
+from curvhist.inspect import inspect_part, measure_part, summary_fields
 from curvhist.mesh import Mesh, load
 
 REAL = shared_data("real")
@@ -59,35 +72,53 @@ def scanned(mesh: Mesh, noise: float, seed: int, keep_share: float | None = None
     return Mesh(vertices @ q.T + generator.uniform(-100, 100, 3), faces)
 
 
+def _copy(mesh: Mesh) -> Mesh:
+    """A fresh mesh of the same arrays (nothing cached from an earlier run)."""
+    return Mesh(np.array(mesh.vertices), np.array(mesh.faces))
+
+
+def _timed(function, *args, **kwargs):
+    start = time.perf_counter()
+    result = function(*args, **kwargs)
+    return result, time.perf_counter() - start
+
+
 def speed(path, times: int, noise: float) -> dict:
+    from curvhist.pipeline import analyze
+
     nominal_mesh = subdivided(load(path), times)
     scan_mesh = scanned(nominal_mesh, noise, seed=1)
-    start = time.perf_counter()
-    nominal = measure_part(nominal_mesh)
-    nominal_seconds = time.perf_counter() - start
-    start = time.perf_counter()
-    scan = measure_part(scan_mesh)
-    document = inspect_sheets(scan, nominal, _tolerances())
-    inspect_seconds = time.perf_counter() - start
+    analysis, analyze_seconds = _timed(analyze, _copy(scan_mesh))
     with tempfile.TemporaryDirectory() as folder:
-        from curvhist.inspect import _scan_files  # the files inspect writes
-
-        start = time.perf_counter()
-        write_outputs(folder, document, scan.labels, _scan_files(scan, document, "scan"))
-        write_seconds = time.perf_counter() - start
-    stages = dict(document["timings"]) | {"write_folder": write_seconds}
-    total = inspect_seconds + write_seconds
+        document, inspect_seconds = _timed(
+            inspect_part, _copy(scan_mesh), _copy(nominal_mesh), _tolerances(), folder
+        )
+    nominal, nominal_seconds = _timed(measure_part, _copy(nominal_mesh))
+    with tempfile.TemporaryDirectory() as folder:
+        _, scan_seconds = _timed(inspect_part, _copy(scan_mesh), nominal, _tolerances(), folder)
+    with tempfile.TemporaryDirectory() as folder:
+        _, after_seconds = _timed(
+            inspect_part, analysis.mesh, nominal, _tolerances(), folder, scan_analysis=analysis
+        )
+    stages = {"scan " + k: v for k, v in document["timings"].items()}
+    stages |= {"nominal " + k: v for k, v in document["nominal"]["timings"].items()}
+    stages["write folder and rest"] = inspect_seconds - sum(stages.values())
     return {
-        "mesh": str(path),
+        "mesh": Path(path).name,
         "subdivide": times,
         "scan_faces": scan_mesh.face_count,
         "nominal_faces": nominal_mesh.face_count,
         "noise_mm": noise,
+        "analyze_seconds": analyze_seconds,
+        "inspect_seconds": inspect_seconds,
+        "inspect_over_analyze": inspect_seconds / analyze_seconds,
+        "inspect_stages": stages,
+        "inspect_stage_share": {k: v / inspect_seconds for k, v in stages.items()},
         "nominal_measure_seconds": nominal_seconds,
-        "nominal_stages": nominal.timings,
-        "scan_inspect_seconds": total,
-        "scan_stages": stages,
-        "scan_stage_share": {k: v / total for k, v in stages.items()},
+        "inspect_scan_seconds": scan_seconds,
+        "after_analyze_seconds": after_seconds,
+        "after_analyze_over_analyze": after_seconds / analyze_seconds,
+        "regions": {"scan": len(document["regions"]), "nominal": document["nominal"]["regions"]},
         "alignment_rms": document["alignment"]["rms"],
         "summary": summary_fields(document),
     }
@@ -120,20 +151,31 @@ def acceptance(path, noise: float) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mesh", default=str(REAL / "labelled_mesh/gmsh_RookTargetv12.ply"))
-    parser.add_argument("--subdivide", type=int, default=1)
+    parser.add_argument(
+        "--cases",
+        nargs="*",
+        default=["occ_RookTargetv12:0", "gmsh_RookTargetv12:1"],
+        metavar="MESH:K",
+        help="labelled_mesh/MESH.ply subdivided K times (none: no speed run)",
+    )
     parser.add_argument("--noise", type=float, default=0.02)
     parser.add_argument("--acceptance", default=str(REAL / "labelled_mesh/abc_FlatTargetv3.ply"))
-    parser.add_argument("--skip-speed", action="store_true")
+    parser.add_argument("--skip-acceptance", action="store_true")
     add_json_out(parser)
     args = parser.parse_args()
     if not REAL.is_dir():
         raise SystemExit(f"real data not found: {REAL}")
     result = {"machine": machine_info()}
-    result["acceptance"] = acceptance(args.acceptance, args.noise)
-    print(result["acceptance"], flush=True)
-    if not args.skip_speed:
-        result["speed"] = speed(args.mesh, args.subdivide, args.noise)
+    if not args.skip_acceptance:
+        result["acceptance"] = acceptance(args.acceptance, args.noise)
+        print(json.dumps(result["acceptance"]), flush=True)
+    result["speed"] = []
+    for case in args.cases:
+        name, _, times = case.partition(":")
+        path = REAL / "labelled_mesh" / f"{name}.ply"
+        result["speed"].append(speed(path, int(times or 0), args.noise))
+        print(json.dumps(result["speed"][-1]), flush=True)
+    result["machine"]["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
     emit(result, args.json_out)
 
 

@@ -192,3 +192,25 @@ def test_a_plane_refit_keeps_the_outward_side():
         start = _plane_start(points, np.array(outward))
         assert start["normal"] @ np.array(outward) > 0.99
         assert abs(start["normal"] @ points.mean(axis=0) - start["offset"]) < 1e-12
+
+
+@pytest.mark.parametrize("kind", list(SETS))
+def test_analytic_jacobian_equals_central_differences(kind):
+    from curvhist.inspect.fit import CHARTS
+
+    points, truth = SETS[kind](4)
+    chart = CHARTS[kind](truth)
+    theta = chart.start(truth) + rng(6).normal(0, 0.01, chart.size)
+    step = 1e-6 * np.maximum(1.0, np.abs(theta))
+    columns = []
+    for i in range(chart.size):
+        up, down = theta.copy(), theta.copy()
+        up[i] += step[i]
+        down[i] -= step[i]
+        difference = chart.distance(chart.params(up), points) - chart.distance(
+            chart.params(down), points
+        )
+        columns.append(difference / (2 * step[i]))
+    numeric = np.stack(columns, axis=1)
+    analytic = chart.jacobian(theta, points)
+    assert np.abs(analytic - numeric).max() <= 1e-6 * max(1.0, np.abs(numeric).max())

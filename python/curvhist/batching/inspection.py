@@ -63,14 +63,16 @@ def nominal_sheet(path: str, digest: str):
     return sheet
 
 
-def inspect_into(mesh, folder: Path, options: dict) -> dict:
-    """``curvhist inspect`` of ``mesh`` against the batch's nominal into ``folder``; returns
-    the part's inspection columns and its ``features`` (feature points, see :func:`points`)."""
+def inspect_into(analysis, folder: Path, options: dict) -> dict:
+    """``curvhist inspect`` of the analysed part (``analysis``: its
+    :class:`~curvhist.pipeline.PipelineResult`, whose regions and primitives are reused)
+    against the batch's nominal into ``folder``; returns the part's inspection columns and
+    its ``features`` (feature points, see :func:`points`)."""
     from ..inspect import Tolerances, inspect_sheets, measure_part
 
     began = time.perf_counter()
     nominal = nominal_sheet(options["nominal"], options["nominal_hash"])
-    scan = measure_part(mesh)
+    scan = measure_part(analysis.mesh, analysis=analysis)
     document = inspect_sheets(scan, nominal, Tolerances(options["tolerances"]), folder)
     return {
         "inspection_verdict": document["verdict"],

@@ -175,12 +175,12 @@ def process_part(path: str, digest: str, folder: str, options: dict) -> dict:
     target.parent.mkdir(parents=True, exist_ok=True)
     temporary = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
-        report, mesh = _analyze_into(path, temporary, options)
+        report, analysis = _analyze_into(path, temporary, options)
         row = row_from_report(report, path, digest)
         if options.get("nominal"):
             from .inspection import INSPECT_FOLDER, inspect_into
 
-            row.update(inspect_into(mesh, temporary / INSPECT_FOLDER, options))
+            row.update(inspect_into(analysis, temporary / INSPECT_FOLDER, options))
             row["inspection_key"] = options["inspection_key"]
         row.update(time_total=time.perf_counter() - began, worker=worker, source="computed")
         row["output"] = str(target)
@@ -199,13 +199,13 @@ def process_part(path: str, digest: str, folder: str, options: dict) -> dict:
 
 def _analyze_into(path: str, folder: Path, options: dict) -> tuple[dict, object]:
     """``curvhist analyze`` on one file into ``folder``; returns the report document and the
-    loaded mesh."""
+    pipeline result (its mesh, regions and primitives: the inspection reuses them)."""
     from ..pipeline import analyze
     from ..report import write_analysis
 
     result = analyze(path, rings=options.get("rings", 1))
     written = write_analysis(result, folder, html=options.get("html", True))
-    return json.loads(Path(written["report"]).read_text()), result.mesh
+    return json.loads(Path(written["report"]).read_text()), result
 
 
 def _move_into_place(temporary: Path, target: Path) -> None:

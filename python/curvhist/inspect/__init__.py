@@ -118,14 +118,17 @@ def inspect_part(
     scan_labels=None,
     nominal_labels=None,
     title=None,
+    scan_analysis=None,
 ):
     """Measure ``scan_mesh``; against ``nominal_mesh`` when given (a mesh, or a measured
     :class:`Sheet` such as a golden part's from :func:`load_nominal`). Returns the
     ``inspect.json`` document (and writes it with its files into ``out_dir`` when given).
     ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation;
-    ``title``: the scan's name in ``inspect.html``."""
+    ``title``: the scan's name in ``inspect.html``; ``scan_analysis``: the
+    :func:`curvhist.analyze` result of ``scan_mesh``, whose regions and primitives are then
+    used instead of segmenting again."""
     tolerances = tolerances or Tolerances()
-    scan = measure_part(scan_mesh, scan_labels)
+    scan = measure_part(scan_mesh, scan_labels, analysis=scan_analysis)
     if nominal_mesh is None:
         rows = sheet_rows(scan, tolerances)
         document = build_document(scan, rows, tolerances)
@@ -178,6 +181,7 @@ def inspect_sheets(
         "nominal": {
             "vertices": nominal_mesh.vertex_count,
             "faces": nominal_mesh.face_count,
+            "regions": len(nominal.regions),
             "timings": nominal.timings,
         },
         "region_matches": [{"nominal": k, "scan": v} for k, v in sorted(match.items())],

@@ -66,23 +66,103 @@ class Surface:
 
     def closest(self, points: np.ndarray):
         """(signed distance, nearest face) of every point to the triangles around its nearest
-        vertex (exact closest points, trimesh.triangles.closest_point)."""
-        from trimesh.triangles import closest_point
+        vertex (exact closest points: :func:`closest_on_triangles`), in chunks so that the
+        (point, candidate face) pairs stay within a few tens of MB."""
+        points = np.asarray(points, float)
+        _, nearest = self.tree.query(points, workers=-1)
+        distance = np.empty(len(points))
+        face = np.empty(len(points), np.int64)
+        step = max(1, CLOSEST_PAIRS // self._incident.shape[1])
+        for start in range(0, len(points), step):
+            chunk = slice(start, start + step)
+            distance[chunk], face[chunk] = self._closest_chunk(points[chunk], nearest[chunk])
+        return distance, face
 
-        _, nearest = self.tree.query(points)
+    def _closest_chunk(self, points, nearest):
         candidates = self._incident[nearest]  # (n, m), -1 padded
-        valid = candidates >= 0
-        rows, cols = np.nonzero(valid)
+        rows, cols = np.nonzero(candidates >= 0)
         faces = candidates[rows, cols]
-        found = closest_point(self.vertices[self.faces[faces]], points[rows])
+        corners = self.vertices[self.faces[faces]]
         gap = np.full(candidates.shape, np.inf)
-        gap[rows, cols] = np.linalg.norm(points[rows] - found, axis=1)
+        gap[rows, cols] = closest_on_triangles(
+            corners, points[rows], self.face_normals[faces], rows=rows
+        )
         best = np.argmin(gap, axis=1)
-        face = candidates[np.arange(len(points)), best]
+        every = np.arange(len(points))
+        face = candidates[every, best]
         side = np.einsum(
             "ij,ij->i", points - self.vertices[self.faces[face, 0]], self.face_normals[face]
         )
-        return np.copysign(gap[np.arange(len(points)), best], side), face
+        return np.copysign(gap[every, best], side), face
+
+
+#: (point, candidate face) pairs handled at once by :meth:`Surface.closest`.
+CLOSEST_PAIRS = 1 << 20
+
+
+def closest_on_triangles(corners, points, normals, rows=None):
+    """Distance of each point to its triangle (``corners`` (n, 3, 3), unit ``normals``):
+    the distance to the plane where the foot lies inside the triangle, else the distance to
+    the nearest of its three edges (the closest point of a convex face whose plane foot is
+    outside lies on its border). Plain array arithmetic: trimesh's ``closest_point`` measured
+    6.7 s per million pairs here, and a 1M-vertex scan has ~6.5M pairs.
+
+    With ``rows`` (the query point of each pair, ids from 0) the edges are measured only where
+    they can beat the nearest inside foot of the pair's point: a pair whose foot is outside
+    has a lower bound (:func:`_outside_bound`), and one whose bound exceeds that point's best
+    inside distance gets inf (it is not the point's nearest face, all that
+    :meth:`Surface.closest` asks)."""
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    w = points - a
+    height = np.einsum("ij,ij->i", w, normals)
+    e1, e2 = b - a, c - a
+    d11, d12, d22 = (np.einsum("ij,ij->i", x, y) for x, y in ((e1, e1), (e1, e2), (e2, e2)))
+    p1, p2 = np.einsum("ij,ij->i", w, e1), np.einsum("ij,ij->i", w, e2)
+    det = d11 * d22 - d12**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u, v = (d22 * p1 - d12 * p2) / det, (d11 * p2 - d12 * p1) / det
+    inside = (u >= 0) & (v >= 0) & (u + v <= 1) & (det > 0)
+    distance = np.abs(height)
+    out = ~inside
+    if rows is not None:
+        best = np.full(int(rows.max()) + 1 if len(rows) else 0, np.inf)
+        np.minimum.at(best, rows[inside], distance[inside])
+        bound = _outside_bound(height, u, v, det, d11, d12, d22)
+        skipped = out & (bound > best[rows])
+        distance[skipped] = np.inf
+        out &= ~skipped
+    if out.any():
+        p, ao, bo, co = points[out], a[out], b[out], c[out]
+        edges = [_segment_distance(p, x, y) for x, y in ((ao, bo), (bo, co), (co, ao))]
+        distance[out] = np.minimum.reduce(edges)
+    return distance
+
+
+def _outside_bound(height, u, v, det, d11, d12, d22):
+    """A lower bound of the distance to the triangle of a point whose plane foot has the
+    barycentric (u, v): sqrt(height^2 + s^2), s the largest in-plane distance of the foot to
+    an edge line whose side it violates (the triangle lies on the other side of it)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        twice_area = np.sqrt(np.maximum(det, 0.0))
+        across = np.stack(
+            [
+                -u * twice_area / np.sqrt(d22),  # u < 0: beyond the line a-c
+                -v * twice_area / np.sqrt(d11),  # v < 0: beyond the line a-b
+                (u + v - 1) * twice_area / np.sqrt(np.maximum(d11 + d22 - 2 * d12, 0.0)),
+            ]
+        )
+    s = np.nan_to_num(np.max(across, axis=0), nan=0.0, posinf=0.0, neginf=0.0)
+    return np.sqrt(height**2 + np.maximum(s, 0.0) ** 2)
+
+
+def _segment_distance(points, start, end):
+    """Distance of each point to the segment from ``start`` to ``end``."""
+    along = end - start
+    length = np.einsum("ij,ij->i", along, along)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.einsum("ij,ij->i", points - start, along) / length
+    t = np.clip(np.nan_to_num(t), 0.0, 1.0)
+    return np.linalg.norm(points - start - t[:, None] * along, axis=1)
 
 
 def _incident_faces(faces: np.ndarray, count: int) -> np.ndarray:
@@ -108,7 +188,7 @@ def _robust_sigma(values: np.ndarray) -> float:
 def _step(points, rotation, translation, surface: Surface, keep: float | None):
     """One point-to-plane ICP step; returns the new pose and the kept residuals."""
     moved = points @ rotation.T + translation
-    _, nearest = surface.tree.query(moved)
+    _, nearest = surface.tree.query(moved, workers=-1)
     normals = surface.normals[nearest]
     residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], normals)
     if keep is not None:
@@ -334,7 +414,7 @@ def _truncated_score(points, rotation, translation, surface, cap) -> float:
     """Mean truncated squared point-to-plane residual over all points: a pose that leaves a
     small feature (a chamfer) off the surface pays the full cap for it, which trimming hides."""
     moved = points @ rotation.T + translation
-    _, nearest = surface.tree.query(moved)
+    _, nearest = surface.tree.query(moved, workers=-1)
     residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], surface.normals[nearest])
     return float(np.mean(np.minimum(residual**2, cap**2)))
 

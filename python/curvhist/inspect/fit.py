@@ -50,7 +50,31 @@ def _radial(points, point, axis):
     return h, rho
 
 
-# ---- one chart per type: theta -> params, params -> theta0, signed distance -----------------
+def _axis_derivatives(frame, alpha, beta):
+    """(unit axis A, dA/dalpha, dA/dbeta) of the chart at (alpha, beta)."""
+    a0, u, v = frame
+    a = a0 + alpha * u + beta * v
+    length = float(np.linalg.norm(a))
+    axis = a / length
+    return axis, (u - axis * (axis @ u)) / length, (v - axis * (axis @ v)) / length
+
+
+def _radial_frame(points, origin, axis):
+    """(w = points - origin, height h, distance rho, unit radial direction q) about the axis
+    (q = 0 on the axis itself)."""
+    w = points - origin
+    h = w @ axis
+    q = w - h[:, None] * axis
+    rho = np.linalg.norm(q, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(rho[:, None] > 0, q / rho[:, None], 0.0)
+    return w, h, rho, unit
+
+
+# ---- one chart per type: theta -> params, params -> theta0, signed distance, and the
+# Jacobian of the signed distances with respect to theta (analytic: the Levenberg-Marquardt
+# iterations then cost one distance and one Jacobian evaluation instead of size + 1 distance
+# evaluations; measured 70 iterations per fit on the regions of a 1M-face mesh) -------------
 
 
 class _Plane:
@@ -71,6 +95,10 @@ class _Plane:
     def distance(params, points):
         return points @ params["normal"] - params["offset"]
 
+    def jacobian(self, theta, points):
+        _, da, db = _axis_derivatives(self.frame, theta[0], theta[1])
+        return np.stack([points @ da, points @ db, -np.ones(len(points))], axis=1)
+
 
 class _Sphere:
     size = 4
@@ -88,6 +116,13 @@ class _Sphere:
     @staticmethod
     def distance(params, points):
         return np.linalg.norm(points - params["center"], axis=1) - params["radius"]
+
+    def jacobian(self, theta, points):
+        w = points - theta[:3]
+        length = np.linalg.norm(w, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = np.where(length[:, None] > 0, w / length[:, None], 0.0)
+        return np.hstack([-unit, -np.ones((len(points), 1))])
 
 
 class _Cylinder:
@@ -115,6 +150,13 @@ class _Cylinder:
         _, rho = _radial(points, params["point"], params["axis"])
         return rho - params["radius"]
 
+    def jacobian(self, theta, points):
+        _, u, v = self.frame
+        axis, da, db = _axis_derivatives(self.frame, theta[0], theta[1])
+        _, h, _, unit = _radial_frame(points, self.origin + theta[2] * u + theta[3] * v, axis)
+        columns = [-h * (unit @ da), -h * (unit @ db), -(unit @ u), -(unit @ v)]
+        return np.stack(columns + [-np.ones(len(points))], axis=1)
+
 
 class _Cone:
     size = 6
@@ -141,6 +183,14 @@ class _Cone:
         angle = params["half_angle"]
         return rho * np.cos(angle) - h * np.sin(angle)
 
+    def jacobian(self, theta, points):
+        axis, da, db = _axis_derivatives(self.frame, theta[3], theta[4])
+        w, h, rho, unit = _radial_frame(points, theta[:3], axis)
+        cos, sin = np.cos(theta[5]), np.sin(theta[5])
+        apex = -cos * unit + sin * axis
+        turn = [cos * (-h * (unit @ d)) - sin * (w @ d) for d in (da, db)]
+        return np.column_stack([apex, *turn, -rho * sin - h * cos])
+
 
 class _Torus:
     size = 7
@@ -165,6 +215,17 @@ class _Torus:
     def distance(params, points):
         h, rho = _radial(points, params["center"], params["axis"])
         return np.hypot(rho - params["major_radius"], h) - params["minor_radius"]
+
+    def jacobian(self, theta, points):
+        axis, da, db = _axis_derivatives(self.frame, theta[3], theta[4])
+        w, h, rho, unit = _radial_frame(points, theta[:3], axis)
+        tube = np.hypot(rho - theta[5], h)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            across = np.where(tube > 0, (rho - theta[5]) / tube, 0.0)
+            along = np.where(tube > 0, h / tube, 0.0)
+        centre = -across[:, None] * unit - along[:, None] * axis
+        turn = [across * (-h * (unit @ d)) + along * (w @ d) for d in (da, db)]
+        return np.column_stack([centre, *turn, -across, -np.ones(len(points))])
 
 
 CHARTS = {
@@ -204,39 +265,19 @@ def _stride(points: np.ndarray) -> np.ndarray:
     return points[::step]
 
 
-def _jacobian(chart, theta, points, base, step=1e-7):
-    scale = np.maximum(1.0, np.abs(theta))
-    columns = []
-    for i in range(len(theta)):
-        moved = theta.copy()
-        moved[i] += step * scale[i]
-        columns.append((chart.distance(chart.params(moved), points) - base) / (step * scale[i]))
-    return np.stack(columns, axis=1)
-
-
 def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
     """The Gaussian (least-squares) fit of ``kind`` to ``points`` from the parameters
     ``start``; raises ``ValueError`` with too few points or a singular problem."""
-    from scipy.optimize import least_squares
-
     chart = CHARTS[kind](start)
     points = np.asarray(points, float)
     if len(points) <= chart.size + 1:
         raise ValueError(f"{kind} fit needs more than {chart.size + 1} points")
     sample = _stride(points)
-    solution = least_squares(
-        lambda t: chart.distance(chart.params(t), sample),
-        chart.start(start),
-        method="lm",
-        x_scale="jac",
-        xtol=1e-12,
-        ftol=1e-12,
-    )
-    theta = solution.x
+    theta = _solve(chart, sample, chart.start(start))
     residuals = chart.distance(chart.params(theta), points)
     dof = max(len(points) - chart.size, 1)
     sigma = float(np.sqrt(residuals @ residuals / dof))
-    jac = _jacobian(chart, theta, sample, chart.distance(chart.params(theta), sample))
+    jac = chart.jacobian(theta, sample)
     normal = jac.T @ jac * (len(points) / len(sample))
     cov = sigma**2 * np.linalg.pinv(normal)
     return Fit(kind, chart.params(theta), theta, cov, sigma, len(points), chart)
@@ -245,13 +286,17 @@ def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
 def refit_theta(fit: Fit, points: np.ndarray) -> np.ndarray:
     """The least-squares parameters of ``points`` in ``fit``'s chart (so that they compare
     with ``fit.theta`` component by component), started from ``fit.theta``."""
+    return _solve(fit.chart, _stride(np.asarray(points, float)), fit.theta)
+
+
+def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``."""
     from scipy.optimize import least_squares
 
-    chart = fit.chart
-    sample = _stride(np.asarray(points, float))
     solution = least_squares(
         lambda t: chart.distance(chart.params(t), sample),
-        fit.theta,
+        start,
+        jac=lambda t: chart.jacobian(t, sample),
         method="lm",
         x_scale="jac",
         xtol=1e-12,

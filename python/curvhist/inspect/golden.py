@@ -84,7 +84,7 @@ class PrimitiveSurface:
 
     def closest(self, points: np.ndarray):
         """(signed distance, index of the nearest sample point) of every point."""
-        _, nearest = self.tree.query(points)
+        _, nearest = self.tree.query(points, workers=-1)
         distance = np.empty(len(points))
         owner = self.labels[nearest]
         for label in sorted_unique(owner):

@@ -26,6 +26,10 @@ from .regions import RegionIndex
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
+#: Points at most where the smoothed residual is evaluated (a stride; the neighbours are taken
+#: among all the region's points): the quantiles and the noise sigma of 20,000 values are as
+#: good as of a million, and the neighbour queries were most of a 1M-face region's time.
+FORM_POINTS = 20000
 #: Share trimmed from each end of the smoothed residuals for the peak-to-valley.
 PV_TRIM = 0.005
 #: Residuals beyond this many robust sigmas are outliers (region borders) and refitted without.
@@ -141,9 +145,11 @@ def form_error(kind: str, fit: Fit, points: np.ndarray) -> tuple[dict, float]:
 
     residuals = signed_distance(kind, fit.params, points)
     k = int(min(SMOOTHING_NEIGHBOURS, max(2, len(points) // 4)))
-    _, neighbours = cKDTree(points).query(points, k=k)
+    # smoothed at up to FORM_POINTS of the points (a stride), over the neighbours among all
+    stride = max(1, math.ceil(len(points) / FORM_POINTS))
+    _, neighbours = cKDTree(points).query(points[::stride], k=k, workers=-1)
     smoothed = residuals[neighbours].mean(axis=1)
-    sigma = float(np.std(residuals - smoothed) * math.sqrt(k / (k - 1)))
+    sigma = float(np.std(residuals[::stride] - smoothed) * math.sqrt(k / (k - 1)))
     rms = float(np.sqrt(np.mean(residuals**2)))
     low, high = np.quantile(smoothed, [PV_TRIM, 1 - PV_TRIM])
     floor = 2 * norm.ppf(1 - PV_TRIM) * sigma / math.sqrt(k)

@@ -44,18 +44,26 @@ def _timed(timings: dict, stage: str, function, *args, **kwargs):
     return result
 
 
-def region_primitives(mesh, timings: dict, labels=None):
+def region_primitives(mesh, timings: dict, labels=None, analysis=None):
     """(labels, primitive dicts, neighbours) from the pipeline: segmentation (or ``labels``)
-    then the primitives on the 3-ring curvature."""
+    then the primitives on the 3-ring curvature; or those of ``analysis``, a
+    :class:`~curvhist.pipeline.PipelineResult` of this mesh with both (what ``analyze`` has
+    just computed is not computed again)."""
     from ..pipeline import label_regions
     from ..primitives import primitives
     from ..segment import segment
 
-    if labels is None:
+    reused = analysis is not None and labels is None
+    if reused and (analysis.segmentation is None or analysis.primitives is None):
+        raise ValueError("the analysis has no segmentation or no primitives to inspect")
+    if reused:
+        segmentation, found = analysis.segmentation, analysis.primitives
+    elif labels is None:
         segmentation = _timed(timings, "segmentation", segment, mesh)
     else:
         segmentation = label_regions(mesh, labels, "labels")
-    found = _timed(timings, "primitives", primitives, mesh, segmentation)
+    if not reused:
+        found = _timed(timings, "primitives", primitives, mesh, segmentation)
     neighbours = {
         int(r.label): tuple(getattr(r, "neighbours", ()) or ()) for r in segmentation.regions
     }
@@ -91,10 +99,12 @@ def face_adjacency_neighbours(mesh, labels: np.ndarray) -> dict[int, tuple]:
     return {k: tuple(sorted(v)) for k, v in neighbours.items()}
 
 
-def measure_part(mesh, labels=None) -> Sheet:
-    """Segment (unless ``labels``), fit, refit and measure every region and related pair."""
+def measure_part(mesh, labels=None, *, analysis=None) -> Sheet:
+    """Segment (unless ``labels``; or take the regions and primitives of ``analysis``, the
+    :class:`~curvhist.pipeline.PipelineResult` of ``mesh``), fit, refit and measure every
+    region and related pair."""
     timings: dict = {}
-    labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels)
+    labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels, analysis)
     start = time.perf_counter()
     index = RegionIndex(mesh.faces, labels, mesh.vertex_count)
     regions = {}

@@ -1,7 +1,8 @@
 """What makes ``curvhist inspect`` linear in the mesh size: one region index per labelled mesh
-(region vertices, ring depths) instead of whole-mesh passes per region, and the Monte Carlo
-uncertainty evaluated on all its draws at once. Both must give what the per-region and
-per-draw computations gave."""
+(region vertices, ring depths) instead of whole-mesh passes per region, the Monte Carlo
+uncertainty evaluated on all its draws at once, point-to-triangle distances by plain array
+arithmetic in chunks. Each must give what the per-region, per-draw and trimesh computations
+gave."""
 
 from __future__ import annotations
 
@@ -111,3 +112,85 @@ def test_batched_pair_functions_equal_the_per_draw_values(types):
         ]
         np.testing.assert_allclose(batch, single, rtol=1e-12, atol=1e-12)
         assert np.std(single) > 0  # the draws do move the value
+
+
+def test_closest_on_triangles_equals_trimesh_closest_point():
+    from trimesh.triangles import closest_point
+
+    from curvhist.inspect.align import closest_on_triangles
+
+    generator = rng(11)
+    corners = generator.normal(size=(4000, 3, 3))
+    corners[:10, 2] = corners[:10, 1]  # degenerate (zero-area) triangles
+    points = generator.normal(size=(4000, 3)) * 2
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    with np.errstate(invalid="ignore"):
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    got = closest_on_triangles(corners, points, normal)
+    want = np.linalg.norm(points - closest_point(corners, points), axis=1)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_surface_deviations_in_chunks_equal_one_pass(monkeypatch):
+    import curvhist.inspect.align as align
+    from curvhist.mesh import Mesh
+
+    vertices, faces = grid(20, 20)
+    vertices[:, 2] = 0.3 * np.sin(vertices[:, 0] / 3) * np.cos(vertices[:, 1] / 4)
+    surface = align.Surface(Mesh(vertices, faces))
+    points = rng(2).uniform([0, 0, -1], [20, 20, 1], (3000, 3))
+    whole = surface.closest(points)
+    monkeypatch.setattr(align, "CLOSEST_PAIRS", 100)
+    chunked = surface.closest(points)
+    np.testing.assert_array_equal(whole[0], chunked[0])
+    np.testing.assert_array_equal(whole[1], chunked[1])
+    # the signed distance is a true surface distance: never more than to the nearest vertex
+    assert np.all(np.abs(whole[0]) <= surface.tree.query(points)[0] + 1e-12)
+
+
+def test_surface_closest_equals_trimesh_over_the_same_candidate_faces():
+    from trimesh.triangles import closest_point
+
+    import curvhist.inspect.align as align
+    from curvhist.mesh import Mesh
+
+    vertices, faces = grid(15, 15)
+    vertices[:, 2] = np.where(vertices[:, 0] > 7, vertices[:, 0] - 7, 0.0)  # a crease
+    vertices[:, :2] += rng(4).uniform(-0.2, 0.2, (len(vertices), 2))
+    surface = align.Surface(Mesh(vertices, faces))
+    points = rng(5).uniform([0, 0, -1], [15, 15, 9], (2000, 3))
+    distance, face = surface.closest(points)
+    _, nearest = surface.tree.query(points)
+    want = np.full(len(points), np.inf)
+    for i, (point, vertex) in enumerate(zip(points, nearest)):
+        around = surface._incident[vertex]
+        around = around[around >= 0]
+        found = closest_point(vertices[faces[around]], np.repeat(point[None], len(around), 0))
+        want[i] = np.linalg.norm(found - point, axis=1).min()
+    np.testing.assert_allclose(np.abs(distance), want, rtol=1e-9, atol=1e-12)
+    assert np.isin(face, surface._incident[nearest]).all()
+
+
+def test_an_analysed_part_is_inspected_without_segmenting_it_again(monkeypatch):
+    import importlib
+
+    from curvhist.inspect import measure_part
+    from curvhist.mesh import Mesh
+    from curvhist.pipeline import analyze
+    from test_inspect import chamfered_box, noisy
+
+    vertices, faces, _ = chamfered_box()
+    mesh = Mesh(noisy(vertices, faces, 0.02), faces)
+    analysis = analyze(mesh)
+    fresh = measure_part(mesh)
+
+    def no_segmentation(*args, **kwargs):
+        raise AssertionError("segmented again")
+
+    monkeypatch.setattr(importlib.import_module("curvhist.segment"), "segment", no_segmentation)
+    reused = measure_part(mesh, analysis=analysis)
+    np.testing.assert_array_equal(reused.labels, fresh.labels)
+    assert "segmentation" not in reused.timings
+    assert [(f["kind"], f["measured"]) for f in reused.features] == [
+        (f["kind"], f["measured"]) for f in fresh.features
+    ]
