@@ -194,3 +194,43 @@ def test_an_analysed_part_is_inspected_without_segmenting_it_again(monkeypatch):
     assert [(f["kind"], f["measured"]) for f in reused.features] == [
         (f["kind"], f["measured"]) for f in fresh.features
     ]
+
+
+def _turned_part_regions(rotation):
+    """Regions of a turned part (a flange: its two faces, an outer cylinder and three bolt
+    holes at irregular angles), turned by ``rotation``: only the fields alignment reads."""
+    from types import SimpleNamespace
+
+    def region(kind, area, **params):
+        params = {
+            k: rotation @ np.asarray(v, float) if k != "radius" else v for k, v in params.items()
+        }
+        fit = SimpleNamespace(params=params)
+        axis = params.get("axis")
+        return SimpleNamespace(type=kind, area=area, fit=fit, axis=axis)
+
+    regions = {
+        0: region("plane", 3000.0, normal=[0, 0, 1], point=[0, 0, 10]),
+        1: region("plane", 2900.0, normal=[0, 0, -1], point=[0, 0, 0]),
+        2: region("cylinder", 1000.0, axis=[0, 0, 1], point=[0, 0, 0], radius=60.0),
+    }
+    for i, degrees in enumerate((10, 80, 200)):
+        angle = np.radians(degrees)
+        centre = [45 * np.cos(angle), 45 * np.sin(angle), 0]
+        regions[3 + i] = region("cylinder", 100.0 - i, axis=[0, 0, 1], point=centre, radius=5.5)
+    for r in regions.values():
+        if r.type == "plane":
+            r.fit.params["offset"] = float(r.fit.params["normal"] @ r.fit.params["point"])
+    return regions
+
+
+def test_a_turned_part_gets_its_exact_rotation_whatever_the_sense_and_turn():
+    from curvhist.inspect.align import _rotation_angle, _rotation_vector, rotation_hypotheses
+
+    flip = _rotation_vector(np.array([np.pi, 0, 0]))
+    for turn_degrees in (37.0, 151.0):
+        truth = _rotation_vector(np.radians(turn_degrees) * np.array([0, 0, 1.0])) @ flip
+        scan = _turned_part_regions(truth)
+        nominal = _turned_part_regions(np.eye(3))
+        errors = [_rotation_angle(r @ truth) for r in rotation_hypotheses(scan, nominal)]
+        assert min(errors) < 1e-6  # scan-to-nominal is truth^-1

@@ -10,8 +10,6 @@ against the nominal), :mod:`.report` (``inspect.json`` and the files beside it).
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from .report import INSPECT_SCHEMA_VERSION, build_document, judge, sheet_rows, write_outputs
@@ -154,26 +152,29 @@ def inspect_sheets(
         region_deviation_stats,
     )
     from .datum import datum_alignment
+    from .sheet import _timed
 
-    nominal_mesh = nominal.mesh
-    start = time.perf_counter()
-    surface = nominal.surface if nominal.surface is not None else Surface(nominal_mesh)
-    scan.timings["nominal_surface"] = time.perf_counter() - start
-    alignment = align(scan, nominal, surface)
-    scan.timings["align"] = time.perf_counter() - start - scan.timings["nominal_surface"]
-    start = time.perf_counter()
+    nominal_mesh, timings = nominal.mesh, scan.timings
+    surface = nominal.surface
+    if surface is None:
+        surface = _timed(timings, "nominal_surface", Surface, nominal_mesh)
+    alignment = _timed(timings, "align", align, scan, nominal, surface)
     aligned = alignment.apply(np.asarray(scan.mesh.vertices, float))
-    deviation, nearest_face = surface.closest(aligned)
-    scan.timings["deviations"] = time.perf_counter() - start
-    match = match_regions(scan, nominal, nearest_face)
-    start = time.perf_counter()
-    datums = datum_alignment(
-        scan, nominal, match, alignment.transform, surface, tolerances.datums or None
+    deviation, nearest_face = _timed(timings, "deviations", surface.closest, aligned)
+    match = _timed(timings, "compare", match_regions, scan, nominal, nearest_face)
+    datums = _timed(
+        timings,
+        "datum_alignment",
+        datum_alignment,
+        scan,
+        nominal,
+        match,
+        alignment.transform,
+        surface,
+        tolerances.datums or None,
     )
-    scan.timings["datum_alignment"] = time.perf_counter() - start
-    rows, missing = feature_rows(scan, nominal, match)
+    rows, missing = _timed(timings, "compare", feature_rows, scan, nominal, match)
     rows = [judge(row, tolerances) for row in rows]
-    scan.timings["compare"] = time.perf_counter() - start
     band = _surface_band(tolerances, nominal)
     sections = {
         "alignment": alignment.to_dict(),

@@ -23,6 +23,8 @@ COARSE_POINTS, FINE_POINTS = 800, 20000
 #: Rotation hypotheses refined by ICP: those explaining the most scan direction area.
 TRIED_HYPOTHESES = 6
 TRIED_ROTATIONS = 12
+#: Rotations from off-axis cylinder correspondences of turned parts tried besides them.
+TRIED_TURNS = 48
 AXIS_STEP_DEG = 30.0
 COARSE_KEEP = 0.7  # share of the smallest residuals kept while the pose is still coarse
 
@@ -260,8 +262,68 @@ def rotation_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
                             nominal_angle = math.degrees(math.acos(np.clip(m1 @ m2, -1, 1)))
                             if abs(nominal_angle - angle) < PAIR_ANGLE_DEG:
                                 hypotheses.append(_triad(m1, m2) @ _triad(s1, s2).T)
+    turned_part = len(hypotheses) == 1  # no two scan directions 15 to 165 degrees apart
     hypotheses += _about_axis_hypotheses(scan, nominal)
-    return _best_explained(_distinct(hypotheses), scan, nominal)[:TRIED_ROTATIONS]
+    best = _best_explained(_distinct(hypotheses), scan, nominal)[:TRIED_ROTATIONS]
+    if not turned_part:
+        return best
+    return best + _distinct(_turn_hypotheses(scan_regions, nominal_regions))[:TRIED_TURNS]
+
+
+def _turn_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
+    """Rotations of parts whose axes are all parallel (turned parts: a flange, a shaft), where
+    directions give the axis but neither its sense nor the turn about it: the largest scan
+    cylinder's axis onto a nominal cylinder axis of the same radius, each sense, turned so
+    that an off-axis scan cylinder (a bolt hole) lands on an off-axis nominal cylinder of the
+    same radius at the same distance from that axis. Measured: the direction ranking alone
+    kept 12 rotations that all flipped a cropped flange (their explained areas tie), and 30
+    degree turn steps leave a 6-hole pattern up to 15 degrees off."""
+    scan, nominal = _cylinders(scan_regions), _cylinders(nominal_regions)
+    if len(scan) < 2:
+        return []
+    axis, point, radius = scan[0]
+    found = []
+    for n_axis, n_point, n_radius in nominal:
+        if abs(n_radius - radius) > 0.1 * n_radius:
+            continue
+        for sense in (1, -1):
+            onto = _minimal_rotation(axis, sense * n_axis)
+            found += _turns_onto(onto, (axis, point), (sense * n_axis, n_point), scan, nominal)
+    return found
+
+
+def _offsets(axis, point, cylinders, cos_limit):
+    """(offset across ``axis`` from ``point``, radius) of the cylinders parallel to the axis
+    and off it by more than a tenth of their radius."""
+    found = []
+    for c_axis, c_point, c_radius in cylinders:
+        if abs(c_axis @ axis) < cos_limit:
+            continue
+        w = c_point - point
+        w = w - (w @ axis) * axis
+        if np.linalg.norm(w) > 0.1 * c_radius:
+            found.append((w, c_radius))
+    return found
+
+
+def _turns_onto(onto, scan_axis, nominal_axis, scan, nominal, scan_holes: int = 3):
+    """The turns about the nominal axis taking each of the largest ``scan_holes`` off-axis
+    scan cylinders (rotated by ``onto``) onto each matching off-axis nominal cylinder."""
+    cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
+    n_axis, n_point = nominal_axis
+    s_axis, s_point = scan_axis
+    scan_off = _offsets(s_axis, s_point, scan[1:], cos_limit)[:scan_holes]
+    nominal_off = _offsets(n_axis, n_point, nominal, cos_limit)
+    found = []
+    for offset, radius in scan_off:
+        turned = onto @ offset
+        for target, n_radius in nominal_off:
+            same_radius = abs(n_radius - radius) <= 0.1 * n_radius
+            same_place = abs(np.linalg.norm(target) - np.linalg.norm(turned)) <= 0.1 * n_radius
+            if same_radius and same_place:
+                angle = math.atan2(float(np.cross(turned, target) @ n_axis), float(turned @ target))
+                found.append(_rotation_vector(angle * n_axis) @ onto)
+    return found
 
 
 def _minimal_rotation(a, b) -> np.ndarray:
