@@ -148,3 +148,10 @@ def test_iso_14253_1_decisions():
     assert decide("flatness", 0.05, 0.02, 0.1) == "pass"
     assert decide("flatness", 0.11, 0.02, 0.1) == "undecided"
     assert decide("flatness", 0.125, 0.02, 0.1) == "fail"
+
+
+def test_a_measurement_with_U_over_the_tolerance_decides_nothing():
+    # |deviation| - U > T would prove a failure, but U > T: not capable (ISO 22514-7)
+    assert decide("minor_radius", 13.57, 11.37, 0.2) == "undecided"
+    assert decide("torus_form", 0.138, 0.062, 0.05) == "undecided"
+    assert decide("diameter", 0.5, 0.1, 0.1) == "fail"  # U equal to T still decides

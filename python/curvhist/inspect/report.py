@@ -37,6 +37,8 @@ def judge(row: dict, tolerances: Tolerances) -> dict:
     tolerance, source = tolerances.tolerance(row["id"], row["kind"], nominal, row["length"])
     decision = decide(row["kind"], row["deviation"], row["U"], tolerance)
     row.update(tolerance=tolerance, tolerance_source=source, decision=decision)
+    if row["U"] > tolerance:
+        row["decision_reason"] = "U exceeds the tolerance: not capable of a decision"
     row["pass"] = {"pass": True, "fail": False}.get(decision)
     return row
 

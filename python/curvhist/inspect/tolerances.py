@@ -270,10 +270,18 @@ def read_tolerances(path: str | None) -> Tolerances:
 
 def decide(kind: str, deviation: float, expanded: float, tolerance: float) -> str:
     """ISO 14253-1 decision: ``pass``, ``fail`` or ``undecided``. ``deviation``: measured -
-    nominal for sizes, the measured zone for form and orientation; ``expanded``: U (k = 2)."""
+    nominal for sizes, the measured zone for form and orientation; ``expanded``: U (k = 2).
+
+    A measurement whose U exceeds the tolerance is not capable of a decision (it can never
+    prove conformity; measurement-capability rules such as ISO 22514-7 ask U well under T):
+    it stays ``undecided`` instead of failing. Measured (issue 11): the four false failures
+    left on unchanged parts were all such fits on regions one ring deep (39 to 578 points: a
+    3 mm fillet fitted as 16.6 +- 11.4 mm, a chamfer cone degenerated to 89.8 +- 1.4 deg
+    against 45, a fillet radius 0.53 +- 0.25 mm off, a torus form 0.14 +- 0.06 mm), whose
+    linearised U understates what a one-ring border does to them."""
     value = abs(deviation) if SIDES[kind] == "size" else deviation
     if value + expanded <= tolerance:
         return "pass"
-    if value - expanded > tolerance:
+    if value - expanded > tolerance and expanded <= tolerance:
         return "fail"
     return "undecided"
