@@ -6,8 +6,9 @@ primitive: ``radius`` (a cylinder's radius +0.05 mm, all its vertices moved radi
 ``moved`` (a hole's vertices moved 0.1 mm along the normal of the largest plane parallel to its
 axis), ``tilt`` (a plane turned 0.2 deg about its centroid, about the line it shares with its
 largest perpendicular neighbour), ``bend`` (a plane dented by a Gaussian bump of 0.1 mm depth,
-width 0.15 of its extent, centred on it) or ``none``; then Gaussian noise along the vertex
-normals (0.05 and 0.15 mean edge), a random rigid motion and a crop by a random plane to 60-80 %
+width 0.15 of its extent, centred on its vertex farthest from its border) or ``none``; then
+Gaussian noise along the vertex normals (0.05 and 0.15 mean edge), a random rigid motion and
+a crop by a random plane to 60-80 %
 of the area (the changed primitive's side kept). The scan is segmented and fitted by the
 pipeline like any scan; the nominal too (once per part).
 
@@ -174,10 +175,16 @@ def _tilt(vertices, ids, gt, primitive, amount_deg):
     return partner
 
 
-def _bend(vertices, ids, params, amount):
+def _bend(vertices, ids, params, amount, border):
+    """Dent the plane's vertices ``ids`` by a Gaussian bump centred on the vertex farthest
+    from the face's ``border`` vertices (the centroid of an annular face lies in its hole:
+    the dent then fell mostly outside the face, measured 0.014 mm for 0.1)."""
+    from scipy.spatial import cKDTree
+
     normal = np.asarray(params["normal"])
     points = vertices[ids]
-    centre = points.mean(axis=0)
+    clearance, _ = cKDTree(vertices[border]).query(points)
+    centre = points[int(np.argmax(clearance))]
     flat = points - centre - np.outer((points - centre) @ normal, normal)
     width = 0.15 * float(np.linalg.norm(np.ptp(flat, axis=0)))
     depth = amount * np.exp(-np.sum(flat**2, axis=1) / width**2)
@@ -215,7 +222,9 @@ def change_part(vertices, faces, labels, gt, change):
     ids = _vertex_set(faces, _faces_of(labels, pid))
     if change == "tilt":
         return vertices, pid, _tilt(vertices, ids, gt, gt["primitives"][pid], amount)
-    _bend(vertices, ids, gt["primitives"][pid]["params"], amount)
+    others = _vertex_set(faces, np.flatnonzero(labels != pid))
+    border = np.intersect1d(ids, others)
+    _bend(vertices, ids, gt["primitives"][pid]["params"], amount, border)
     return vertices, pid, None
 
 
@@ -339,6 +348,7 @@ def summarise(document, target, injected, sigma, seconds, changed_region=None):
         if hit and injected
         else None,
         "U": hit["U"] if hit else None,
+        "U_terms": hit.get("U_terms") if hit else None,
         "tolerance": hit["tolerance"] if hit else None,
         # the decision the same measurement gets at other tolerances (ISO 14253-1 proves a
         # failure only when |deviation| - U exceeds the tolerance)

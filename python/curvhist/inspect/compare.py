@@ -80,6 +80,7 @@ def feature_rows(scan: Sheet, nominal: Sheet, match: dict) -> tuple[list[dict], 
             "U": expanded,
             "length": feature["length"],
             "border_only": bool(measured["border_only"] or feature.get("border_only")),
+            "U_terms": measured.get("U_terms", {}) | {"nominal": float(nominal_u)},
         }
         if "form" in measured:
             row["form"] = measured["form"]

@@ -255,6 +255,8 @@ class Fit:
     sigma: float
     count: int
     chart: object
+    #: The part of ``cov`` that :func:`with_extra_covariance` added (the border term), or None.
+    extra: np.ndarray | None = None
 
     def params_at(self, theta) -> dict:
         return self.chart.params(theta)
@@ -309,7 +311,7 @@ def with_extra_covariance(fit: Fit, extra: np.ndarray) -> Fit:
     """``fit`` with ``extra`` added to its parameter covariance."""
     from dataclasses import replace
 
-    return replace(fit, cov=fit.cov + extra)
+    return replace(fit, cov=fit.cov + extra, extra=extra)
 
 
 #: Draws of the Monte Carlo propagation (GUM Supplement 1): enough for a standard uncertainty

@@ -260,9 +260,19 @@ def measure_region(mesh, index: RegionIndex, primitive) -> RegionMeasure | None:
 # ---- single-region features ---------------------------------------------------------------
 
 
-def _value(function, *regions) -> tuple[float, float]:
+def _value(function, *regions) -> tuple[float, float, dict]:
+    """(value, standard uncertainty, the expanded uncertainty of each term alone: ``fit``
+    the least-squares covariance, ``border`` the type-B term of where the region ends)."""
+    from dataclasses import replace
+
     fits = [r.fit for r in regions]
-    return float(function(*(f.params for f in fits))), uncertainty(function, *fits)
+    value, u = float(function(*(f.params for f in fits))), uncertainty(function, *fits)
+    zero = [np.zeros_like(f.cov) if f.extra is None else f.extra for f in fits]
+    terms = {
+        "fit": uncertainty(function, *(replace(f, cov=f.cov - z) for f, z in zip(fits, zero))),
+        "border": uncertainty(function, *(replace(f, cov=z) for f, z in zip(fits, zero))),
+    }
+    return value, u, {k: COVERAGE * v for k, v in terms.items()}
 
 
 SIZE_FUNCTIONS = {
@@ -306,16 +316,16 @@ def size_feature(region: RegionMeasure, kind: str) -> dict | None:
     )
     if kind not in functions:
         return None
-    value, u = _value(functions[kind], region)
-    return _feature(kind, kind, (region,), value, u, region.length)
+    value, u, terms = _value(functions[kind], region)
+    return _feature(kind, kind, (region,), value, u, region.length, terms)
 
 
 def region_features(region: RegionMeasure) -> list[dict]:
     """Size and form features of one region."""
     features = []
     for kind, function in _size_functions(region).items():
-        value, u = _value(function, region)
-        features.append(_feature(kind, kind, (region,), value, u, region.length))
+        value, u, terms = _value(function, region)
+        features.append(_feature(kind, kind, (region,), value, u, region.length, terms))
     form = region.form
     features.append(
         _feature(form["kind"], form["iso1101"], (region,), form["value"], form["u"], region.length)
@@ -324,8 +334,9 @@ def region_features(region: RegionMeasure) -> list[dict]:
     return features
 
 
-def _feature(kind, iso, regions, value, u, length) -> dict:
+def _feature(kind, iso, regions, value, u, length, terms=None) -> dict:
     return {
+        "U_terms": terms or {},
         "kind": kind,
         "iso1101": iso,
         "region_measures": tuple(regions),
@@ -502,10 +513,10 @@ def _axis_plane(kind, a, b):
 def pair_feature(kind: str, a: RegionMeasure, b: RegionMeasure) -> dict:
     """One relation of two regions (``a`` the datum), with its uncertainty."""
     function, iso, length = _pair_function(kind, a, b)
-    value, u = _value(function, a, b)
+    value, u, terms = _value(function, a, b)
     if kind == "distance":
         length = value
-    return _feature(kind, iso, (a, b), value, u, length)
+    return _feature(kind, iso, (a, b), value, u, length, terms)
 
 
 def datum_first(a: RegionMeasure, b: RegionMeasure) -> tuple[RegionMeasure, RegionMeasure]:

@@ -75,6 +75,7 @@ def _row(feature: dict, fid: str, labels, nominal) -> dict:
         "U": feature["U"],
         "length": feature["length"],
         "border_only": feature["border_only"],
+        "U_terms": feature.get("U_terms", {}),
         **({"form": feature["form"]} if "form" in feature else {}),
     }
 
