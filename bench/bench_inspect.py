@@ -2,10 +2,13 @@
 analyze`` of the same scan, with each stage's share; and an acceptance run on a real mesh
 against itself moved and perturbed (issue 11).
 
-Speed, per ``--cases MESH:K`` (a real CAD tessellation of ../shared/data/real/labelled_mesh
-subdivided K times, x4 faces each; default ``occ_RookTargetv12:0``, 89K faces, and
-``gmsh_RookTargetv12:1``, 1.03M faces): the subdivided mesh is the nominal; the scan is it
-with Gaussian noise of ``--noise`` mm along the vertex normals and a random rigid motion.
+Speed, per ``--cases MESH:K[:KN]`` (a real CAD tessellation of
+../shared/data/real/labelled_mesh subdivided K times for the scan, x4 faces each, and KN times
+for the nominal; default ``occ_RookTargetv12:0``, 89K faces, ``gmsh_RookTargetv12:1:0``, a
+1.03M-face scan against the 257K-face tessellation, and ``gmsh_RookTargetv12:1``, both 1.03M):
+the scan is the subdivided mesh with Gaussian noise of ``--noise`` mm along the vertex normals
+and a random rigid motion. A subdivided nominal is flat facets, not a CAD tessellation: its
+segmentation splits it into hundreds of regions (594 at 1.03M against the scan's 105).
 Timed, interleaved in one process (every run on a fresh copy of the meshes):
 
 * ``analyze_seconds``: :func:`curvhist.analyze` of the scan (all stages, no files);
@@ -83,11 +86,12 @@ def _timed(function, *args, **kwargs):
     return result, time.perf_counter() - start
 
 
-def speed(path, times: int, noise: float) -> dict:
+def speed(path, times: int, noise: float, nominal_times: int) -> dict:
     from curvhist.pipeline import analyze
 
-    nominal_mesh = subdivided(load(path), times)
-    scan_mesh = scanned(nominal_mesh, noise, seed=1)
+    base = load(path)
+    scan_mesh = scanned(subdivided(base, times), noise, seed=1)
+    nominal_mesh = subdivided(base, nominal_times)
     analysis, analyze_seconds = _timed(analyze, _copy(scan_mesh))
     with tempfile.TemporaryDirectory() as folder:
         document, inspect_seconds = _timed(
@@ -106,6 +110,7 @@ def speed(path, times: int, noise: float) -> dict:
     return {
         "mesh": Path(path).name,
         "subdivide": times,
+        "nominal_subdivide": nominal_times,
         "scan_faces": scan_mesh.face_count,
         "nominal_faces": nominal_mesh.face_count,
         "noise_mm": noise,
@@ -154,9 +159,10 @@ def main() -> None:
     parser.add_argument(
         "--cases",
         nargs="*",
-        default=["occ_RookTargetv12:0", "gmsh_RookTargetv12:1"],
-        metavar="MESH:K",
-        help="labelled_mesh/MESH.ply subdivided K times (none: no speed run)",
+        default=["occ_RookTargetv12:0", "gmsh_RookTargetv12:1:0", "gmsh_RookTargetv12:1"],
+        metavar="MESH:K[:KN]",
+        help="scan: labelled_mesh/MESH.ply subdivided K times, nominal KN times (default K); "
+        "none: no speed run",
     )
     parser.add_argument("--noise", type=float, default=0.02)
     parser.add_argument("--acceptance", default=str(REAL / "labelled_mesh/abc_FlatTargetv3.ply"))
@@ -171,9 +177,11 @@ def main() -> None:
         print(json.dumps(result["acceptance"]), flush=True)
     result["speed"] = []
     for case in args.cases:
-        name, _, times = case.partition(":")
+        name, times, nominal_times = (case.split(":") + ["0", ""])[:3]
         path = REAL / "labelled_mesh" / f"{name}.ply"
-        result["speed"].append(speed(path, int(times or 0), args.noise))
+        times = int(times or 0)
+        nominal_times = times if nominal_times == "" else int(nominal_times)
+        result["speed"].append(speed(path, times, args.noise, nominal_times))
         print(json.dumps(result["speed"][-1]), flush=True)
     result["machine"]["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
     emit(result, args.json_out)

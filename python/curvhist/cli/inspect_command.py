@@ -31,8 +31,9 @@ def add_inspect(subcommands: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--nominal",
         metavar="NOMINAL",
-        help="nominal part: a CAD tessellation (any mesh format), or the inspect.json of a "
-        "known-good part (golden part; its surface_sample.npz beside it)",
+        help="nominal part: a CAD tessellation (any mesh format), a STEP file (.step, .stp: "
+        "its analytic faces are the exact nominal; needs pip install 'curvhist[step]'), or "
+        "the inspect.json of a known-good part (golden part; its surface_sample.npz beside it)",
     )
     parser.add_argument(
         "--tolerances",

@@ -42,13 +42,23 @@ def _surface_band(tolerances: Tolerances, nominal: Sheet) -> float:
 
 def load_nominal(path):
     """The nominal of ``--nominal PATH``: a golden part's measured :class:`Sheet` for an
-    ``inspect.json`` (with its ``surface_sample.npz``), else the mesh the file holds."""
+    ``inspect.json`` (with its ``surface_sample.npz``), the exact primitives of a STEP file
+    (``.step``, ``.stp``; the optional extra ``curvhist[step]``), else the mesh the file
+    holds."""
     from pathlib import Path
+
+    from .step import is_step, read_step
 
     if Path(path).suffix.lower() == ".json":
         from .golden import read_golden
 
         return read_golden(path)
+    if is_step(path):
+        if not Path(path).is_file():
+            from ..errors import MeshError
+
+            raise MeshError(f"nominal not found: {path}")
+        return read_step(path)
     from ..mesh import load
 
     return load(path)

@@ -25,6 +25,9 @@ TRIED_HYPOTHESES = 6
 TRIED_ROTATIONS = 12
 #: Rotations from off-axis cylinder correspondences of turned parts tried besides them.
 TRIED_TURNS = 48
+#: Nominal cylinders (the largest) that turn hypotheses are built from: a segmentation split
+#: into hundreds of regions (a subdivided 1M-face tessellation: 594) would give thousands.
+TURN_CYLINDERS = 24
 AXIS_STEP_DEG = 30.0
 COARSE_KEEP = 0.7  # share of the smallest residuals kept while the pose is still coarse
 
@@ -267,7 +270,7 @@ def rotation_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
     best = _best_explained(_distinct(hypotheses), scan, nominal)[:TRIED_ROTATIONS]
     if not turned_part:
         return best
-    return best + _distinct(_turn_hypotheses(scan_regions, nominal_regions))[:TRIED_TURNS]
+    return best + _distinct(_turn_hypotheses(scan_regions, nominal_regions), limit=TRIED_TURNS)
 
 
 def _turn_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
@@ -278,7 +281,7 @@ def _turn_hypotheses(scan_regions, nominal_regions) -> list[np.ndarray]:
     same radius at the same distance from that axis. Measured: the direction ranking alone
     kept 12 rotations that all flipped a cropped flange (their explained areas tie), and 30
     degree turn steps leave a 6-hole pattern up to 15 degrees off."""
-    scan, nominal = _cylinders(scan_regions), _cylinders(nominal_regions)
+    scan, nominal = _cylinders(scan_regions), _cylinders(nominal_regions)[:TURN_CYLINDERS]
     if len(scan) < 2:
         return []
     axis, point, radius = scan[0]
@@ -376,11 +379,15 @@ def _best_explained(rotations, scan, nominal) -> list[np.ndarray]:
     return [rotations[i] for i in order]
 
 
-def _distinct(rotations, min_angle_deg: float = 5.0) -> list[np.ndarray]:
+def _distinct(rotations, min_angle_deg: float = 5.0, limit: int | None = None) -> list:
+    """The rotations more than ``min_angle_deg`` from every one kept before (the first
+    ``limit`` of them)."""
     kept: list[np.ndarray] = []
     for rotation in rotations:
         if all(_rotation_angle(rotation @ k.T) > min_angle_deg for k in kept):
             kept.append(rotation)
+            if limit is not None and len(kept) == limit:
+                break
     return kept
 
 
