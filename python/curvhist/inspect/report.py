@@ -12,7 +12,7 @@ from ..jsonsafe import json_safe
 from .sheet import Sheet, feature_id, region_summary
 from .tolerances import SIDES, Tolerances, decide
 
-INSPECT_SCHEMA_VERSION = "1.1"
+INSPECT_SCHEMA_VERSION = "1.2"
 
 
 def judge(row: dict, tolerances: Tolerances) -> dict:
