@@ -177,10 +177,10 @@ def main() -> None:
         print(json.dumps(result["acceptance"]), flush=True)
     result["speed"] = []
     for case in args.cases:
-        name, times, nominal_times = (case.split(":") + ["0", ""])[:3]
+        name, *counts = case.split(":")
         path = REAL / "labelled_mesh" / f"{name}.ply"
-        times = int(times or 0)
-        nominal_times = times if nominal_times == "" else int(nominal_times)
+        times = int(counts[0]) if counts else 0
+        nominal_times = int(counts[1]) if len(counts) > 1 else times
         result["speed"].append(speed(path, times, args.noise, nominal_times))
         print(json.dumps(result["speed"][-1]), flush=True)
     result["machine"]["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
