@@ -328,7 +328,11 @@ def uncertainty(function, *fits: Fit) -> float:
     ``theta``) and returns one value per draw."""
     generator = np.random.default_rng(0)
     draws = [
-        generator.multivariate_normal(f.theta, f.cov, PROPAGATION_DRAWS, method="eigh")
+        # rounding leaves some covariances (pinv of a near-singular J^T J) with eigenvalues of
+        # -1e-20: numpy's eigh factor takes their absolute value, the warning would be noise
+        generator.multivariate_normal(
+            f.theta, f.cov, PROPAGATION_DRAWS, method="eigh", check_valid="ignore"
+        )
         for f in fits
     ]
     values = np.broadcast_to(
