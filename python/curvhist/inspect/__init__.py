@@ -10,8 +10,6 @@ against the nominal), :mod:`.report` (``inspect.json`` and the files beside it).
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from .report import INSPECT_SCHEMA_VERSION, build_document, judge, sheet_rows, write_outputs
@@ -44,13 +42,23 @@ def _surface_band(tolerances: Tolerances, nominal: Sheet) -> float:
 
 def load_nominal(path):
     """The nominal of ``--nominal PATH``: a golden part's measured :class:`Sheet` for an
-    ``inspect.json`` (with its ``surface_sample.npz``), else the mesh the file holds."""
+    ``inspect.json`` (with its ``surface_sample.npz``), the exact primitives of a STEP file
+    (``.step``, ``.stp``; the optional extra ``curvhist[step]``), else the mesh the file
+    holds."""
     from pathlib import Path
+
+    from .step import is_step, read_step
 
     if Path(path).suffix.lower() == ".json":
         from .golden import read_golden
 
         return read_golden(path)
+    if is_step(path):
+        if not Path(path).is_file():
+            from ..errors import MeshError
+
+            raise MeshError(f"nominal not found: {path}")
+        return read_step(path)
     from ..mesh import load
 
     return load(path)
@@ -118,14 +126,17 @@ def inspect_part(
     scan_labels=None,
     nominal_labels=None,
     title=None,
+    scan_analysis=None,
 ):
     """Measure ``scan_mesh``; against ``nominal_mesh`` when given (a mesh, or a measured
     :class:`Sheet` such as a golden part's from :func:`load_nominal`). Returns the
     ``inspect.json`` document (and writes it with its files into ``out_dir`` when given).
     ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation;
-    ``title``: the scan's name in ``inspect.html``."""
+    ``title``: the scan's name in ``inspect.html``; ``scan_analysis``: the
+    :func:`curvhist.analyze` result of ``scan_mesh``, whose regions and primitives are then
+    used instead of segmenting again."""
     tolerances = tolerances or Tolerances()
-    scan = measure_part(scan_mesh, scan_labels)
+    scan = measure_part(scan_mesh, scan_labels, analysis=scan_analysis)
     if nominal_mesh is None:
         rows = sheet_rows(scan, tolerances)
         document = build_document(scan, rows, tolerances)
@@ -151,34 +162,37 @@ def inspect_sheets(
         region_deviation_stats,
     )
     from .datum import datum_alignment
+    from .sheet import _timed
 
-    nominal_mesh = nominal.mesh
-    start = time.perf_counter()
-    surface = nominal.surface if nominal.surface is not None else Surface(nominal_mesh)
-    scan.timings["nominal_surface"] = time.perf_counter() - start
-    alignment = align(scan, nominal, surface)
-    scan.timings["align"] = time.perf_counter() - start - scan.timings["nominal_surface"]
-    start = time.perf_counter()
+    nominal_mesh, timings = nominal.mesh, scan.timings
+    surface = nominal.surface
+    if surface is None:
+        surface = _timed(timings, "nominal_surface", Surface, nominal_mesh)
+    alignment = _timed(timings, "align", align, scan, nominal, surface)
     aligned = alignment.apply(np.asarray(scan.mesh.vertices, float))
-    deviation, nearest_face = surface.closest(aligned)
-    scan.timings["deviations"] = time.perf_counter() - start
-    match = match_regions(scan, nominal, nearest_face)
-    start = time.perf_counter()
-    datums = datum_alignment(
-        scan, nominal, match, alignment.transform, surface, tolerances.datums or None
+    deviation, nearest_face = _timed(timings, "deviations", surface.closest, aligned)
+    match = _timed(timings, "compare", match_regions, scan, nominal, nearest_face)
+    datums = _timed(
+        timings,
+        "datum_alignment",
+        datum_alignment,
+        scan,
+        nominal,
+        match,
+        alignment.transform,
+        surface,
+        tolerances.datums or None,
     )
-    scan.timings["datum_alignment"] = time.perf_counter() - start
-    rows, missing = feature_rows(scan, nominal, match)
+    rows, missing = _timed(timings, "compare", feature_rows, scan, nominal, match)
     rows = [judge(row, tolerances) for row in rows]
-    scan.timings["compare"] = time.perf_counter() - start
     band = _surface_band(tolerances, nominal)
-    faces = np.asarray(scan.mesh.faces)
     sections = {
         "alignment": alignment.to_dict(),
         "datum_alignment": datums,
         "nominal": {
             "vertices": nominal_mesh.vertex_count,
             "faces": nominal_mesh.face_count,
+            "regions": len(nominal.regions),
             "timings": nominal.timings,
         },
         "region_matches": [{"nominal": k, "scan": v} for k, v in sorted(match.items())],
@@ -195,7 +209,7 @@ def inspect_sheets(
                 zip(("p1", "p50", "p99"), np.quantile(deviation, [0.01, 0.5, 0.99]).tolist())
             ),
             "outside_share": float(np.mean(np.abs(deviation) > band)),
-            "regions": region_deviation_stats(scan.labels, faces, deviation, band),
+            "regions": region_deviation_stats(scan.region_index(), deviation, band),
         },
     }
     document = build_document(scan, rows, tolerances, **sections)

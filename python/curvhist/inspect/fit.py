@@ -31,9 +31,15 @@ def _frame(axis) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _axis(frame, alpha, beta) -> np.ndarray:
+    """The unit axis of the chart at (alpha, beta); arrays of them give (n, 3) axes."""
     a0, u, v = frame
-    a = a0 + alpha * u + beta * v
-    return a / np.linalg.norm(a)
+    a = a0 + np.multiply.outer(alpha, u) + np.multiply.outer(beta, v)
+    return a / np.linalg.norm(a, axis=-1, keepdims=True)
+
+
+def _scalar(value):
+    """A float for one parameter set, the array for a batch of them (n draws)."""
+    return float(value) if np.ndim(value) == 0 else np.asarray(value, float)
 
 
 def _radial(points, point, axis):
@@ -44,7 +50,31 @@ def _radial(points, point, axis):
     return h, rho
 
 
-# ---- one chart per type: theta -> params, params -> theta0, signed distance -----------------
+def _axis_derivatives(frame, alpha, beta):
+    """(unit axis A, dA/dalpha, dA/dbeta) of the chart at (alpha, beta)."""
+    a0, u, v = frame
+    a = a0 + alpha * u + beta * v
+    length = float(np.linalg.norm(a))
+    axis = a / length
+    return axis, (u - axis * (axis @ u)) / length, (v - axis * (axis @ v)) / length
+
+
+def _radial_frame(points, origin, axis):
+    """(w = points - origin, height h, distance rho, unit radial direction q) about the axis
+    (q = 0 on the axis itself)."""
+    w = points - origin
+    h = w @ axis
+    q = w - h[:, None] * axis
+    rho = np.linalg.norm(q, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(rho[:, None] > 0, q / rho[:, None], 0.0)
+    return w, h, rho, unit
+
+
+# ---- one chart per type: theta -> params, params -> theta0, signed distance, and the
+# Jacobian of the signed distances with respect to theta (analytic: the Levenberg-Marquardt
+# iterations then cost one distance and one Jacobian evaluation instead of size + 1 distance
+# evaluations; measured 70 iterations per fit on the regions of a 1M-face mesh) -------------
 
 
 class _Plane:
@@ -57,12 +87,17 @@ class _Plane:
         return np.array([0.0, 0.0, float(params["offset"])])
 
     def params(self, theta):
-        n = _axis(self.frame, theta[0], theta[1])
-        return {"normal": n, "offset": float(theta[2]), "point": n * theta[2]}
+        theta = np.asarray(theta, float)
+        n = _axis(self.frame, theta[..., 0], theta[..., 1])
+        return {"normal": n, "offset": _scalar(theta[..., 2]), "point": n * theta[..., 2, None]}
 
     @staticmethod
     def distance(params, points):
         return points @ params["normal"] - params["offset"]
+
+    def jacobian(self, theta, points):
+        _, da, db = _axis_derivatives(self.frame, theta[0], theta[1])
+        return np.stack([points @ da, points @ db, -np.ones(len(points))], axis=1)
 
 
 class _Sphere:
@@ -75,11 +110,19 @@ class _Sphere:
         return np.array([*params["center"], params["radius"]], float)
 
     def params(self, theta):
-        return {"center": np.asarray(theta[:3], float), "radius": float(theta[3])}
+        theta = np.asarray(theta, float)
+        return {"center": theta[..., :3], "radius": _scalar(theta[..., 3])}
 
     @staticmethod
     def distance(params, points):
         return np.linalg.norm(points - params["center"], axis=1) - params["radius"]
+
+    def jacobian(self, theta, points):
+        w = points - theta[:3]
+        length = np.linalg.norm(w, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = np.where(length[:, None] > 0, w / length[:, None], 0.0)
+        return np.hstack([-unit, -np.ones((len(points), 1))])
 
 
 class _Cylinder:
@@ -93,17 +136,26 @@ class _Cylinder:
         return np.array([0.0, 0.0, 0.0, 0.0, float(params["radius"])])
 
     def params(self, theta):
+        theta = np.asarray(theta, float)
         _, u, v = self.frame
+        across = np.multiply.outer(theta[..., 2], u) + np.multiply.outer(theta[..., 3], v)
         return {
-            "axis": _axis(self.frame, theta[0], theta[1]),
-            "point": self.origin + theta[2] * u + theta[3] * v,
-            "radius": float(theta[4]),
+            "axis": _axis(self.frame, theta[..., 0], theta[..., 1]),
+            "point": self.origin + across,
+            "radius": _scalar(theta[..., 4]),
         }
 
     @staticmethod
     def distance(params, points):
         _, rho = _radial(points, params["point"], params["axis"])
         return rho - params["radius"]
+
+    def jacobian(self, theta, points):
+        _, u, v = self.frame
+        axis, da, db = _axis_derivatives(self.frame, theta[0], theta[1])
+        _, h, _, unit = _radial_frame(points, self.origin + theta[2] * u + theta[3] * v, axis)
+        columns = [-h * (unit @ da), -h * (unit @ db), -(unit @ u), -(unit @ v)]
+        return np.stack(columns + [-np.ones(len(points))], axis=1)
 
 
 class _Cone:
@@ -116,12 +168,13 @@ class _Cone:
         return np.array([*params["apex"], 0.0, 0.0, float(params["half_angle"])])
 
     def params(self, theta):
-        angle = float(theta[5])
+        theta = np.asarray(theta, float)
+        angle = _scalar(theta[..., 5])
         return {
-            "apex": np.asarray(theta[:3], float),
-            "axis": _axis(self.frame, theta[3], theta[4]),
+            "apex": theta[..., :3],
+            "axis": _axis(self.frame, theta[..., 3], theta[..., 4]),
             "half_angle": angle,
-            "half_angle_deg": float(np.degrees(angle)),
+            "half_angle_deg": _scalar(np.degrees(angle)),
         }
 
     @staticmethod
@@ -129,6 +182,14 @@ class _Cone:
         h, rho = _radial(points, params["apex"], params["axis"])
         angle = params["half_angle"]
         return rho * np.cos(angle) - h * np.sin(angle)
+
+    def jacobian(self, theta, points):
+        axis, da, db = _axis_derivatives(self.frame, theta[3], theta[4])
+        w, h, rho, unit = _radial_frame(points, theta[:3], axis)
+        cos, sin = np.cos(theta[5]), np.sin(theta[5])
+        apex = -cos * unit + sin * axis
+        turn = [cos * (-h * (unit @ d)) - sin * (w @ d) for d in (da, db)]
+        return np.column_stack([apex, *turn, -rho * sin - h * cos])
 
 
 class _Torus:
@@ -142,17 +203,29 @@ class _Torus:
         return np.array([*params["center"], 0.0, 0.0, major, minor])
 
     def params(self, theta):
+        theta = np.asarray(theta, float)
         return {
-            "center": np.asarray(theta[:3], float),
-            "axis": _axis(self.frame, theta[3], theta[4]),
-            "major_radius": float(theta[5]),
-            "minor_radius": float(theta[6]),
+            "center": theta[..., :3],
+            "axis": _axis(self.frame, theta[..., 3], theta[..., 4]),
+            "major_radius": _scalar(theta[..., 5]),
+            "minor_radius": _scalar(theta[..., 6]),
         }
 
     @staticmethod
     def distance(params, points):
         h, rho = _radial(points, params["center"], params["axis"])
         return np.hypot(rho - params["major_radius"], h) - params["minor_radius"]
+
+    def jacobian(self, theta, points):
+        axis, da, db = _axis_derivatives(self.frame, theta[3], theta[4])
+        w, h, rho, unit = _radial_frame(points, theta[:3], axis)
+        tube = np.hypot(rho - theta[5], h)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            across = np.where(tube > 0, (rho - theta[5]) / tube, 0.0)
+            along = np.where(tube > 0, h / tube, 0.0)
+        centre = -across[:, None] * unit - along[:, None] * axis
+        turn = [across * (-h * (unit @ d)) + along * (w @ d) for d in (da, db)]
+        return np.column_stack([centre, *turn, -across, -np.ones(len(points))])
 
 
 CHARTS = {
@@ -182,6 +255,8 @@ class Fit:
     sigma: float
     count: int
     chart: object
+    #: The part of ``cov`` that :func:`with_extra_covariance` added (the border term), or None.
+    extra: np.ndarray | None = None
 
     def params_at(self, theta) -> dict:
         return self.chart.params(theta)
@@ -192,39 +267,19 @@ def _stride(points: np.ndarray) -> np.ndarray:
     return points[::step]
 
 
-def _jacobian(chart, theta, points, base, step=1e-7):
-    scale = np.maximum(1.0, np.abs(theta))
-    columns = []
-    for i in range(len(theta)):
-        moved = theta.copy()
-        moved[i] += step * scale[i]
-        columns.append((chart.distance(chart.params(moved), points) - base) / (step * scale[i]))
-    return np.stack(columns, axis=1)
-
-
 def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
     """The Gaussian (least-squares) fit of ``kind`` to ``points`` from the parameters
     ``start``; raises ``ValueError`` with too few points or a singular problem."""
-    from scipy.optimize import least_squares
-
     chart = CHARTS[kind](start)
     points = np.asarray(points, float)
     if len(points) <= chart.size + 1:
         raise ValueError(f"{kind} fit needs more than {chart.size + 1} points")
     sample = _stride(points)
-    solution = least_squares(
-        lambda t: chart.distance(chart.params(t), sample),
-        chart.start(start),
-        method="lm",
-        x_scale="jac",
-        xtol=1e-12,
-        ftol=1e-12,
-    )
-    theta = solution.x
+    theta = _solve(chart, sample, chart.start(start))
     residuals = chart.distance(chart.params(theta), points)
     dof = max(len(points) - chart.size, 1)
     sigma = float(np.sqrt(residuals @ residuals / dof))
-    jac = _jacobian(chart, theta, sample, chart.distance(chart.params(theta), sample))
+    jac = chart.jacobian(theta, sample)
     normal = jac.T @ jac * (len(points) / len(sample))
     cov = sigma**2 * np.linalg.pinv(normal)
     return Fit(kind, chart.params(theta), theta, cov, sigma, len(points), chart)
@@ -233,13 +288,17 @@ def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
 def refit_theta(fit: Fit, points: np.ndarray) -> np.ndarray:
     """The least-squares parameters of ``points`` in ``fit``'s chart (so that they compare
     with ``fit.theta`` component by component), started from ``fit.theta``."""
+    return _solve(fit.chart, _stride(np.asarray(points, float)), fit.theta)
+
+
+def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``."""
     from scipy.optimize import least_squares
 
-    chart = fit.chart
-    sample = _stride(np.asarray(points, float))
     solution = least_squares(
         lambda t: chart.distance(chart.params(t), sample),
-        fit.theta,
+        start,
+        jac=lambda t: chart.jacobian(t, sample),
         method="lm",
         x_scale="jac",
         xtol=1e-12,
@@ -252,7 +311,7 @@ def with_extra_covariance(fit: Fit, extra: np.ndarray) -> Fit:
     """``fit`` with ``extra`` added to its parameter covariance."""
     from dataclasses import replace
 
-    return replace(fit, cov=fit.cov + extra)
+    return replace(fit, cov=fit.cov + extra, extra=extra)
 
 
 #: Draws of the Monte Carlo propagation (GUM Supplement 1): enough for a standard uncertainty
@@ -264,14 +323,19 @@ PROPAGATION_DRAWS = 128
 def uncertainty(function, *fits: Fit) -> float:
     """Standard uncertainty of ``function(params_1, params_2, ...)``: its standard deviation
     over parameters drawn from the fits' Gaussian covariances (independent fits), seeded so
-    that the result is reproducible."""
+    that the result is reproducible. ``function`` takes the parameters of all draws at once
+    (arrays with a leading axis of PROPAGATION_DRAWS, as the charts give them for a batch of
+    ``theta``) and returns one value per draw."""
     generator = np.random.default_rng(0)
     draws = [
-        generator.multivariate_normal(f.theta, f.cov, PROPAGATION_DRAWS, method="eigh")
+        # rounding leaves some covariances (pinv of a near-singular J^T J) with eigenvalues of
+        # -1e-20: numpy's eigh factor takes their absolute value, the warning would be noise
+        generator.multivariate_normal(
+            f.theta, f.cov, PROPAGATION_DRAWS, method="eigh", check_valid="ignore"
+        )
         for f in fits
     ]
-    values = [
-        function(*(f.params_at(d[i]) for f, d in zip(fits, draws)))
-        for i in range(PROPAGATION_DRAWS)
-    ]
+    values = np.broadcast_to(
+        function(*(f.params_at(d) for f, d in zip(fits, draws))), (PROPAGATION_DRAWS,)
+    )
     return float(np.std(values, ddof=1))

@@ -12,7 +12,7 @@ from ..jsonsafe import json_safe
 from .sheet import Sheet, feature_id, region_summary
 from .tolerances import SIDES, Tolerances, decide
 
-INSPECT_SCHEMA_VERSION = "1.1"
+INSPECT_SCHEMA_VERSION = "1.2"
 
 
 def judge(row: dict, tolerances: Tolerances) -> dict:
@@ -37,6 +37,8 @@ def judge(row: dict, tolerances: Tolerances) -> dict:
     tolerance, source = tolerances.tolerance(row["id"], row["kind"], nominal, row["length"])
     decision = decide(row["kind"], row["deviation"], row["U"], tolerance)
     row.update(tolerance=tolerance, tolerance_source=source, decision=decision)
+    if row["U"] > tolerance:
+        row["decision_reason"] = "U exceeds the tolerance: not capable of a decision"
     row["pass"] = {"pass": True, "fail": False}.get(decision)
     return row
 
@@ -73,6 +75,7 @@ def _row(feature: dict, fid: str, labels, nominal) -> dict:
         "U": feature["U"],
         "length": feature["length"],
         "border_only": feature["border_only"],
+        "U_terms": feature.get("U_terms", {}),
         **({"form": feature["form"]} if "form" in feature else {}),
     }
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .measure import RegionMeasure, measure_region, pair_feature, region_features, related_pairs
+from .regions import RegionIndex
 
 
 @dataclass
@@ -26,6 +27,14 @@ class Sheet:
     #: The nominal surface for nearest-point queries when it is not the mesh's triangles (a
     #: golden part's fitted primitives, :mod:`.golden`); None: built from ``mesh``.
     surface: object = None
+    #: The regions of ``labels`` (:class:`~.regions.RegionIndex`); None: built when asked.
+    index: object = None
+
+    def region_index(self):
+        """The :class:`~.regions.RegionIndex` of the labels (built once)."""
+        if self.index is None:
+            self.index = RegionIndex(self.mesh.faces, self.labels, self.mesh.vertex_count)
+        return self.index
 
 
 def _timed(timings: dict, stage: str, function, *args, **kwargs):
@@ -35,18 +44,26 @@ def _timed(timings: dict, stage: str, function, *args, **kwargs):
     return result
 
 
-def region_primitives(mesh, timings: dict, labels=None):
+def region_primitives(mesh, timings: dict, labels=None, analysis=None):
     """(labels, primitive dicts, neighbours) from the pipeline: segmentation (or ``labels``)
-    then the primitives on the 3-ring curvature."""
+    then the primitives on the 3-ring curvature; or those of ``analysis``, a
+    :class:`~curvhist.pipeline.PipelineResult` of this mesh with both (what ``analyze`` has
+    just computed is not computed again)."""
     from ..pipeline import label_regions
     from ..primitives import primitives
     from ..segment import segment
 
-    if labels is None:
+    reused = analysis is not None and labels is None
+    if reused and (analysis.segmentation is None or analysis.primitives is None):
+        raise ValueError("the analysis has no segmentation or no primitives to inspect")
+    if reused:
+        segmentation, found = analysis.segmentation, analysis.primitives
+    elif labels is None:
         segmentation = _timed(timings, "segmentation", segment, mesh)
     else:
         segmentation = label_regions(mesh, labels, "labels")
-    found = _timed(timings, "primitives", primitives, mesh, segmentation)
+    if not reused:
+        found = _timed(timings, "primitives", primitives, mesh, segmentation)
     neighbours = {
         int(r.label): tuple(getattr(r, "neighbours", ()) or ()) for r in segmentation.regions
     }
@@ -82,14 +99,17 @@ def face_adjacency_neighbours(mesh, labels: np.ndarray) -> dict[int, tuple]:
     return {k: tuple(sorted(v)) for k, v in neighbours.items()}
 
 
-def measure_part(mesh, labels=None) -> Sheet:
-    """Segment (unless ``labels``), fit, refit and measure every region and related pair."""
+def measure_part(mesh, labels=None, *, analysis=None) -> Sheet:
+    """Segment (unless ``labels``; or take the regions and primitives of ``analysis``, the
+    :class:`~curvhist.pipeline.PipelineResult` of ``mesh``), fit, refit and measure every
+    region and related pair."""
     timings: dict = {}
-    labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels)
+    labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels, analysis)
     start = time.perf_counter()
+    index = RegionIndex(mesh.faces, labels, mesh.vertex_count)
     regions = {}
     for primitive in found:
-        measured = measure_region(mesh, labels, primitive)
+        measured = measure_region(mesh, index, primitive)
         if measured is not None:
             regions[measured.label] = measured
     timings["refit"] = time.perf_counter() - start
@@ -100,7 +120,7 @@ def measure_part(mesh, labels=None) -> Sheet:
     for a, b, kinds in related_pairs(regions, neighbours):
         features += [pair_feature(kind, a, b) for kind in kinds]
     timings["measure"] = time.perf_counter() - start
-    return Sheet(mesh, labels, regions, neighbours, features, noise, timings)
+    return Sheet(mesh, labels, regions, neighbours, features, noise, timings, index=index)
 
 
 def feature_id(kind: str, labels, prefix: str = "R") -> str:
