@@ -251,6 +251,12 @@ fn result_dict<'py>(
         d.set_item("refine_merges", r.merges)?;
         d.set_item("refine_splits", r.splits)?;
         d.set_item("refine_moved_faces", r.moved_faces)?;
+        let seconds = PyDict::new(py);
+        seconds.set_item("fit", r.seconds.fit)?;
+        seconds.set_item("boundary", r.seconds.boundary)?;
+        seconds.set_item("split", r.seconds.split)?;
+        seconds.set_item("merge", r.seconds.merge)?;
+        d.set_item("refine_seconds", seconds)?;
     }
     Ok(d)
 }

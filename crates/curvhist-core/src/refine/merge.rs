@@ -5,81 +5,188 @@
 //! the vertices of one region (strided subsample) under the other's primitive; pairs whose
 //! better cross mean square exceeds the clip level (`CLIP_SIGMAS^2 sigma^2`) cannot be one
 //! primitive. The cost of a pair is that cross mean square over sigma^2. Pairs are taken
-//! greedily by ascending cost (ties by labels): the union is fitted from both primitives as
-//! starts, and merged when the residuals of each part under it and then the union's own
-//! residuals pass the same chi-square test as a single region.
+//! greedily by ascending cost (ties by labels) and merged when their union passes the union
+//! test ([`super::union::test_union`], on bounded samples of large regions).
 //! Union-find keeps the labels; a merged region's pairs with its neighbours are pushed again.
+//!
+//! **Parallel, same result.** The greedy order is serial, but a pair's union test depends only
+//! on the two regions, which a version number per region names. Before the loop takes a pair
+//! whose test it has not got, it tests that pair and the next few pairs of the queue that
+//! share no region with it, in parallel, and keeps the verdicts by (pair, versions); the loop
+//! then runs exactly as the serial one would, a verdict of a region that has changed since
+//! being unused. The labels do not depend on the thread count.
 
 use std::cmp::Reverse;
-use std::collections::{BTreeSet, BinaryHeap};
+use std::collections::{BTreeSet, BinaryHeap, HashMap};
 
-use super::verify::{part_ratio, tilted_area_ratio, NoiseModel, RegionResiduals, CLIP_SIGMAS};
+use rayon::prelude::*;
+
+use super::union::{merge_sorted, sample_points, test_sample_size, test_union, tilt_of, Union};
+use super::verify::{NoiseModel, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
-use crate::fitting::{fit_best, FitOptions, Shape};
+use crate::fitting::Shape;
 use crate::topology::Topology;
 
 /// A candidate pair in the merge queue: (cost bits, a, b, version of a, version of b).
-type Candidate = Reverse<(u64, u32, u32, u32, u32)>;
+type Key = (u64, u32, u32, u32, u32);
 
-/// Merge regions in place; `face_label` and `origin` follow. Returns the number of merges.
+/// The merge's state: regions with their versions, tilt ratios and neighbour sets.
+struct Merger<'c, 'a> {
+    ctx: &'c Context<'a>,
+    noise: &'c NoiseModel,
+    limit: usize,
+    version: Vec<u32>,
+    /// Per region: its tilt ratio under its own primitive ([`tilt_of`]; 0 without one).
+    own_tilt: Vec<f64>,
+    neighbours: Vec<BTreeSet<u32>>,
+    heap: BinaryHeap<Reverse<Key>>,
+    /// Union tests done ahead of the queue, by key.
+    verdicts: HashMap<Key, Option<Union>>,
+}
+
+/// Merge regions in place; `face_label` and `origin` follow. Returns the number of merges;
+/// `Err(Cancelled)` after Ctrl-C.
 pub fn merge_regions(
     ctx: &Context<'_>,
     noise: &NoiseModel,
     regions: &mut [FittedRegion],
     face_label: &mut [u32],
     origin: &mut [u32],
-) -> usize {
-    let mut neighbours = region_neighbours(ctx.topology, face_label, regions.len());
-    let mut version = vec![0u32; regions.len()];
-    let mut heap: BinaryHeap<Candidate> = BinaryHeap::new();
-    let push = |heap: &mut BinaryHeap<_>, regions: &[FittedRegion], version: &[u32], a, b| {
-        let (a, b) = if a < b { (a, b) } else { (b, a) };
-        if let Some(cost) = screen_cost(ctx, noise, &regions[a as usize], &regions[b as usize]) {
-            let key = (cost.to_bits(), a, b, version[a as usize], version[b as usize]);
-            heap.push(Reverse(key));
-        }
+) -> crate::error::Result<usize> {
+    let limit = test_sample_size(noise);
+    let own_tilt: Vec<f64> = regions.par_iter().map(|r| own_tilt(ctx, noise, r, limit)).collect();
+    let mut m = Merger {
+        ctx,
+        noise,
+        limit,
+        version: vec![0; regions.len()],
+        own_tilt,
+        neighbours: region_neighbours(ctx.topology, face_label, regions.len()),
+        heap: BinaryHeap::new(),
+        verdicts: HashMap::new(),
     };
-    for a in 0..regions.len() as u32 {
-        for &b in neighbours[a as usize].iter().filter(|&&b| b > a) {
-            push(&mut heap, regions, &version, a, b);
-        }
-    }
+    let pairs: Vec<(u32, u32)> = (0..regions.len() as u32)
+        .flat_map(|a| {
+            m.neighbours[a as usize].iter().filter(move |&&b| b > a).map(move |&b| (a, b))
+        })
+        .collect();
+    m.push_pairs(regions, &pairs);
     let mut merges = 0;
-    while let Some(Reverse((_, a, b, va, vb))) = heap.pop() {
-        if crate::cancel::is_requested() {
-            break; // Ctrl-C: refine_labels returns Cancelled
-        }
-        if version[a as usize] != va || version[b as usize] != vb {
+    while let Some(Reverse(key)) = m.heap.pop() {
+        crate::cancel::check()?;
+        let (_, a, b, va, vb) = key;
+        if m.version[a as usize] != va || m.version[b as usize] != vb {
             continue;
         }
-        let Some(union) = fit_union(ctx, noise, &regions[a as usize], &regions[b as usize]) else {
+        if !m.verdicts.contains_key(&key) {
+            m.test_ahead(regions, key);
+            crate::cancel::check()?;
+        }
+        let Some(union) = m.verdicts.remove(&key).flatten() else {
             continue;
         };
         for &f in &regions[b as usize].faces {
             face_label[f as usize] = a;
         }
         origin[a as usize] = origin[a as usize].min(origin[b as usize]);
-        regions[a as usize] = union;
-        regions[b as usize] = FittedRegion::empty();
-        version[a as usize] += 1;
-        version[b as usize] += 1;
-        let moved = std::mem::take(&mut neighbours[b as usize]);
-        for &c in &moved {
-            neighbours[c as usize].remove(&b);
-            if c != a {
-                neighbours[c as usize].insert(a);
-                neighbours[a as usize].insert(c);
-            }
-        }
-        neighbours[a as usize].remove(&b);
-        neighbours[a as usize].remove(&a);
-        let current: Vec<u32> = neighbours[a as usize].iter().copied().collect();
-        for c in current {
-            push(&mut heap, regions, &version, a, c);
-        }
+        m.accept(regions, a, b, union);
         merges += 1;
     }
-    merges
+    Ok(merges)
+}
+
+/// A region's tilt ratio under its own primitive (0 without one).
+fn own_tilt(ctx: &Context<'_>, noise: &NoiseModel, r: &FittedRegion, limit: usize) -> f64 {
+    r.shape.map_or(0.0, |s| tilt_of(ctx, &s, &r.faces, limit, noise))
+}
+
+impl Merger<'_, '_> {
+    /// Queue the pairs that pass the screen (costs in parallel).
+    fn push_pairs(&mut self, regions: &[FittedRegion], pairs: &[(u32, u32)]) {
+        let (ctx, noise) = (self.ctx, self.noise);
+        let costs: Vec<Option<f64>> = pairs
+            .par_iter()
+            .map(|&(a, b)| screen_cost(ctx, noise, &regions[a as usize], &regions[b as usize]))
+            .collect();
+        for (&(a, b), cost) in pairs.iter().zip(costs) {
+            let (a, b) = if a < b { (a, b) } else { (b, a) };
+            if let Some(cost) = cost {
+                let key =
+                    (cost.to_bits(), a, b, self.version[a as usize], self.version[b as usize]);
+                self.heap.push(Reverse(key));
+            }
+        }
+    }
+
+    fn current(&self, key: &Key) -> bool {
+        self.version[key.1 as usize] == key.3 && self.version[key.2 as usize] == key.4
+    }
+
+    /// Test `first` and up to a thread count of the next current pairs of the queue that share
+    /// no region with it or with each other, in parallel; keep the verdicts.
+    fn test_ahead(&mut self, regions: &[FittedRegion], first: Key) {
+        let wanted = rayon::current_num_threads().max(1);
+        let mut batch = vec![first];
+        let mut used: Vec<u32> = vec![first.1, first.2];
+        let mut held = Vec::new();
+        while batch.len() < wanted && held.len() < 4 * wanted {
+            let Some(Reverse(key)) = self.heap.pop() else { break };
+            if !self.current(&key) {
+                continue; // stale for good: versions only grow
+            }
+            held.push(key);
+            if !used.contains(&key.1) && !used.contains(&key.2) && !self.verdicts.contains_key(&key)
+            {
+                used.extend([key.1, key.2]);
+                batch.push(key);
+            }
+        }
+        self.heap.extend(held.into_iter().map(Reverse));
+        let (ctx, noise, tilt) = (self.ctx, self.noise, &self.own_tilt);
+        let results: Vec<Option<Union>> = batch
+            .par_iter()
+            .map(|&(_, a, b, _, _)| {
+                let (a, b) = (a as usize, b as usize);
+                test_union(ctx, noise, (&regions[a], tilt[a]), (&regions[b], tilt[b]))
+            })
+            .collect();
+        self.verdicts.extend(batch.into_iter().zip(results));
+    }
+
+    /// Region `a` becomes the union of `a` and `b`; `b` is emptied; neighbours and queue follow.
+    fn accept(&mut self, regions: &mut [FittedRegion], a: u32, b: u32, union: Union) {
+        let (ai, bi) = (a as usize, b as usize);
+        let faces = merge_sorted(&regions[ai].faces, &regions[bi].faces);
+        let vertices = merge_sorted(&regions[ai].vertices, &regions[bi].vertices);
+        let merged = FittedRegion {
+            faces,
+            vertices,
+            shape: Some(union.shape),
+            residuals: union.residuals,
+            ratio: union.ratio,
+            robust: union.robust,
+        };
+        self.own_tilt[ai] = own_tilt(self.ctx, self.noise, &merged, self.limit);
+        self.own_tilt[bi] = 0.0;
+        regions[ai] = merged;
+        regions[bi] = FittedRegion::empty();
+        self.version[ai] += 1;
+        self.version[bi] += 1;
+        let version = &self.version;
+        self.verdicts.retain(|k, _| version[k.1 as usize] == k.3 && version[k.2 as usize] == k.4);
+        let moved = std::mem::take(&mut self.neighbours[bi]);
+        for &c in &moved {
+            self.neighbours[c as usize].remove(&b);
+            if c != a {
+                self.neighbours[c as usize].insert(a);
+                self.neighbours[ai].insert(c);
+            }
+        }
+        self.neighbours[ai].remove(&b);
+        self.neighbours[ai].remove(&a);
+        let pairs: Vec<(u32, u32)> = self.neighbours[ai].iter().map(|&c| (a, c)).collect();
+        self.push_pairs(regions, &pairs);
+    }
 }
 
 /// Labels sharing an edge with each label.
@@ -96,12 +203,6 @@ fn region_neighbours(topology: &Topology, face_label: &[u32], count: usize) -> V
     sets
 }
 
-/// Strided subsample of at most `count` vertex positions.
-fn sample(ctx: &Context<'_>, vertices: &[u32], count: usize) -> Vec<crate::Vec3> {
-    let stride = vertices.len().div_ceil(count.max(1)).max(1);
-    vertices.iter().step_by(stride).map(|&v| ctx.mesh.vertices()[v as usize]).collect()
-}
-
 /// Better cross mean square (one region's vertices under the other's primitive) over
 /// sigma^2; `None` when either region fails its test or the pair cannot be one primitive.
 fn screen_cost(
@@ -115,7 +216,7 @@ fn screen_cost(
     }
     let cross = |from: &FittedRegion, onto: &FittedRegion| {
         let shape = from.shape.expect("passing regions have a shape").prepared();
-        let points = sample(ctx, &onto.vertices, ctx.options.fit_points);
+        let points = sample_points(ctx, &onto.vertices, ctx.options.fit_points);
         let ss: f64 = points.iter().map(|&p| shape.distance(p).powi(2)).sum();
         ss / points.len().max(1) as f64
     };
@@ -123,42 +224,11 @@ fn screen_cost(
     (cost <= CLIP_SIGMAS * CLIP_SIGMAS).then_some(cost)
 }
 
-/// The union of two regions fitted from both primitives, if it passes the fit test.
-fn fit_union(
-    ctx: &Context<'_>,
-    noise: &NoiseModel,
-    a: &FittedRegion,
-    b: &FittedRegion,
-) -> Option<FittedRegion> {
-    let mut faces = [a.faces.as_slice(), b.faces.as_slice()].concat();
-    faces.sort_unstable();
-    let shape = fit_from(ctx, &[a.shape?, b.shape?], &faces)?;
-    // Each part must be explained by the union's primitive on its own (vertex residuals, and
-    // face normals: at most TILTED_SHARE more of its area tilted than under its own
-    // primitive), then the union.
-    let points = ctx.mesh.vertices();
-    for part in [a, b] {
-        let r = RegionResiduals::compute(&shape, &part.vertices, points, ctx.topology);
-        if part_ratio(&r, noise) > 1.0 {
-            return None;
-        }
-        let own = part.shape.map_or(0.0, |s| tilted_area_ratio(ctx, &s, &part.faces, noise));
-        if tilted_area_ratio(ctx, &shape, &part.faces, noise) > own + 1.0 {
-            return None;
-        }
-    }
-    let mut union = ctx.region(faces, Some(shape));
-    ctx.test(&mut union, noise);
-    union.passes().then_some(union)
-}
-
 /// Best robust fit to the vertices of `faces` (strided subsample) from the given starts.
 pub fn fit_from(ctx: &Context<'_>, starts: &[Shape], faces: &[u32]) -> Option<Shape> {
     let vertices = ctx.vertices_of(faces);
-    let points = sample(ctx, &vertices, ctx.options.fit_points);
-    let size = crate::vec3::bounding_box_diagonal(&points).max(ctx.topology.mean_edge_length);
-    let options = FitOptions { scale_floor: 1e-9 * size, ..FitOptions::default() };
-    fit_best(starts, &points, size, &options).map(|f| f.shape)
+    let points = sample_points(ctx, &vertices, ctx.options.fit_points);
+    super::union::fit_points(ctx, starts, &points)
 }
 
 /// Give every connected piece of a label but its largest to the label it shares most edges

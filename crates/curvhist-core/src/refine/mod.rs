@@ -18,6 +18,7 @@
 pub mod boundary;
 pub mod merge;
 pub mod split;
+pub mod union;
 pub mod verify;
 
 use rayon::prelude::*;
@@ -117,6 +118,20 @@ pub struct Refinement {
     pub splits: usize,
     pub merges: usize,
     pub moved_faces: usize,
+    /// Wall seconds of each step (for the speed bench; not part of the result).
+    pub seconds: StageSeconds,
+}
+
+/// Wall seconds of the refinement's steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageSeconds {
+    /// First fits of the proposed regions, residuals and the noise model.
+    pub fit: f64,
+    /// Boundary steps (ICM, fragments, refits), both passes.
+    pub boundary: f64,
+    /// Splits of failing regions, with their fits.
+    pub split: f64,
+    pub merge: f64,
 }
 
 /// A region during refinement: its faces, vertices (sorted), primitive and test.
@@ -191,6 +206,13 @@ pub fn refine_labels(
     if labels.iter().any(|&l| l < 0) {
         return Err(Error::InvalidParameter("refinement needs every face labelled".into()));
     }
+    let mut seconds = StageSeconds::default();
+    let mut clock = std::time::Instant::now();
+    let mut lap = |slot: &mut f64| {
+        let now = std::time::Instant::now();
+        *slot += (now - clock).as_secs_f64();
+        clock = now;
+    };
     let face_normals = crate::normals::face_normals(mesh);
     let ctx = Context { mesh, topology, face_normals: &face_normals, options };
     let count = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
@@ -215,25 +237,32 @@ pub fn refine_labels(
     let mut face_label: Vec<u32> = labels.iter().map(|&l| l as u32).collect();
     let mut origin: Vec<u32> = (0..regions.len() as u32).collect();
     let mut moved_faces = 0;
+    lap(&mut seconds.fit);
     if options.boundary {
         moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
     }
     crate::cancel::check()?;
+    lap(&mut seconds.boundary);
     let splits = if options.split {
         split_failing(&ctx, curvature, rings, &noise, &mut regions, &mut face_label, &mut origin)?
     } else {
         0
     };
+    lap(&mut seconds.split);
     if options.boundary && splits > 0 {
         moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
     }
     crate::cancel::check()?;
+    lap(&mut seconds.boundary);
     let mut merges = 0;
     if options.merge {
-        merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin);
+        merges = merge::merge_regions(&ctx, &noise, &mut regions, &mut face_label, &mut origin)?;
     }
-    crate::cancel::check()?;
-    Ok(ctx.finish(&noise, &regions, &face_label, &origin, (splits, merges, moved_faces)))
+    lap(&mut seconds.merge);
+    let mut refined =
+        ctx.finish(&noise, &regions, &face_label, &origin, (splits, merges, moved_faces));
+    refined.seconds = seconds;
+    Ok(refined)
 }
 
 /// Fitted shape of every label `0..count` present in `labels` (negative: skipped), from the
@@ -452,6 +481,7 @@ impl Context<'_> {
             splits,
             merges,
             moved_faces,
+            seconds: StageSeconds::default(),
         }
     }
 }

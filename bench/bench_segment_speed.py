@@ -1,0 +1,180 @@
+"""Speed of the whole segmentation, refinement included, stage by stage: a tiled noisy part at
+100K, 1M and 3.4M triangles and a noisy torus of 1M triangles (one primitive: the merge's worst
+case). Prints one JSON document.
+
+Meshes: copies of ``../shared/data/synthetic/PART.VARIANT.ply`` side by side (default the
+flange at noise 0.15 mean edge lengths, as ``profile_analyze.py``), and
+``bench_pipeline.noisy_torus(1_000_000, 0.05)``; each written once as binary PLY.
+
+Every run is a fresh interpreter (the child below): it loads the mesh, builds its topology
+(timed apart, ``topology_s``), then calls ``curvhist.segment(mesh)`` with the defaults
+(``refine="fit"``) and records its wall and CPU seconds (all threads: ``cpu_per_wall`` near 2
+means both cores busy) and the refinement's own step timers (``refine_seconds`` of the core:
+first fits, boundary, split, merge; the proposal, i.e. curvature, scale choice, histogram
+recursion, hand-back and crease cut, is the rest of the call). ``--base PYTHON`` (another
+worktree's ``.venv/bin/python``) runs that build too, interleaved run by run with this one, so
+that both see the same machine load; a base without the step timers reports the total only.
+Labels are compared between the builds (``labels_equal``).
+
+Run::
+
+    .venv/bin/python bench/bench_segment_speed.py --base ../wt-merge-base/.venv/bin/python \\
+        --json-out bench/results/bench_segment_speed.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+CHILD = r"""
+import hashlib, json, resource, sys, time, warnings
+import numpy as np
+import curvhist
+from curvhist import _core
+
+def cpu():
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    mesh = curvhist.load(sys.argv[1])
+start, c0 = time.perf_counter(), cpu()
+mesh.topology
+topology_s = time.perf_counter() - start
+start, c0 = time.perf_counter(), cpu()
+out = _core.segment(mesh._core, refine="fit")
+wall, cpu_s = time.perf_counter() - start, cpu() - c0
+labels = np.ascontiguousarray(out["labels"], dtype=np.int64)
+print(json.dumps({
+    "topology_s": topology_s,
+    "segment_s": wall,
+    "segment_cpu_s": cpu_s,
+    "refine_seconds": out.get("refine_seconds"),
+    "regions": int(labels.max()) + 1 if len(labels) else 0,
+    "merges": out.get("refine_merges"),
+    "splits": out.get("refine_splits"),
+    "labels_sha1": hashlib.sha1(labels.tobytes()).hexdigest(),
+}))
+"""
+
+
+def write_tiled(source: Path, triangles: int, target: Path) -> int:
+    """Copies of ``source`` side by side, at least ``triangles`` faces, as binary PLY."""
+    import curvhist
+    from bench_pipeline import write_binary_ply
+    from bench_segmentation import repeated
+
+    mesh = repeated(curvhist.load(source), triangles)
+    write_binary_ply(target, mesh.vertices, mesh.faces)
+    return int(mesh.face_count)
+
+
+def write_torus(triangles: int, noise: float, target: Path) -> int:
+    from bench_pipeline import noisy_torus, write_binary_ply
+
+    vertices, faces, *_ = noisy_torus(triangles, noise)
+    write_binary_ply(target, vertices, faces)
+    return len(faces)
+
+
+def run(python: str, mesh: Path) -> dict:
+    done = subprocess.run([python, "-c", CHILD, str(mesh)], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{python} on {mesh.name} failed:\n{done.stderr[-3000:]}")
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    result["cpu_per_wall"] = result["segment_cpu_s"] / result["segment_s"]
+    steps = result.get("refine_seconds")
+    if steps:
+        refine = sum(steps.values())
+        result["proposal_s"] = result["segment_s"] - refine
+        result["share"] = {
+            name: seconds / result["segment_s"]
+            for name, seconds in {"proposal": result["proposal_s"], **steps}.items()
+        }
+    return result
+
+
+def median_run(runs: list[dict]) -> dict:
+    ordered = sorted(runs, key=lambda r: r["segment_s"])
+    middle = dict(ordered[len(ordered) // 2])
+    middle["segment_s_all"] = [round(r["segment_s"], 3) for r in runs]
+    return middle
+
+
+def profile(name: str, mesh: Path, triangles: int, versions: dict, runs: int, log) -> dict:
+    results: dict[str, list] = {v: [] for v in versions}
+    load = []
+    for attempt in range(runs):
+        for version, python in versions.items():
+            log(f"[{name}] {version} run {attempt + 1}/{runs}")
+            load.append(round(os.getloadavg()[0], 2))
+            results[version].append(run(python, mesh))
+    entry = {"triangles": triangles, "load_average_at_runs": load}
+    for version in versions:
+        entry[version] = median_run(results[version])
+    if "base" in versions:
+        entry["ratio_new_over_base"] = entry["new"]["segment_s"] / entry["base"]["segment_s"]
+        entry["labels_equal"] = entry["new"]["labels_sha1"] == entry["base"]["labels_sha1"]
+    return entry
+
+
+def parse_size(text: str) -> int:
+    text = text.strip().lower()
+    scale = {"k": 1_000, "m": 1_000_000}.get(text[-1:], 1)
+    return round(float(text[:-1] if scale != 1 else text) * scale)
+
+
+def main(argv: list[str] | None = None) -> int:
+    sys.path.insert(0, str(HERE))
+    from _common import add_json_out, emit, machine_info, shared_data
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="100k,1m,3.4m")
+    parser.add_argument("--part", default="flange")
+    parser.add_argument("--variant", default="noise0.15")
+    parser.add_argument("--torus", default="1m", help="torus triangles ('0': no torus)")
+    parser.add_argument("--torus-noise", type=float, default=0.05)
+    parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--base", help="python of another build, run interleaved")
+    parser.add_argument("--data", default=str(shared_data("synthetic")))
+    add_json_out(parser)
+    args = parser.parse_args(argv)
+
+    def log(message: str) -> None:
+        print(f"{time.strftime('%H:%M:%S')} {message}", file=sys.stderr, flush=True)
+
+    versions = {"new": sys.executable}
+    if args.base:
+        versions["base"] = args.base
+    report = {"machine": machine_info(), "runs": args.runs, "cases": {}}
+    with tempfile.TemporaryDirectory(prefix="curvhist_segspeed_") as folder:
+        source = Path(args.data) / f"{args.part}.{args.variant}.ply"
+        for size in [parse_size(s) for s in args.sizes.split(",") if s]:
+            mesh = Path(folder) / f"{args.part}_{size}.ply"
+            triangles = write_tiled(source, size, mesh)
+            name = f"{args.part}.{args.variant} x{triangles}"
+            report["cases"][name] = profile(name, mesh, triangles, versions, args.runs, log)
+            mesh.unlink()
+        torus = parse_size(args.torus)
+        if torus:
+            mesh = Path(folder) / "torus.ply"
+            triangles = write_torus(torus, args.torus_noise, mesh)
+            name = f"torus noise{args.torus_noise} x{triangles}"
+            report["cases"][name] = profile(name, mesh, triangles, versions, args.runs, log)
+    report["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
+    emit(report, args.json_out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
