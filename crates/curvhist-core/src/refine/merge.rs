@@ -24,7 +24,6 @@ use rayon::prelude::*;
 use super::union::{merge_sorted, sample_points, test_sample_size, test_union, tilt_of, Union};
 use super::verify::{NoiseModel, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
-use crate::fitting::Shape;
 use crate::topology::Topology;
 
 /// A candidate pair in the merge queue: (cost bits, a, b, version of a, version of b).
@@ -222,13 +221,6 @@ fn screen_cost(
     };
     let cost = cross(a, b).min(cross(b, a)) / (noise.sigma * noise.sigma);
     (cost <= CLIP_SIGMAS * CLIP_SIGMAS).then_some(cost)
-}
-
-/// Best robust fit to the vertices of `faces` (strided subsample) from the given starts.
-pub fn fit_from(ctx: &Context<'_>, starts: &[Shape], faces: &[u32]) -> Option<Shape> {
-    let vertices = ctx.vertices_of(faces);
-    let points = sample_points(ctx, &vertices, ctx.options.fit_points);
-    super::union::fit_points(ctx, starts, &points)
 }
 
 /// Give every connected piece of a label but its largest to the label it shares most edges

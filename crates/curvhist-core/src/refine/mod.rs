@@ -399,6 +399,16 @@ impl Context<'_> {
 
     pub fn region(&self, faces: Vec<u32>, shape: Option<Shape>) -> FittedRegion {
         let vertices = self.vertices_of(&faces);
+        self.region_with(faces, vertices, shape)
+    }
+
+    /// [`Context::region`] with the faces' sorted vertices already known.
+    pub fn region_with(
+        &self,
+        faces: Vec<u32>,
+        vertices: Vec<u32>,
+        shape: Option<Shape>,
+    ) -> FittedRegion {
         let residuals = match &shape {
             Some(s) => RegionResiduals::compute(s, &vertices, self.mesh.vertices(), self.topology),
             None => RegionResiduals::default(),
@@ -444,8 +454,10 @@ impl Context<'_> {
             if faces == r.faces {
                 return;
             }
-            let shape = r.shape.and_then(|s| merge::fit_from(self, &[s], &faces));
-            *r = self.region(faces, shape);
+            let vertices = self.vertices_of(&faces);
+            let points = union::sample_points(self, &vertices, self.options.fit_points);
+            let shape = r.shape.and_then(|s| union::fit_points(self, &[s], &points));
+            *r = self.region_with(faces, vertices, shape);
             self.test(r, noise);
         });
     }

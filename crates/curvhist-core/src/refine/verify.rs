@@ -122,21 +122,29 @@ pub struct NoiseModel {
 /// On a clean CAD mesh the vertices lie on the surfaces and the residuals are ~0; the floor
 /// keeps the data term from dividing by ~0.
 pub fn tessellation_floor(face_normals: &[crate::Vec3], topology: &Topology) -> f64 {
+    use rayon::prelude::*;
     let e = topology.mean_edge_length;
     let limit = 20f64.to_radians();
-    let mut angles: Vec<f64> = Vec::new();
-    for f in 0..face_normals.len() {
-        for &g in topology.face_neighbors.row(f) {
-            if (g as usize) > f {
+    let mut angles: Vec<f64> = (0..face_normals.len())
+        .into_par_iter()
+        .flat_map_iter(|f| {
+            topology.face_neighbors.row(f).iter().filter_map(move |&g| {
+                if (g as usize) <= f {
+                    return None;
+                }
                 let c = crate::vec3::dot(face_normals[f], face_normals[g as usize]);
                 let a = c.clamp(-1.0, 1.0).acos();
-                if a > 1e-6 && a < limit {
-                    angles.push(a);
-                }
-            }
-        }
-    }
-    let theta = median(&mut angles).unwrap_or(0.0);
+                (a > 1e-6 && a < limit).then_some(a)
+            })
+        })
+        .collect();
+    // The middle order statistic (as `median`, without sorting all; no NaN passed the filter).
+    let theta = if angles.is_empty() {
+        0.0
+    } else {
+        let middle = angles.len() / 2;
+        *angles.select_nth_unstable_by(middle, |a, b| a.total_cmp(b)).1
+    };
     (e * theta / 8.0).max(1e-3 * e)
 }
 
