@@ -76,7 +76,7 @@ fn union_points(
     if na + nb <= limit {
         return sample_points(ctx, &merge_sorted(&a.vertices, &b.vertices), count);
     }
-    let from_a = ((count * na) as f64 / (na + nb) as f64).round() as usize;
+    let from_a = (count as f64 * na as f64 / (na + nb) as f64).round() as usize;
     let mut points = sample_points(ctx, &a.vertices, from_a.max(1));
     points.extend(sample_points(ctx, &b.vertices, count.saturating_sub(from_a).max(1)));
     points
@@ -105,7 +105,7 @@ pub fn tilt_of(
     limit: usize,
     noise: &NoiseModel,
 ) -> f64 {
-    tilted_area_ratio(ctx, shape, &strided(faces, 2 * limit), noise)
+    tilted_area_ratio(ctx, shape, &strided(faces, limit.saturating_mul(2)), noise)
 }
 
 /// The union of `a` and `b` if it passes the tests of this module; `own_tilt_a/b` are the
@@ -113,13 +113,23 @@ pub fn tilt_of(
 pub fn test_union(
     ctx: &Context<'_>,
     noise: &NoiseModel,
+    a: (&FittedRegion, f64),
+    b: (&FittedRegion, f64),
+) -> Option<Union> {
+    test_union_within(ctx, noise, a, b, test_sample_size(noise))
+}
+
+/// [`test_union`] on at most `limit` vertices of each part (`usize::MAX`: all of them).
+pub fn test_union_within(
+    ctx: &Context<'_>,
+    noise: &NoiseModel,
     (a, own_tilt_a): (&FittedRegion, f64),
     (b, own_tilt_b): (&FittedRegion, f64),
+    limit: usize,
 ) -> Option<Union> {
     if crate::cancel::is_requested() {
         return None; // the merge loop returns Cancelled
     }
-    let limit = test_sample_size(noise);
     let fit_sample = union_points(ctx, a, b, ctx.options.fit_points, limit);
     let shape = fit_points(ctx, &[a.shape?, b.shape?], &fit_sample)?;
     // Each part must be explained by the union's primitive on its own (vertex residuals, and
