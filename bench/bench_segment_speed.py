@@ -7,14 +7,17 @@ flange at noise 0.15 mean edge lengths, as ``profile_analyze.py``), and
 ``bench_pipeline.noisy_torus(1_000_000, 0.05)``; each written once as binary PLY.
 
 Every run is a fresh interpreter (the child below): it loads the mesh, builds its topology
-(timed apart, ``topology_s``), then calls ``curvhist.segment(mesh)`` with the defaults
-(``refine="fit"``) and records its wall and CPU seconds (all threads: ``cpu_per_wall`` near 2
-means both cores busy) and the refinement's own step timers (``refine_seconds`` of the core:
-first fits, boundary, split, merge; the proposal, i.e. curvature, scale choice, histogram
-recursion, hand-back and crease cut, is the rest of the call). ``--base PYTHON`` (another
-worktree's ``.venv/bin/python``) runs that build too, interleaved run by run with this one, so
-that both see the same machine load; a base without the step timers reports the total only.
-Labels are compared between the builds (``labels_equal``).
+(timed apart, ``topology_s``), then runs the segmentation exactly as ``curvhist.segment(mesh)``
+does (``curvhist._core.segment`` with the defaults, ``refine="fit"``; called directly for the
+binding's step timers) and records its wall and CPU seconds (all threads: ``cpu_per_wall``
+near 2 means both cores busy) and the refinement's step timers (``refine_seconds``: first
+fits, boundary, split, merge). The proposal (curvature, scale choice, histogram recursion,
+hand-back, crease cut) is the rest of the call. A second call with ``refine="none"``
+(``histogram_only_s``) is the histogram segmentation alone; the crease cut's share is
+estimated as the proposal minus that. ``--base PYTHON`` (another worktree's
+``.venv/bin/python``) runs that build too, interleaved run by run with this one, so that both
+see the same machine load; a base without the step timers reports the total only. Labels are
+compared between the builds (``labels_equal``).
 
 Run::
 
@@ -55,7 +58,11 @@ start, c0 = time.perf_counter(), cpu()
 out = _core.segment(mesh._core, refine="fit")
 wall, cpu_s = time.perf_counter() - start, cpu() - c0
 labels = np.ascontiguousarray(out["labels"], dtype=np.int64)
+start = time.perf_counter()
+_core.segment(mesh._core, refine="none")
+histogram_only_s = time.perf_counter() - start
 print(json.dumps({
+    "histogram_only_s": histogram_only_s,
     "topology_s": topology_s,
     "segment_s": wall,
     "segment_cpu_s": cpu_s,
@@ -97,10 +104,11 @@ def run(python: str, mesh: Path) -> dict:
     if steps:
         refine = sum(steps.values())
         result["proposal_s"] = result["segment_s"] - refine
-        result["share"] = {
-            name: seconds / result["segment_s"]
-            for name, seconds in {"proposal": result["proposal_s"], **steps}.items()
-        }
+        # The proposal of refine="fit" is the histogram-only segmentation plus its crease cut
+        # of every region (and hand-back differences): estimated as the difference.
+        crease = max(result["proposal_s"] - result["histogram_only_s"], 0.0)
+        parts = {"histogram": result["proposal_s"] - crease, "crease_cut": crease, **steps}
+        result["share"] = {name: seconds / result["segment_s"] for name, seconds in parts.items()}
     return result
 
 
