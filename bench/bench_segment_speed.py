@@ -19,10 +19,16 @@ estimated as the proposal minus that. ``--base PYTHON`` (another worktree's
 see the same machine load; a base without the step timers reports the total only. Labels are
 compared between the builds (``labels_equal``).
 
+``--interrupt`` adds the Ctrl-C latency inside the merge on the torus: a first run measures
+where the merge starts and how long it takes, then fresh runs get SIGINT at 10%, 30% and 50%
+of it; ``answer_s`` is signal to ``KeyboardInterrupt`` in the child (the core returned
+``Cancelled``), ``exit_s`` signal to process exit; ``interrupted`` false: the run ended
+before the signal (under a changing load a run can be faster than the first).
+
 Run::
 
     .venv/bin/python bench/bench_segment_speed.py --base ../wt-merge-base/.venv/bin/python \\
-        --json-out bench/results/bench_segment_speed.json
+        --interrupt --json-out bench/results/bench_segment_speed.json
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -73,6 +80,63 @@ print(json.dumps({
     "labels_sha1": hashlib.sha1(labels.tobytes()).hexdigest(),
 }))
 """
+
+
+INTERRUPTED_CHILD = r"""
+import json, sys, time
+import curvhist
+from curvhist import _core
+
+mesh = curvhist.load(sys.argv[1])
+mesh.topology
+print("ready", flush=True)
+start = time.perf_counter()
+try:
+    out = _core.segment(mesh._core, refine="fit")
+    total = time.perf_counter() - start
+    print(json.dumps({"total": total, "steps": out["refine_seconds"]}), flush=True)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(130)
+"""
+
+
+def interrupt_merge(mesh: Path, log) -> dict:
+    """Ctrl-C latency at 10/30/50% of the merge (see the module docstring)."""
+
+    def start() -> subprocess.Popen:
+        child = subprocess.Popen(
+            [sys.executable, "-c", INTERRUPTED_CHILD, str(mesh)], stdout=subprocess.PIPE, text=True
+        )
+        if child.stdout.readline().strip() != "ready":
+            raise RuntimeError("interrupt child did not start")
+        return child
+
+    child = start()
+    first = json.loads(child.stdout.readline())
+    child.wait()
+    merge = first["steps"]["merge"]
+    merge_start = first["total"] - merge
+    runs = []
+    for fraction in (0.1, 0.3, 0.5):
+        log(f"[interrupt] at {fraction:.0%} of the merge")
+        child = start()
+        time.sleep(merge_start + fraction * merge)
+        sent = time.perf_counter()
+        child.send_signal(signal.SIGINT)
+        said = child.stdout.readline().strip()
+        answered = time.perf_counter() - sent
+        child.wait()
+        runs.append(
+            {
+                "fraction_of_merge": fraction,
+                "answer_s": answered,
+                "exit_s": time.perf_counter() - sent,
+                "interrupted": said == "interrupted",
+                "exit_code": child.returncode,
+            }
+        )
+    return {"uninterrupted": first, "merge_start_s": merge_start, "runs": runs}
 
 
 def write_tiled(source: Path, triangles: int, target: Path) -> int:
@@ -154,6 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--torus-noise", type=float, default=0.05)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--base", help="python of another build, run interleaved")
+    parser.add_argument("--interrupt", action="store_true", help="Ctrl-C latency in the merge")
     parser.add_argument("--data", default=str(shared_data("synthetic")))
     add_json_out(parser)
     args = parser.parse_args(argv)
@@ -179,6 +244,8 @@ def main(argv: list[str] | None = None) -> int:
             triangles = write_torus(torus, args.torus_noise, mesh)
             name = f"torus noise{args.torus_noise} x{triangles}"
             report["cases"][name] = profile(name, mesh, triangles, versions, args.runs, log)
+            if args.interrupt:
+                report["interrupt_merge"] = interrupt_merge(mesh, log)
     report["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
     emit(report, args.json_out)
     return 0
