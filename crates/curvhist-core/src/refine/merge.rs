@@ -35,8 +35,9 @@ struct Merger<'c, 'a> {
     noise: &'c NoiseModel,
     limit: usize,
     version: Vec<u32>,
-    /// Per region: its tilt ratio under its own primitive ([`tilt_of`]; 0 without one).
-    own_tilt: Vec<f64>,
+    /// Per region: its tilt ratio under its own primitive ([`tilt_of`]; 0 without one),
+    /// computed when a pair first needs it.
+    own_tilt: Vec<Option<f64>>,
     neighbours: Vec<BTreeSet<u32>>,
     heap: BinaryHeap<Reverse<Key>>,
     /// Union tests done ahead of the queue, by key.
@@ -53,13 +54,12 @@ pub fn merge_regions(
     origin: &mut [u32],
 ) -> crate::error::Result<usize> {
     let limit = test_sample_size(noise);
-    let own_tilt: Vec<f64> = regions.par_iter().map(|r| own_tilt(ctx, noise, r, limit)).collect();
     let mut m = Merger {
         ctx,
         noise,
         limit,
         version: vec![0; regions.len()],
-        own_tilt,
+        own_tilt: vec![None; regions.len()],
         neighbours: region_neighbours(ctx.topology, face_label, regions.len()),
         heap: BinaryHeap::new(),
         verdicts: HashMap::new(),
@@ -141,15 +141,31 @@ impl Merger<'_, '_> {
             }
         }
         self.heap.extend(held.into_iter().map(Reverse));
+        self.fill_tilts(regions, &used);
         let (ctx, noise, tilt) = (self.ctx, self.noise, &self.own_tilt);
         let results: Vec<Option<Union>> = batch
             .par_iter()
             .map(|&(_, a, b, _, _)| {
                 let (a, b) = (a as usize, b as usize);
-                test_union(ctx, noise, (&regions[a], tilt[a]), (&regions[b], tilt[b]))
+                let (ta, tb) = (tilt[a].unwrap_or(0.0), tilt[b].unwrap_or(0.0));
+                test_union(ctx, noise, (&regions[a], ta), (&regions[b], tb))
             })
             .collect();
         self.verdicts.extend(batch.into_iter().zip(results));
+    }
+
+    /// Compute the missing own tilt ratios of `labels` (in parallel).
+    fn fill_tilts(&mut self, regions: &[FittedRegion], labels: &[u32]) {
+        let (ctx, noise, limit) = (self.ctx, self.noise, self.limit);
+        let missing: Vec<u32> =
+            labels.iter().copied().filter(|&l| self.own_tilt[l as usize].is_none()).collect();
+        let tilts: Vec<f64> = missing
+            .par_iter()
+            .map(|&l| own_tilt(ctx, noise, &regions[l as usize], limit))
+            .collect();
+        for (l, t) in missing.into_iter().zip(tilts) {
+            self.own_tilt[l as usize] = Some(t);
+        }
     }
 
     /// Region `a` becomes the union of `a` and `b`; `b` is emptied; neighbours and queue follow.
@@ -165,8 +181,8 @@ impl Merger<'_, '_> {
             ratio: union.ratio,
             robust: union.robust,
         };
-        self.own_tilt[ai] = own_tilt(self.ctx, self.noise, &merged, self.limit);
-        self.own_tilt[bi] = 0.0;
+        self.own_tilt[ai] = None;
+        self.own_tilt[bi] = None;
         regions[ai] = merged;
         regions[bi] = FittedRegion::empty();
         self.version[ai] += 1;
