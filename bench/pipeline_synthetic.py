@@ -16,6 +16,7 @@ import argparse
 import math
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -30,8 +31,8 @@ RADIUS_KEYS = ("radius_rel_error", "major_radius_rel_error", "minor_radius_rel_e
 AXIS_KEYS = ("axis_angle_deg",)
 
 
-def run_one(part: str, variant: str) -> dict:
-    path = DATA / f"{part}.{variant}.ply"
+def run_one(part: str, variant: str, data: Path = DATA) -> dict:
+    path = data / f"{part}.{variant}.ply"
     gt = load_ground_truth(path)
     mesh = curvhist.load(path)
     start = time.perf_counter()
@@ -146,16 +147,29 @@ def markdown(rows: list[dict], summary: list[dict]) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=DATA,
+        help="folder in the synthetic format (default: the shared set's 4 parts; another folder: "
+        "every part with a .gt.json, e.g. the generated parts of bench/parts)",
+    )
     add_json_out(parser)
     args = parser.parse_args(argv)
-    if not DATA.is_dir():
-        print(f"synthetic data not found at {DATA} (set CURVHIST_SYNTHETIC)", file=sys.stderr)
+    data = args.data
+    if not data.is_dir():
+        print(f"synthetic data not found at {data} (set CURVHIST_SYNTHETIC)", file=sys.stderr)
         return 2
-    rows = [run_one(part, variant) for part in PARTS for variant in VARIANTS]
+    parts = (
+        PARTS
+        if data == DATA
+        else sorted(p.name[: -len(".gt.json")] for p in data.glob("*.gt.json"))
+    )
+    rows = [run_one(part, variant, data) for part in parts for variant in VARIANTS]
     summary = summarize(rows)
     document = {
         "benchmark": "pipeline_synthetic",
-        "data": str(DATA),
+        "data": str(data),
         "machine": machine_info(),
         "rows": rows,
         "summary": summary,
