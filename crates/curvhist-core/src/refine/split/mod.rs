@@ -158,16 +158,13 @@ fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Ve
         if !noise.measured && lack_of_fit(&region, &part, shape) > LACK_OF_FIT {
             return None; // a clean mesh: the verdict of the unfloored ratio, no re-split
         }
-        if structured(&region, &part, shape, &noise, LACK_OF_FIT) {
-            match (depth > 0).then(|| split_parts(ctx, &global, depth - 1)).flatten() {
-                Some(pieces) => {
-                    out.extend(pieces);
-                    continue;
-                }
-                None => return None,
-            }
+        if !structured(&region, &part, shape, &noise, LACK_OF_FIT) {
+            out.push(global);
+        } else if depth > 0 {
+            out.extend(split_parts(ctx, &global, depth - 1)?);
+        } else {
+            return None;
         }
-        out.push(global);
     }
     Some(out)
 }

@@ -54,7 +54,8 @@ fn grid_mesh(
     (Mesh::new(vertices, faces).expect("valid grid mesh"), centres)
 }
 
-fn split_all(mesh: &Mesh, noise: f64) -> Vec<Vec<u32>> {
+/// The split of `faces` of `mesh` at a noise of `noise` edge lengths (NaN: noise unknown).
+fn split_faces(mesh: &Mesh, noise: f64, faces: &[u32]) -> Vec<Vec<u32>> {
     let topology = Topology::build(mesh);
     let normals = face_normals(mesh);
     let ctx = SplitContext {
@@ -64,8 +65,12 @@ fn split_all(mesh: &Mesh, noise: f64) -> Vec<Vec<u32>> {
         noise_sigma: noise * topology.mean_edge_length,
         mean_edge: topology.mean_edge_length,
     };
+    split_region(&ctx, faces)
+}
+
+fn split_all(mesh: &Mesh, noise: f64) -> Vec<Vec<u32>> {
     let faces: Vec<u32> = (0..mesh.face_count() as u32).collect();
-    split_region(&ctx, &faces)
+    split_faces(mesh, noise, &faces)
 }
 
 /// Plane z = 0 for u < PLANE, then a concave quarter-cylinder fillet of radius FILLET
@@ -153,34 +158,16 @@ fn the_split_is_deterministic() {
     assert!(!once.is_empty());
     assert_eq!(once, run(3));
     // The order of the input faces does not matter either.
-    let topology = Topology::build(&mesh);
-    let normals = face_normals(&mesh);
-    let ctx = SplitContext {
-        mesh: &mesh,
-        topology: &topology,
-        face_normals: &normals,
-        noise_sigma: 0.15 * topology.mean_edge_length,
-        mean_edge: topology.mean_edge_length,
-    };
     let reversed: Vec<u32> = (0..mesh.face_count() as u32).rev().collect();
-    assert_eq!(once, split_region(&ctx, &reversed));
+    assert_eq!(once, split_faces(&mesh, 0.15, &reversed));
 }
 
 #[test]
 fn bad_input_gives_no_split() {
     let (mesh, _) = fillet(0.0, 1);
-    let topology = Topology::build(&mesh);
-    let normals = face_normals(&mesh);
-    let ctx = SplitContext {
-        mesh: &mesh,
-        topology: &topology,
-        face_normals: &normals,
-        noise_sigma: f64::NAN,
-        mean_edge: topology.mean_edge_length,
-    };
-    assert!(split_region(&ctx, &[]).is_empty());
-    assert!(split_region(&ctx, &[0, 1, u32::MAX]).is_empty());
-    assert!(split_region(&ctx, &[0, 1, 2]).is_empty());
+    assert!(split_faces(&mesh, f64::NAN, &[]).is_empty());
+    assert!(split_faces(&mesh, f64::NAN, &[0, 1, u32::MAX]).is_empty());
+    assert!(split_faces(&mesh, f64::NAN, &[0, 1, 2]).is_empty());
 }
 
 /// A plane (z = 0, u < FOLD), a narrow 45-degree chamfer CHAMFER edges wide, and a vertical

@@ -36,7 +36,7 @@ pub(super) fn structured(
     noise: &Noise,
     limit: f64,
 ) -> bool {
-    noise.measured && lack_of_fit_above(region, part, shape, noise.sigma * noise.sigma).0 > limit
+    noise.measured && lack_of_fit_above(region, part, shape, noise.sigma * noise.sigma) > limit
 }
 
 /// Lack-of-fit ratio of `part` against `shape` (one-way analysis of variance of the vertex
@@ -46,17 +46,11 @@ pub(super) fn structured(
 /// smooth, spatially coherent residuals that survive the patch averaging, so the ratio grows
 /// with the patch size. Independent of the noise level given. 0 for parts too small to test.
 pub(super) fn lack_of_fit(region: &Region, part: &[u32], shape: &Shape) -> f64 {
-    lack_of_fit_above(region, part, shape, f64::MIN_POSITIVE).0
+    lack_of_fit_above(region, part, shape, f64::MIN_POSITIVE)
 }
 
-/// [`lack_of_fit`] with the within-patch variance at least `min_variance`, and the number of
-/// patches compared.
-fn lack_of_fit_above(
-    region: &Region,
-    part: &[u32],
-    shape: &Shape,
-    min_variance: f64,
-) -> (f64, f64) {
+/// [`lack_of_fit`] with the within-patch variance at least `min_variance`.
+fn lack_of_fit_above(region: &Region, part: &[u32], shape: &Shape, min_variance: f64) -> f64 {
     let prepared = shape.prepared();
     let mut in_part = vec![false; region.len()];
     part.iter().for_each(|&f| in_part[f as usize] = true);
@@ -84,13 +78,17 @@ fn lack_of_fit_above(
     let patches = patch_sums.len() as f64;
     let count: f64 = patch_sums.iter().map(|s| s.0).sum();
     if patches < 4.0 || count <= patches {
-        return (0.0, patches);
+        return 0.0;
     }
     let mean = patch_sums.iter().map(|s| s.1).sum::<f64>() / count;
     let between: f64 = patch_sums.iter().map(|s| s.0 * (s.1 / s.0 - mean).powi(2)).sum();
     let within: f64 = patch_sums.iter().map(|s| s.2 - s.1 * s.1 / s.0).sum();
     let ratio = (between / (patches - 1.0)) / (within / (count - patches)).max(min_variance);
-    (if ratio.is_finite() { ratio } else { 0.0 }, patches)
+    if ratio.is_finite() {
+        ratio
+    } else {
+        0.0
+    }
 }
 
 /// Share of the region's area whose faces lie within the noise of their part's primitive.
