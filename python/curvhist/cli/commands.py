@@ -111,7 +111,10 @@ def run_analyze(args) -> int:
         OutputFolder(args.output, ends_command=True) as folder,
         Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress,
     ):
-        # matplotlib and plotly import during the Rust stages (which release the GIL)
+        # the writers' libraries import during the Rust stages (which release the GIL),
+        # once the segmentation's memory peak is over
+        stages = _planned_stages(args)
+        after_regions = stages[stages.index("regions" if args.labels else "segmentation") + 1]
         result = analyze(
             args.mesh,
             weld_tolerance=args.weld_tolerance,
@@ -121,7 +124,7 @@ def run_analyze(args) -> int:
             labels_source=f"labels file {Path(args.labels).name}" if args.labels else "labels",
             refine=args.refine,
             fit_primitives=not args.primitives,
-            progress=_StageHooks(progress, {"topology": preload}),
+            progress=_StageHooks(progress, {after_regions: preload}),
         )
         if primitives is not None:
             result.primitives = primitives

@@ -19,6 +19,7 @@ doubled).
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import json
 import math
@@ -37,6 +38,14 @@ from .style import TYPE_COLOURS, hex_colours, label_colours
 from .units import Rounding, unit_vector_text
 
 TEMPLATE_PATH = Path(__file__).with_name("page_template.html")
+
+
+@functools.cache
+def plotly_js() -> str:
+    """plotly.js, to be inlined in the page (read once a process: 4.8 MB)."""
+    from plotly.offline import get_plotlyjs
+
+    return get_plotlyjs()
 
 
 def _typed(array: np.ndarray, dtype: str) -> dict:
@@ -429,8 +438,6 @@ def _mesh_stats(report: dict, unit: str, rounding: Rounding) -> str:
 
 def render_html(report: dict, result, view: DisplayMesh) -> str:
     """The page as one string (plotly.js included); ``result`` gives the histograms."""
-    from plotly.offline import get_plotlyjs
-
     mesh = report["mesh"]
     regions = report.get("regions")
     histograms = [
@@ -444,7 +451,7 @@ def render_html(report: dict, result, view: DisplayMesh) -> str:
     unit, rounding = units["length"], _rounding(report)
     return TEMPLATE_PATH.read_text(encoding="utf-8").format(
         title=html.escape(Path(mesh.get("source") or "mesh").name),
-        plotly=get_plotlyjs(),
+        plotly=plotly_js(),
         data=data.replace("</", "<\\/"),
         verdict=_quality_block(report.get("quality"), unit, rounding),
         units=html.escape(units["note"]),

@@ -21,21 +21,19 @@ from .html import write_html
 
 
 def preload() -> threading.Thread:
-    """Import the writers' libraries (matplotlib, plotly: about 0.6 s) in a background thread,
-    so that the import overlaps the analysis (whose Rust stages release the GIL) instead of
-    adding to the report's time. Returns the started thread; joining it is optional."""
+    """Read what the writers need besides numpy (plotly.js for the page, Pillow and the
+    figure's font) in a background thread, so that it overlaps the analysis (whose Rust
+    stages release the GIL) instead of adding to the report's time. About 6 MB: started after
+    the segmentation, whose memory peak it would otherwise raise. Returns the started thread;
+    joining it is optional."""
 
     def work():
         try:
-            import io
+            from ..plots import preload_font
+            from .html import plotly_js
 
-            from plotly.offline import get_plotlyjs  # noqa: F401
-
-            from ..plots import new_figure
-
-            figure = new_figure(1, 1)  # loads the fonts and lays out text once
-            figure.subplots().set_title("x")
-            figure.savefig(io.BytesIO(), format="png", dpi=20)
+            plotly_js()
+            preload_font()
         except Exception:  # noqa: BLE001 - the writers import again and report any error
             pass
 
