@@ -405,8 +405,8 @@ def write_ply(
     header.append("end_header\n")
     with atomic_path(path) as temporary, open(temporary, "wb") as stream:
         stream.write("\n".join(header).encode("ascii"))
-        stream.write(vertex_record.tobytes())
-        stream.write(face_record.tobytes())
+        stream.write(vertex_record.data)  # the records' own memory, not a copy
+        stream.write(face_record.data)
 
 
 def _record(columns: dict[str, np.ndarray]) -> np.ndarray:

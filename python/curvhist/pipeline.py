@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from .curvature import CURVATURE_NAMES, Curvature, curvature
+from .geometry import sorted_distinct
 from .histogram import DEFAULT_BANDWIDTH, DEFAULT_BINS, DEFAULT_RANGE, Histogram, histogram
 from .labels import as_labels
 from .mesh import Mesh, as_mesh, check_curvature_defined, load
@@ -233,7 +234,7 @@ def _vertex_counts(mesh: Mesh, labels, inside, size: int) -> np.ndarray:
     counts = np.bincount(lowest[single], minlength=size)
     border = ~single[corners.ravel()]
     pair = corner_labels[border].astype(np.int64) * mesh.vertex_count + corners.ravel()[border]
-    owners = np.unique(pair) // mesh.vertex_count
+    owners = sorted_distinct(pair) // mesh.vertex_count
     return counts + np.bincount(owners, minlength=size)
 
 
