@@ -186,3 +186,30 @@ def test_written_files_get_the_usual_permissions(tmp_path, sphere):
     os.umask(mask)
     write_ply(tmp_path / "out.ply", *sphere)
     assert (tmp_path / "out.ply").stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_binary_files_reach_the_core_as_stored(tmp_path, sphere):
+    """A float32 PLY and a binary STL are read as float32 / int32 (no float64 or int64 copy
+    at load) and give the mesh their float64 reading gives, widened exactly."""
+    from curvhist.io import read_mesh_file
+
+    vertices, faces = sphere[0].astype(np.float32), np.asarray(sphere[1])
+    write_ply(tmp_path / "f32.ply", vertices, faces.astype(np.int32))
+    trimesh.Trimesh(vertices, faces, process=False).export(tmp_path / "s.stl", file_type="stl")
+    for name in ("f32.ply", "s.stl"):
+        stored = read_mesh_file(tmp_path / name, as_stored=True)
+        wide = read_mesh_file(tmp_path / name)
+        assert (stored.vertices.dtype, stored.faces.dtype) == (np.float32, np.int32)
+        assert (wide.vertices.dtype, wide.faces.dtype) == (np.float64, np.int64)
+        assert np.array_equal(stored.vertices.astype(np.float64), wide.vertices)
+    mesh = curvhist.load(tmp_path / "f32.ply")
+    assert np.array_equal(mesh.vertices, vertices.astype(np.float64))
+    assert np.array_equal(mesh.faces, faces)
+
+
+def test_a_negative_int32_index_is_refused_by_the_core():
+    from curvhist import _core
+
+    vertices = np.eye(3, dtype=np.float32)
+    with pytest.raises(curvhist.MeshError, match="face 0"):
+        _core.repair_mesh(vertices, np.array([[0, 1, -2]], np.int32))

@@ -41,8 +41,8 @@ class CoreMesh:
     def share_curvature(self, on: bool) -> None: ...
 
 def repair_mesh(
-    vertices: _Floats,
-    faces: _Ints,
+    vertices: _Floats | NDArray[np.float32],
+    faces: _Faces,
     weld: bool | None = None,
     orient: bool | None = None,
     weld_tolerance: float | None = None,

@@ -62,8 +62,12 @@ _PLY_TYPES = {
 }
 
 
-def read_mesh_file(path: str | os.PathLike) -> RawMesh:
+def read_mesh_file(path: str | os.PathLike, *, as_stored: bool = False) -> RawMesh:
     """Read vertex and face arrays from a mesh file, choosing the parser by suffix and content.
+
+    Vertices are float64 and faces int64, or with ``as_stored`` the binary formats' own
+    float32 coordinates and 32-bit indices where the file has them (what :func:`curvhist.load`
+    hands to the core, which widens them while copying: no float64/int64 copy at load).
 
     Raises :class:`MeshError` for a missing, unreadable, truncated, inconsistent or unknown
     file; the message starts with the file name.
@@ -73,9 +77,11 @@ def read_mesh_file(path: str | os.PathLike) -> RawMesh:
     suffix = path.suffix.lower()
     try:
         if suffix == ".ply":
-            return _read_ply(data)
+            return _read_ply(data, as_stored)
         if suffix == ".stl":
-            return _read_binary_stl(data) if _stl_is_binary(data) else read_ascii_stl(data)
+            if _stl_is_binary(data):
+                return _read_binary_stl(data, as_stored)
+            return read_ascii_stl(data)
         if suffix == ".obj":
             return read_obj(data)
         return read_off(data)
@@ -149,7 +155,7 @@ def _stl_is_binary(data: bytes) -> bool:
     return not (data.lstrip().startswith(b"solid") and b"facet" in data[:1024])
 
 
-def _read_binary_stl(data: bytes) -> RawMesh:
+def _read_binary_stl(data: bytes, as_stored: bool = False) -> RawMesh:
     if len(data) < 84:
         raise MeshError(
             f"a binary STL starts with 84 bytes (header and triangle count), the file has "
@@ -164,16 +170,17 @@ def _read_binary_stl(data: bytes) -> RawMesh:
             + (": the file is truncated" if held < count else "")
         )
     records = np.frombuffer(data, _STL_RECORD, count, 84)
-    vertices = records["corners"].reshape(-1, 3).astype(np.float64)
+    vertices = records["corners"].reshape(-1, 3).astype(np.float32 if as_stored else np.float64)
     check_vertices(vertices, lambda i: f"triangle {i // 3 + 1}, corner {i % 3 + 1},")
-    faces = np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
+    narrow = as_stored and 3 * count <= np.iinfo(np.int32).max
+    faces = np.arange(3 * count, dtype=np.int32 if narrow else np.int64).reshape(-1, 3)
     return RawMesh(vertices, faces, is_soup=True)
 
 
 # ---- PLY -----------------------------------------------------------------------------------
 
 
-def _read_ply(data: bytes) -> RawMesh:
+def _read_ply(data: bytes, as_stored: bool = False) -> RawMesh:
     encoding, elements, body_start, header_lines = _parse_ply_header(data)
     names = [element.name for element in elements]
     if "vertex" not in names:
@@ -183,7 +190,8 @@ def _read_ply(data: bytes) -> RawMesh:
     if encoding == "ascii":
         raw = read_ascii_ply(data[body_start:], elements, header_lines + 1)
     else:
-        raw = _read_binary_ply(data, elements, body_start, ">" if "big" in encoding else "<")
+        order = ">" if "big" in encoding else "<"
+        raw = _read_binary_ply(data, elements, body_start, order, as_stored)
     vertex_count = elements[names.index("vertex")].count
     check_index_range(raw.faces, vertex_count, lambda f: f"triangle {f}")
     return raw
@@ -251,7 +259,9 @@ def _ply_type(name: str, number: int) -> str:
     return _PLY_TYPES[name]
 
 
-def _read_binary_ply(data: bytes, elements, offset: int, byte_order: str) -> RawMesh:
+def _read_binary_ply(
+    data: bytes, elements, offset: int, byte_order: str, as_stored: bool = False
+) -> RawMesh:
     vertices = faces = None
     face_attributes: dict[str, np.ndarray] = {}
     for index, element in enumerate(elements):
@@ -268,10 +278,10 @@ def _read_binary_ply(data: bytes, elements, offset: int, byte_order: str) -> Raw
         records = np.frombuffer(data, dtype, element.count, offset)
         offset += size
         if element.name == "vertex":
-            vertices = np.stack([records[c] for c in "xyz"], axis=1).astype(np.float64)
+            vertices = _ply_vertices(records, as_stored)
             check_vertices(vertices, lambda i: f"vertex {i}")
         elif element.name == "face":
-            faces, face_attributes = _ply_faces(records)
+            faces, face_attributes = _ply_faces(records, as_stored)
     leftover = len(data) - offset
     if leftover >= _fixed_record_dtype(elements[-1], byte_order).itemsize:
         raise MeshError(
@@ -328,7 +338,20 @@ def _fixed_record_dtype(element: PlyElement, byte_order: str) -> np.dtype | None
     return np.dtype(fields)
 
 
-def _ply_faces(records: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _ply_vertices(records: np.ndarray, as_stored: bool) -> np.ndarray:
+    """(n, 3) coordinates: float64, or float32 when ``as_stored`` and the file's are."""
+    stored = np.result_type(*(records.dtype[c] for c in "xyz"))
+    narrow = as_stored and stored.kind == "f" and stored.itemsize <= 4
+    dtype = np.float32 if narrow else np.float64
+    vertices = np.empty((len(records), 3), dtype)
+    for axis, name in enumerate("xyz"):
+        vertices[:, axis] = records[name]
+    return vertices
+
+
+def _ply_faces(
+    records: np.ndarray, as_stored: bool = False
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     if "_indices" not in records.dtype.names:
         raise MeshError("the face element has no vertex_indices list")
     wrong = np.flatnonzero(records["_count"] != 3)
@@ -337,7 +360,9 @@ def _ply_faces(records: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
             f"face {wrong[0]} has {records['_count'][wrong[0]]} corners; curvhist reads binary "
             f"PLY faces with 3 (triangles) only"
         )
-    faces = records["_indices"].astype(np.int64)
+    stored = records.dtype["_indices"].base
+    fits = stored.itemsize < 4 or (stored.kind == "i" and stored.itemsize == 4)  # in int32
+    faces = records["_indices"].astype(np.int32 if as_stored and fits else np.int64)
     attributes = {
         name: np.array(records[name]) for name in records.dtype.names if not name.startswith("_")
     }

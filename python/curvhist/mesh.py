@@ -284,14 +284,14 @@ def load(
     """
     name = Path(path).name
     tolerance = _weld_tolerance(weld_tolerance)
-    raw = read_mesh_file(path)
+    raw = read_mesh_file(path, as_stored=True)
     if len(raw.vertices) == 0 or len(raw.faces) == 0:
         what = "no vertices" if len(raw.vertices) == 0 else "no faces"
         raise MeshError(f"{name}: the file holds {what}, curvhist needs a triangle mesh")
     try:
         core_mesh, vertices, faces, report, _vertex_map, face_origin = _core.repair_mesh(
-            np.ascontiguousarray(raw.vertices, np.float64),
-            np.ascontiguousarray(raw.faces, np.int64),
+            _stored_array(raw.vertices, (np.float64, np.float32)),
+            _stored_array(raw.faces, (np.int64, np.int32)),
             weld or raw.is_soup,
             orient,
             tolerance if (weld or raw.is_soup) else 0.0,
@@ -318,6 +318,12 @@ def load(
     )
     _check_usable(mesh, name)
     return mesh
+
+
+def _stored_array(array: np.ndarray, dtypes: tuple) -> np.ndarray:
+    """``array`` C-contiguous in its own dtype when the core takes it, else in the first."""
+    dtype = array.dtype if array.dtype in dtypes else dtypes[0]
+    return np.ascontiguousarray(array, dtype)
 
 
 def _cut_short_hint(path, report: RepairReport) -> str:

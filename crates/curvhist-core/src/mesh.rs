@@ -33,9 +33,19 @@ impl Mesh {
 
     /// Like [`Mesh::new`] but from signed 64-bit indices (as numpy gives them).
     pub fn from_i64_faces(vertices: Vec<Vec3>, faces: &[[i64; 3]]) -> Result<Self> {
+        Mesh::from_signed_faces(vertices, faces)
+    }
+
+    /// Like [`Mesh::new`] but from signed indices of any width (numpy's int32 or int64):
+    /// a negative index or one past the vertices is [`Error::FaceIndexOutOfRange`].
+    pub fn from_signed_faces<I: Copy + Into<i64>>(
+        vertices: Vec<Vec3>,
+        faces: &[[I; 3]],
+    ) -> Result<Self> {
         let vertex_count = vertices.len();
         let mut converted = Vec::with_capacity(faces.len());
         for (face, f) in faces.iter().enumerate() {
+            let f = f.map(Into::<i64>::into);
             if let Some(&index) = f.iter().find(|&&i| i < 0 || i as u64 >= vertex_count as u64) {
                 return Err(Error::FaceIndexOutOfRange { face, index, vertex_count });
             }

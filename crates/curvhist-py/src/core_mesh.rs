@@ -7,7 +7,7 @@ use curvhist_core::curvature::{self, Curvature, CurvatureOptions};
 use curvhist_core::normals::{self, NormalWeighting};
 use curvhist_core::repair::{self, RepairOptions, RepairReport};
 use curvhist_core::topology::Topology;
-use curvhist_core::{Error, Mesh};
+use curvhist_core::{Error, Mesh, Vec3};
 use numpy::ndarray::{ArrayView1, ArrayView2};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -24,6 +24,23 @@ fn mesh_from_arrays(
     let vertices = rows3(vertices, "vertices")?.to_vec();
     let faces = rows3(faces, "faces")?;
     Mesh::from_i64_faces(vertices, faces)
+}
+
+/// A mesh from the arrays of a file as read: float64 or float32 coordinates (widened
+/// exactly while copied), int64 or int32 indices; no intermediate float64/int64 copy.
+fn mesh_from_file_arrays(vertices: &Bound<'_, PyAny>, faces: &Bound<'_, PyAny>) -> PyResult<Mesh> {
+    let vertices: Vec<Vec3> = if let Ok(wide) = vertices.extract::<PyReadonlyArray2<'_, f64>>() {
+        rows3(&wide, "vertices").or_raise()?.to_vec()
+    } else {
+        let narrow = vertices.extract::<PyReadonlyArray2<'_, f32>>()?;
+        let rows = rows3(&narrow, "vertices").or_raise()?;
+        rows.iter().map(|row| row.map(f64::from)).collect()
+    };
+    if let Ok(narrow) = faces.extract::<PyReadonlyArray2<'_, i32>>() {
+        return Mesh::from_signed_faces(vertices, rows3(&narrow, "faces").or_raise()?).or_raise();
+    }
+    let wide = faces.extract::<PyReadonlyArray2<'_, i64>>()?;
+    Mesh::from_signed_faces(vertices, rows3(&wide, "faces").or_raise()?).or_raise()
 }
 
 /// A CSR as (offsets, indices) arrays.
@@ -259,20 +276,21 @@ type RepairOutput<'py> = (
 );
 
 /// Validate and repair; returns (core mesh, vertices, faces, report, vertex_map, face_origin).
-/// The core mesh is the repaired mesh itself, so it is not validated and copied a second time.
+/// `vertices` float64 or float32, `faces` int64 or int32 (a file's arrays as read). The core
+/// mesh is the repaired mesh itself, so it is not validated and copied a second time.
 /// Options omitted take `RepairOptions::default()`; `weld_tolerance` is a share of the
 /// bounding-box diagonal within which vertices weld.
 #[pyfunction]
 #[pyo3(signature = (vertices, faces, weld=None, orient=None, weld_tolerance=None))]
 fn repair_mesh<'py>(
     py: Python<'py>,
-    vertices: PyReadonlyArray2<'py, f64>,
-    faces: PyReadonlyArray2<'py, i64>,
+    vertices: &Bound<'py, PyAny>,
+    faces: &Bound<'py, PyAny>,
     weld: Option<bool>,
     orient: Option<bool>,
     weld_tolerance: Option<f64>,
 ) -> PyResult<RepairOutput<'py>> {
-    let mesh = mesh_from_arrays(&vertices, &faces).or_raise()?;
+    let mesh = mesh_from_file_arrays(vertices, faces)?;
     let base = RepairOptions::default();
     let options = RepairOptions {
         weld: weld.unwrap_or(base.weld),
