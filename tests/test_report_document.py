@@ -197,8 +197,9 @@ def test_face_mean_curvature_is_the_mean_of_the_finite_corners():
 
     values = np.array([np.nan, np.nan, np.nan, 1.0, -2.0, 0.5])
     faces = np.array([[0, 1, 2], [1, 2, 3], [3, 4, 0], [3, 4, 5]], np.int32)
+    corners = np.random.default_rng(3).normal(size=(6, 3))
     result = SimpleNamespace(
-        mesh=SimpleNamespace(faces=faces),
+        mesh=curvhist.Mesh(corners, faces),
         curvature=SimpleNamespace(normalized=lambda name: values * 1.0),
     )
     expected = [np.nan, 1.0, -0.5, (1.0 - 2.0 + 0.5) / 3]

@@ -90,6 +90,46 @@ impl Mesh {
             .collect()
     }
 
+    /// Per face (those numbered in `faces`, default all), the mean of a per-vertex field over
+    /// its corners that hold a finite value; NaN where none does. Summed corner by corner and
+    /// divided once, as `curvhist.report.style.face_mean_curvature` did in numpy (same bits).
+    /// Errors: [`Error::ArrayShape`] when `per_vertex` is not one value per vertex,
+    /// [`Error::FaceIndexOutOfRange`] for a face number past the faces.
+    pub fn face_means(&self, per_vertex: &[f64], faces: Option<&[u32]>) -> Result<Vec<f64>> {
+        use rayon::prelude::*;
+        if per_vertex.len() != self.vertex_count() {
+            return Err(Error::LengthMismatch {
+                what: "per-vertex values",
+                expected: self.vertex_count(),
+                found: per_vertex.len(),
+            });
+        }
+        let mean_of = |&[a, b, c]: &[u32; 3]| {
+            // non-finite corners count as 0.0, added in corner order (the numpy sum's bits)
+            let corner = |v: u32| per_vertex[v as usize];
+            let (va, vb, vc) = (corner(a), corner(b), corner(c));
+            let kept = |v: f64| if v.is_finite() { v } else { 0.0 };
+            let count = [va, vb, vc].iter().filter(|v| v.is_finite()).count();
+            let total = kept(va) + kept(vb) + kept(vc);
+            if count == 0 {
+                f64::NAN
+            } else {
+                total / count as f64
+            }
+        };
+        let Some(chosen) = faces else {
+            return Ok(self.faces.par_iter().map(mean_of).collect());
+        };
+        if let Some(position) = chosen.iter().position(|&f| f as usize >= self.face_count()) {
+            return Err(Error::FaceIndexOutOfRange {
+                face: position,
+                index: i64::from(chosen[position]),
+                vertex_count: self.face_count(),
+            });
+        }
+        Ok(chosen.par_iter().map(|&f| mean_of(&self.faces[f as usize])).collect())
+    }
+
     /// Take the arrays back.
     pub fn into_parts(self) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         (self.vertices, self.faces)

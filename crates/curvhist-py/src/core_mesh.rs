@@ -9,11 +9,11 @@ use curvhist_core::repair::{self, RepairOptions, RepairReport};
 use curvhist_core::topology::Topology;
 use curvhist_core::{Error, Mesh, Vec3};
 use numpy::ndarray::{ArrayView1, ArrayView2};
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::arrays::{array_n3, faces_array, rows3};
+use crate::arrays::{array_n3, faces_array, rows3, slice};
 use crate::defaults::{count, named};
 use crate::{without_gil, IntoPy};
 
@@ -166,6 +166,21 @@ impl CoreMesh {
     /// Triangle areas (the same bits as `curvhist.geometry.triangle_areas`).
     fn face_areas<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, without_gil(py, || self.mesh.face_areas()))
+    }
+
+    /// Per face (`faces`: their numbers, default all) the mean of `per_vertex` over its
+    /// corners with a finite value, NaN where none has one.
+    #[pyo3(signature = (per_vertex, faces=None))]
+    fn face_means<'py>(
+        &self,
+        py: Python<'py>,
+        per_vertex: PyReadonlyArray1<'py, f64>,
+        faces: Option<PyReadonlyArray1<'py, u32>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let values = slice(&per_vertex, "per-vertex values").or_raise()?;
+        let chosen = faces.as_ref().map(|f| slice(f, "faces")).transpose().or_raise()?;
+        let means = without_gil(py, || self.mesh.face_means(values, chosen)).or_raise()?;
+        Ok(PyArray1::from_vec(py, means))
     }
 
     fn face_normals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {

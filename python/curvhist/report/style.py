@@ -58,23 +58,11 @@ def type_codes(regions: list[dict], labels: np.ndarray) -> np.ndarray:
 
 def face_mean_curvature(result, faces: np.ndarray | None = None) -> np.ndarray:
     """Per face of ``result.mesh`` (those indexed by ``faces``, default all), the mean of its
-    vertices' normalized mean curvature (NaN where all are NaN).
+    vertices' normalized mean curvature over those where it is defined (NaN where none is).
 
-    Summed corner by corner, in the order of a sum over the (face, corner) table, so that
-    the temporaries are one value per face rather than three (80 MB less at 1M faces)."""
-    values = result.curvature.normalized("mean")
-    table = result.mesh.faces if faces is None else result.mesh.faces[faces]
-    total = count = None
-    for corner in range(3):
-        value = values[table[:, corner]]
-        finite = np.isfinite(value)
-        value[~finite] = 0.0
-        if total is None:
-            total, count = value, finite.astype(np.int8)
-        else:
-            total += value
-            count += finite
-    with np.errstate(invalid="ignore", divide="ignore"):
-        total /= np.maximum(count, 1)
-    total[count == 0] = np.nan
-    return total
+    Computed by the core in parallel (``CoreMesh.face_means``): the corners summed in order
+    with undefined ones as 0, divided once by their count, the bits of the numpy sum over
+    the (face, corner) table, with one value per face as the only temporary."""
+    values = np.ascontiguousarray(result.curvature.normalized("mean"), dtype=np.float64)
+    chosen = None if faces is None else np.ascontiguousarray(faces, dtype=np.uint32)
+    return result.mesh._core.face_means(values, chosen)
