@@ -17,7 +17,16 @@ def json_safe(value):
     a ``to_dict`` method, dataclasses and other objects (their public attributes) become dicts;
     anything else its ``str``.
     """
-    if value is None or isinstance(value, (bool, str)):
+    kind = type(value)  # the common exact types first: reports hold tens of thousands
+    if kind is float:
+        return value if math.isfinite(value) else None
+    if kind is dict:
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if kind is list:
+        return [json_safe(v) for v in value]
+    if kind is int or kind is str or kind is bool or value is None:
+        return value
+    if isinstance(value, (bool, str)):
         return value
     if isinstance(value, (int, np.integer)):
         return int(value)
