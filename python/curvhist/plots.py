@@ -172,9 +172,7 @@ class _Canvas:
             pieces = [run] if dashes is None else _dashed(run, [d * pixels for d in dashes])
             for piece in pieces:
                 if len(piece) >= 2:
-                    self.draw.line(
-                        [tuple(p) for p in piece], fill=colour, width=pixels, joint="curve"
-                    )
+                    self.draw.line(piece.ravel().tolist(), fill=colour, width=pixels, joint="curve")
 
 
 def preload_font() -> None:
