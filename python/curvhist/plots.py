@@ -276,7 +276,7 @@ class _Panel:
         canvas, (left, top, right, bottom) = self.canvas, self.box
         density = histogram.density
         canvas.text(((left + right) / 2, top - canvas.points(6)), title, 10, anchor="md")
-        canvas.text(((left + right) / 2, bottom + canvas.points(17.5)), _XLABEL, 10, anchor="ma")
+        canvas.text(((left + right) / 2, bottom + canvas.points(21)), _XLABEL, 10, anchor="ma")
         if not (density > 0).any():  # no vertex with a defined curvature: no log axis
             self.xlim = (0.0, 1.0)
             self._x_axis(np.linspace(0, 1, 6))
@@ -334,7 +334,7 @@ class _Panel:
         self.canvas.line([[px, top], [px, bottom]], colour, width, dashes)
 
     def _triangle(self, x: float, y: float) -> None:
-        half = self.canvas.points(5) / 2
+        half = self.canvas.points(5 + 1) / 2  # marker size and its 1 pt edge
         self.canvas.polygon([(x - half, y - half), (x + half, y - half), (x, y + half)], _PEAK)
 
     def _frame(self) -> None:
@@ -373,7 +373,7 @@ class _Panel:
         """The legend box in the upper right corner, at legend font size 7 pt."""
         canvas, (_, top, right, _) = self.canvas, self.box
         size, pad = 7, canvas.points(7 * 0.4)
-        line_height = canvas.points(7 * 1.25)
+        line_height = canvas.points(7 * 1.5)
         sample = canvas.points(7 * 2.0)
         text_width = max(canvas.text_width(label, size) for label, _ in entries)
         width = pad * 2 + sample + canvas.points(7 * 0.8) + text_width
