@@ -76,3 +76,40 @@ def test_cli_refine_option(tmp_path, capsys):
         assert main(["segment", str(path), "-o", str(out), "--refine", mode, "-q"]) == 0
         assert (out / "labels.npy").exists()
     assert main(["segment", str(path), "-o", str(tmp_path / "x"), "--refine", "bad"]) == 2
+
+
+def _shared_mesh(name: str, variant: str):
+    import warnings
+
+    from curvhist.evaluate import load_ground_truth
+    from support import shared_path
+
+    truth = load_ground_truth(shared_path("synthetic", f"{name}.gt.json"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mesh = curvhist.load(shared_path("synthetic", f"{name}.{variant}.ply"))
+    return mesh, truth
+
+
+def test_very_noisy_part_is_segmented_on_bilateral_normals():
+    # At noise 0.3 of an edge the scale rule asks for 4 rings: the mesh is segmented on
+    # bilaterally filtered normals (without: one-primitive share 0.54 on the bracket; with: 0.76).
+    from curvhist.evaluate import score_segmentation
+
+    mesh, truth = _shared_mesh("bracket", "noise0.3")
+    seg = curvhist.segment(mesh)
+    assert seg.options["normal_filter"] == "bilateral"
+    score = score_segmentation(seg.labels, truth)
+    assert score.one_primitive_fraction >= 0.7, score.one_primitive_fraction
+
+
+def test_bilateral_normals_stay_off_below_four_rings():
+    mesh, _ = _shared_mesh("bracket", "noise0.05")
+    seg = curvhist.segment(mesh)
+    assert seg.rings < 4 and seg.options["normal_filter"] == "none"
+    assert np.array_equal(seg.labels, curvhist.segment(mesh, normal_filter="none").labels)
+
+
+def test_unknown_normal_filter_is_a_clear_error():
+    with pytest.raises(ValueError, match="normal_filter"):
+        curvhist.segment(_sliver_box(), normal_filter="gaussian")

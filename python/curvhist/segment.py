@@ -38,6 +38,16 @@ DRIVERS = ("absmax", "signedmax", "mean")
 DEFAULTS: dict = _core.defaults()["segmentation"]
 _D = DEFAULTS
 
+#: Curvature input choices of :func:`segment` (``normal_filter``).
+NORMAL_FILTERS = ("auto", "none", "bilateral")
+#: "auto" filters when the scale rule needs at least this many rings (one-ring curvature noise
+#: above ``noise_target`` x 2.2^2, 7.3 kernel widths at the defaults): chosen leave-one-part-out
+#: over 3 / 4 / never on 13 parts x 5 noise levels (``docs/segmentation.md``).
+FILTER_FROM_RINGS = 4
+#: Bilateral normal filtering (Zheng et al. 2011): range width 0.35 (the middle of the 0.2-0.6
+#: they recommend), spatial width one centroid spacing, 20 normal passes, 10 vertex passes.
+BILATERAL = {"sigma_range": 0.35, "sigma_spatial": 1.0, "normal_passes": 20, "vertex_passes": 10}
+
 
 @dataclass(frozen=True)
 class Region:
@@ -144,6 +154,15 @@ class Segmentation:
         )
 
 
+def _bilateral(mesh: Mesh) -> Mesh:
+    """``mesh`` with its vertices moved to fit bilaterally filtered face normals (same faces)."""
+    b = BILATERAL
+    filtered = _core.bilateral_filter(
+        mesh._core, b["sigma_range"], b["sigma_spatial"], b["normal_passes"], b["vertex_passes"]
+    )
+    return Mesh(filtered["vertices"], mesh.faces)
+
+
 def segment(
     mesh: Mesh,
     *,
@@ -172,6 +191,7 @@ def segment(
     refine_split: bool = _D["refine_split"],
     refine_level: float = _D["refine_level"],
     refine_fit_points: int = _D["refine_fit_points"],
+    normal_filter: str = "auto",
 ) -> Segmentation:
     """Segment ``mesh`` into regions of one primitive each (paper Section 4.1).
 
@@ -235,6 +255,12 @@ def segment(
         noise fails with this probability.
     refine_fit_points : int >= 10, default 300
         Vertices each fit of the refinement uses (a strided subsample).
+    normal_filter : {"auto", "none", "bilateral"}, default "auto"
+        Segment a copy of the mesh smoothed by bilateral normal filtering (Zheng et al. 2011;
+        creases kept) instead of the mesh itself. "auto": only when ``rings`` is None and the
+        scale rule needs at least :data:`FILTER_FROM_RINGS` rings (noise about 0.3 of an edge
+        and above: one-primitive share 0.54 -> 0.67 there, ``docs/segmentation.md``). The
+        labels refer to the faces of ``mesh`` either way.
 
     Returns
     -------
@@ -248,11 +274,14 @@ def segment(
         raise TypeError(
             f"mesh must be a curvhist.Mesh (see curvhist.load), got {type(mesh).__name__}"
         )
+    if normal_filter not in NORMAL_FILTERS:
+        raise ValueError(
+            f"unknown normal_filter {normal_filter!r}: expected one of {NORMAL_FILTERS}"
+        )
     lo, hi = range
     refine = "none" if refine is None else refine
     start = time.perf_counter()
-    out = _core.segment(
-        mesh._core,
+    core_options = dict(
         curvature=curvature,
         rings=rings,
         keep_edges=keep_edges,
@@ -280,6 +309,13 @@ def segment(
         refine_level=refine_level,
         refine_fit_points=refine_fit_points,
     )
+    out = _core.segment(mesh._core, **core_options)
+    wanted = normal_filter == "bilateral" or (
+        normal_filter == "auto" and rings is None and int(out["rings"]) >= FILTER_FROM_RINGS
+    )
+    if wanted:
+        out = _core.segment(_bilateral(mesh)._core, **core_options)
+    out["options"] = {**out["options"], "normal_filter": "bilateral" if wanted else "none"}
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]
     regions = [
