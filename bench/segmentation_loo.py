@@ -18,7 +18,8 @@ From Python, any candidates: ``run({"default": {}, "mine": lambda mesh: my_label
 (a callable's cache key is its source text).
 
 Run: ``.venv/bin/python bench/segmentation_loo.py [--candidates today] [--generated DIR]
-[--variants noise0.0 ...] [--table-only]``
+[--variants noise0.0 ...] [--table-only]``; the bilateral normal filter's threshold:
+``--candidates normal_filter --pool-levels``.
 """
 
 from __future__ import annotations
@@ -79,9 +80,27 @@ REFINE: dict[str, Setting] = {
     "refine_fit_points=150": {"refine_fit_points": 150},
     "refine_fit_points=600": {"refine_fit_points": 600},
 }
+
+
+def filter_from_3_rings(mesh) -> np.ndarray:
+    """``curvhist.segment`` with the bilateral normal filter from 3 rings of the scale rule."""
+    seg = curvhist.segment(mesh, normal_filter="none")
+    if seg.rings >= 3:
+        seg = curvhist.segment(mesh, normal_filter="bilateral")
+    return seg.labels
+
+
+#: When to segment on bilaterally filtered normals (session 5): the default filters from 4
+#: rings of the scale rule; choose with ``--pool-levels`` (the rule does not know the level).
+NORMAL_FILTER: dict[str, Setting] = {
+    "default": {},
+    "filter_from_3_rings": filter_from_3_rings,
+    "normal_filter=none": {"normal_filter": "none"},
+}
 CANDIDATES: dict[str, dict[str, Setting]] = {
     "today": TODAY,
     "refine": REFINE,
+    "normal_filter": NORMAL_FILTER,
     "default": {"default": {}},
 }
 
