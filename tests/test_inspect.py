@@ -101,6 +101,36 @@ def test_alignment_of_a_moved_partial_scan_needs_no_initial_pose(box):
     assert alignment.rms == pytest.approx(0.03, rel=0.1)
 
 
+def cut_into_cells(vertices, faces, labels, cell: float) -> np.ndarray:
+    """The labels with every region cut into ``cell`` mm cubes: an over-segmented nominal,
+    as a subdivided tessellation's segmentation gives (594 regions against the scan's 105)."""
+    cells = np.floor(vertices[faces].mean(axis=1) / cell).astype(np.int64)
+    keys = np.column_stack([labels, cells])
+    return np.unique(keys, axis=0, return_inverse=True)[1].ravel()
+
+
+@pytest.fixture(scope="module")
+def over_segmented_nominal(box):
+    vertices, faces, labels = box
+    nominal = Mesh(vertices, faces)
+    return nominal, measure_part(nominal, cut_into_cells(vertices, faces, labels, 5.0))
+
+
+@pytest.mark.parametrize("pose", [0, 1, 2])
+def test_an_over_segmented_nominal_aligns_from_any_pose(box, over_segmented_nominal, pose):
+    """Its largest regions are pieces of the two largest faces: the rotation must come from
+    directions merged over regions, not from the ten largest regions (90 degrees off)."""
+    vertices, faces, labels = box
+    nominal, nominal_sheet = over_segmented_nominal
+    assert len(nominal_sheet.regions) > 100
+    rotation, shift = random_rotation(pose), rng(pose).uniform(-100, 100, 3)
+    scan = Mesh(noisy(vertices, faces, 0.03, seed=2) @ rotation.T + shift, faces)
+    alignment = align(measure_part(scan, labels), nominal_sheet, Surface(nominal))
+    recovered = alignment.transform[:3, :3] @ rotation
+    assert math.degrees(math.acos(np.clip((np.trace(recovered) - 1) / 2, -1, 1))) < 0.05
+    assert alignment.rms == pytest.approx(0.03, rel=0.1)
+
+
 def test_against_the_nominal_a_tilted_face_is_the_one_failing_angle(box, tmp_path):
     vertices, faces, labels = box
     tilted = vertices.copy()

@@ -228,15 +228,35 @@ def icp(points, surface: Surface, rotation, translation, *, iterations: int, kee
     return rotation, translation, residual
 
 
+#: Directions (merged, :func:`_directions`) that rotation hypotheses are built from.
+DIRECTIONS = 10
+
+
 def _directions(regions) -> list[tuple[np.ndarray, bool, float]]:
-    """(direction, signed, area) of the largest planes and axes of a measured part."""
-    found = []
-    for region in sorted(regions.values(), key=lambda r: -r.area)[:10]:
+    """(direction, signed, area) of a measured part's planes and axes, regions of one
+    direction (within PAIR_ANGLE_DEG; plane normals signed, axes sign-free) merged with their
+    areas summed, the DIRECTIONS largest. Merged, because an over-segmented part (a
+    subdivided nominal, its faces split into pieces) otherwise fills the largest ten with
+    pieces of its two or three largest faces, and no pair of them matches the scan's
+    (measured: a box whose faces were cut into 5 mm cells aligned 90 degrees off)."""
+    cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
+    merged: list[list] = []  # [direction, signed, area]
+    for region in sorted(regions.values(), key=lambda r: (-r.area, r.label)):
         if region.type == "plane":
-            found.append((np.asarray(region.fit.params["normal"]), True, region.area))
+            direction, signed = np.asarray(region.fit.params["normal"], float), True
         elif region.axis is not None:
-            found.append((np.asarray(region.axis), False, region.area))
-    return found
+            direction, signed = np.asarray(region.axis, float), False
+        else:
+            continue
+        for entry in merged:
+            dot = float(entry[0] @ direction)
+            if entry[1] == signed and (dot if signed else abs(dot)) >= cos_limit:
+                entry[2] += region.area
+                break
+        else:
+            merged.append([direction, signed, region.area])
+    merged.sort(key=lambda entry: -entry[2])
+    return [(d, signed, area) for d, signed, area in merged[:DIRECTIONS]]
 
 
 def _triad(a1, a2) -> np.ndarray:
