@@ -214,3 +214,38 @@ def test_analytic_jacobian_equals_central_differences(kind):
     numeric = np.stack(columns, axis=1)
     analytic = chart.jacobian(theta, points)
     assert np.abs(analytic - numeric).max() <= 1e-6 * max(1.0, np.abs(numeric).max())
+
+
+def _strip(seed: int, raised: float = 0.0, sigma: float = 0.1):
+    """A noisy 8 x 120 grid of a plane z = 0 (1 mm pitch) and its points a row in from the
+    long borders; the outer rows raised by ``raised`` (a neighbour's run-out in the region)."""
+    x, y = np.meshgrid(np.arange(120.0), np.arange(8.0))
+    points = np.column_stack([x.ravel(), y.ravel(), rng(seed).normal(0, sigma, x.size)])
+    outer = (points[:, 1] == 0) | (points[:, 1] == 7)
+    points[outer & (points[:, 1] == 7), 2] += raised
+    return points, points[~outer]
+
+
+def _border_and_shift(points, inner) -> tuple[float, float]:
+    """(border term, shift of the fit a row in) of the plane normal's tilt across the strip,
+    both over the fit term's standard deviation."""
+    from curvhist.inspect.fit import refit_theta
+    from curvhist.inspect.measure import border_covariance
+
+    fit = least_squares_fit("plane", points, {"normal": [0, 0, 1.0], "offset": 0.0})
+    border = border_covariance(fit, "plane", points, inner)
+    # the chart's first angle turns the normal about x: the tilt across the strip
+    shift = refit_theta(fit, inner)[0] - fit.theta[0]
+    scale = math.sqrt(fit.cov[0, 0])
+    return math.sqrt(border[0, 0]) / scale, abs(shift) / scale
+
+
+def test_the_border_term_is_net_of_the_scatter_of_nested_fits():
+    """Pure noise on an exact border: the shift of the fit a row in is the scatter of two
+    nested fits (its covariance the difference of theirs), not a border effect: most of it
+    is removed. A real run-out (the outer row raised by 3 sigma) keeps nearly all of it."""
+    noise_only = [_border_and_shift(*_strip(seed))[0] for seed in range(12)]
+    assert np.median(noise_only) < 0.5
+    for seed in range(4):
+        border, shift = _border_and_shift(*_strip(seed, raised=0.3))
+        assert shift > 3 and border > 0.9 * shift

@@ -165,9 +165,9 @@ def inspect_sheets(
     from .sheet import _timed
 
     nominal_mesh, timings = nominal.mesh, scan.timings
+    if nominal.surface is None:  # built once per nominal: a batch inspects many scans on it
+        nominal.surface = _timed(timings, "nominal_surface", Surface, nominal_mesh)
     surface = nominal.surface
-    if surface is None:
-        surface = _timed(timings, "nominal_surface", Surface, nominal_mesh)
     alignment = _timed(timings, "align", align, scan, nominal, surface)
     aligned = alignment.apply(np.asarray(scan.mesh.vertices, float))
     deviation, nearest_face = _timed(timings, "deviations", surface.closest, aligned)

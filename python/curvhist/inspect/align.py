@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .regions import query_workers
+
 PAIR_ANGLE_DEG = 3.0
 TRIM_SIGMAS = 3.0
 COARSE_POINTS, FINE_POINTS = 800, 20000
@@ -67,6 +69,9 @@ class Surface:
         self.normals = np.asarray(mesh.vertex_normals())
         self.face_normals = np.asarray(mesh.face_normals())
         self.tree = cKDTree(self.vertices)
+        edges = self.vertices[self.faces] - self.vertices[np.roll(self.faces, 1, axis=1)]
+        #: The longest edge: every point of the surface lies within it of a vertex.
+        self.reach = float(np.sqrt((edges**2).sum(axis=2).max())) if len(self.faces) else 0.0
         self._incident = _incident_faces(self.faces, len(self.vertices))
 
     def closest(self, points: np.ndarray):
@@ -74,7 +79,7 @@ class Surface:
         vertex (exact closest points: :func:`closest_on_triangles`), in chunks so that the
         (point, candidate face) pairs stay within a few tens of MB."""
         points = np.asarray(points, float)
-        _, nearest = self.tree.query(points, workers=-1)
+        _, nearest = self.tree.query(points, workers=query_workers(len(points)))
         distance = np.empty(len(points))
         face = np.empty(len(points), np.int64)
         step = max(1, CLOSEST_PAIRS // self._incident.shape[1])
@@ -193,7 +198,7 @@ def _robust_sigma(values: np.ndarray) -> float:
 def _step(points, rotation, translation, surface: Surface, keep: float | None):
     """One point-to-plane ICP step; returns the new pose and the kept residuals."""
     moved = points @ rotation.T + translation
-    _, nearest = surface.tree.query(moved, workers=-1)
+    _, nearest = surface.tree.query(moved, workers=query_workers(len(moved)))
     normals = surface.normals[nearest]
     residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], normals)
     if keep is not None:
@@ -241,7 +246,7 @@ def _directions(regions) -> list[tuple[np.ndarray, bool, float]]:
     (measured: a box whose faces were cut into 5 mm cells aligned 90 degrees off)."""
     cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
     merged: list[list] = []  # [direction, signed, area]
-    for region in sorted(regions.values(), key=lambda r: (-r.area, r.label)):
+    for region in sorted(regions.values(), key=lambda r: -r.area):
         if region.type == "plane":
             direction, signed = np.asarray(region.fit.params["normal"], float), True
         elif region.axis is not None:
@@ -503,8 +508,19 @@ def _truncated_score(points, rotation, translation, surface, cap) -> float:
     """Mean truncated squared point-to-plane residual over all points: a pose that leaves a
     small feature (a chamfer) off the surface pays the full cap for it, which trimming hides."""
     moved = points @ rotation.T + translation
-    _, nearest = surface.tree.query(moved, workers=-1)
-    residual = np.einsum("ij,ij->i", moved - surface.vertices[nearest], surface.normals[nearest])
+    # a point farther than the longest nominal edge from every vertex is that far off the
+    # surface: it pays the cap without its nearest vertex being searched for (the search for
+    # far points, most points of a wrong pose, was 90 % of the alignment's time)
+    _, nearest = surface.tree.query(
+        moved, distance_upper_bound=surface.reach, workers=query_workers(len(moved))
+    )
+    found = nearest < len(surface.vertices)
+    residual = np.full(len(moved), cap)
+    residual[found] = np.einsum(
+        "ij,ij->i",
+        moved[found] - surface.vertices[nearest[found]],
+        surface.normals[nearest[found]],
+    )
     return float(np.mean(np.minimum(residual**2, cap**2)))
 
 

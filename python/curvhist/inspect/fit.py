@@ -279,10 +279,24 @@ def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
     residuals = chart.distance(chart.params(theta), points)
     dof = max(len(points) - chart.size, 1)
     sigma = float(np.sqrt(residuals @ residuals / dof))
-    jac = chart.jacobian(theta, sample)
-    normal = jac.T @ jac * (len(points) / len(sample))
-    cov = sigma**2 * np.linalg.pinv(normal)
+    cov = _covariance(chart, theta, sample, len(points), sigma)
     return Fit(kind, chart.params(theta), theta, cov, sigma, len(points), chart)
+
+
+def _covariance(chart, theta, sample, count: int, sigma: float) -> np.ndarray:
+    """s^2 (J^T J)^-1 at ``theta``, J on ``sample`` scaled to ``count`` points."""
+    jac = chart.jacobian(theta, sample)
+    normal = jac.T @ jac * (count / len(sample))
+    return sigma**2 * np.linalg.pinv(normal)
+
+
+def refit_with_covariance(fit: Fit, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, covariance) of the least-squares fit of ``points`` in ``fit``'s chart, started
+    from ``fit.theta``, with ``fit``'s residual sigma (the same surface and noise)."""
+    points = np.asarray(points, float)
+    sample = _stride(points)
+    theta = _solve(fit.chart, sample, fit.theta)
+    return theta, _covariance(fit.chart, theta, sample, len(points), fit.sigma)
 
 
 def refit_theta(fit: Fit, points: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import MeshError
 from .fit import Fit, signed_distance
 from .measure import BORDER_RINGS, RegionMeasure
-from .regions import sorted_unique
+from .regions import query_workers, sorted_unique
 from .sheet import Sheet
 
 SAMPLE_FILE = "surface_sample.npz"
@@ -76,6 +76,9 @@ class PrimitiveSurface:
 
         self.vertices, self.normals, self.labels = points, normals, labels
         self.tree = cKDTree(points)
+        #: No bound on the nearest-sample search of the alignment's pose scores (a sample
+        #: has no edges to bound its spacing by).
+        self.reach = np.inf
         self.regions = regions
         self.signs = {
             k: _outward_sign(r, points[labels == k], normals[labels == k])
@@ -84,7 +87,7 @@ class PrimitiveSurface:
 
     def closest(self, points: np.ndarray):
         """(signed distance, index of the nearest sample point) of every point."""
-        _, nearest = self.tree.query(points, workers=-1)
+        _, nearest = self.tree.query(points, workers=query_workers(len(points)))
         distance = np.empty(len(points))
         owner = self.labels[nearest]
         for label in sorted_unique(owner):

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fit import Fit, least_squares_fit, signed_distance, uncertainty, with_extra_covariance
-from .regions import RegionIndex
+from .regions import RegionIndex, query_workers
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
@@ -105,17 +105,40 @@ def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray
     the region's parameters refitted on ``inner`` (its vertices one ring further from its
     border, or one ring nearer on a narrow region) differ from the fit by d; d d^T is the
     covariance of a segment border that is uncertain by a ring (a blend's run-out, a bleed of
-    the neighbour). Zero when the other set is the same or too small to fit."""
-    from .fit import refit_theta
+    the neighbour). Zero when the other set is the same or too small to fit.
+
+    Net of noise: part of d is the scatter of two fits on nested point sets, whose
+    covariance is the difference D of their covariances (the fit term already counts it).
+    With H = d^T D^+ d (Hausman's statistic; about chi^2 with p = rank D degrees of freedom
+    when the border shifts nothing), the systematic share of d d^T is estimated as
+    max(0, 1 - p / H) (the positive-part James-Stein factor); measured at noise 0.15 edge,
+    the border term was as large as the fit term on faces whose border is exact."""
+    from .fit import refit_with_covariance
 
     size = len(fit.theta)
     if len(inner) == len(points) or len(inner) <= 3 * size:
         return np.zeros((size, size))
     try:
-        delta = refit_theta(fit, inner) - fit.theta
+        theta, cov = refit_with_covariance(fit, inner)
     except (ValueError, np.linalg.LinAlgError):
         return np.zeros((size, size))
-    return np.outer(delta, delta)
+    delta = theta - fit.theta
+    return _systematic_share(delta, cov - fit.cov) * np.outer(delta, delta)
+
+
+def _systematic_share(delta: np.ndarray, difference: np.ndarray) -> float:
+    """max(0, 1 - p / H), H = delta^T |D|^+ delta over the p directions where the nested
+    fits' covariance difference D is resolved (1 when D is zero: nothing to remove)."""
+    values, vectors = np.linalg.eigh(0.5 * (difference + difference.T))
+    values = np.abs(values)
+    kept = values > 1e-9 * max(float(values.max()), 1e-300)
+    if not kept.any():
+        return 1.0
+    projected = vectors[:, kept].T @ delta
+    statistic = float(np.sum(projected**2 / values[kept]))
+    if statistic <= 0:
+        return 0.0
+    return max(0.0, 1.0 - int(kept.sum()) / statistic)
 
 
 def _robust_sigma(values: np.ndarray) -> float:
@@ -138,21 +161,29 @@ def fit_region(kind: str, points: np.ndarray, start: dict) -> tuple[Fit, np.ndar
     return fit, points
 
 
+def _normal_quantile(p: float) -> float:
+    """The standard normal quantile (the standard library's: importing scipy.stats for
+    ``norm.ppf`` took 2.5-3.5 s here, on every ``curvhist inspect``)."""
+    from statistics import NormalDist
+
+    return NormalDist().inv_cdf(p)
+
+
 def form_error(kind: str, fit: Fit, points: np.ndarray) -> tuple[dict, float]:
     """Form error net of noise (module docstring) and the region's noise sigma."""
     from scipy.spatial import cKDTree
-    from scipy.stats import norm
 
     residuals = signed_distance(kind, fit.params, points)
     k = int(min(SMOOTHING_NEIGHBOURS, max(2, len(points) // 4)))
     # smoothed at up to FORM_POINTS of the points (a stride), over the neighbours among all
     stride = max(1, math.ceil(len(points) / FORM_POINTS))
-    _, neighbours = cKDTree(points).query(points[::stride], k=k, workers=-1)
+    centres = points[::stride]
+    _, neighbours = cKDTree(points).query(centres, k=k, workers=query_workers(len(centres), k))
     smoothed = residuals[neighbours].mean(axis=1)
     sigma = float(np.std(residuals[::stride] - smoothed) * math.sqrt(k / (k - 1)))
     rms = float(np.sqrt(np.mean(residuals**2)))
     low, high = np.quantile(smoothed, [PV_TRIM, 1 - PV_TRIM])
-    floor = 2 * norm.ppf(1 - PV_TRIM) * sigma / math.sqrt(k)
+    floor = 2 * _normal_quantile(1 - PV_TRIM) * sigma / math.sqrt(k)
     pv = float(math.sqrt(max((high - low) ** 2 - floor**2, 0.0)))
     name, iso = FORM_KINDS[kind]
     form = {

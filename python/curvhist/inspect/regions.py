@@ -75,6 +75,20 @@ def sorted_unique(values: np.ndarray) -> np.ndarray:
     return ordered[np.r_[True, ordered[1:] != ordered[:-1]]]
 
 
+#: Nearest-neighbour queries (points x neighbours) below this run on the calling thread: a
+#: scipy ``cKDTree.query(workers=-1)`` starts and joins a thread per core on every call, and on
+#: the few-thousand-point queries of one region (or one ICP step of 800 points) that cost more
+#: than the query (measured: 3.3 s of 12.7 s of the refit of 137 regions). The neighbours
+#: found are the same either way.
+THREADED_QUERY_SIZE = 200_000
+
+
+def query_workers(points: int, neighbours: int = 1) -> int:
+    """``workers`` for a cKDTree query of ``points`` x ``neighbours``: -1 (all cores) for
+    large queries, else 1."""
+    return -1 if points * neighbours >= THREADED_QUERY_SIZE else 1
+
+
 def _region_vertices(faces, labels):
     """(starts, vertices, labels): each label's sorted unique vertices, concatenated."""
     if not faces.size:

@@ -24,8 +24,9 @@ class Sheet:
     features: list[dict]
     noise_sigma: float
     timings: dict = field(default_factory=dict)
-    #: The nominal surface for nearest-point queries when it is not the mesh's triangles (a
-    #: golden part's fitted primitives, :mod:`.golden`); None: built from ``mesh``.
+    #: The nominal surface for nearest-point queries: a golden part's fitted primitives
+    #: (:mod:`.golden`), or the mesh's triangles once an inspection has built them; None: built
+    #: from ``mesh`` when the sheet first serves as a nominal.
     surface: object = None
     #: The regions of ``labels`` (:class:`~.regions.RegionIndex`); None: built when asked.
     index: object = None
