@@ -112,14 +112,23 @@ def _coaxial(a, b) -> bool:
     return float(np.linalg.norm(w - (w @ axis) * axis)) < 1.0
 
 
-def _hole(gt):
-    """The largest concave cylinder coaxial with no other cylinder (a bolt hole, not the
-    bore of a turned part, whose move would shift every coaxiality)."""
+def _hole(vertices, faces, labels, gt):
+    """The largest concave cylinder covering the whole turn and coaxial with no other
+    cylinder (a bolt hole, not the bore of a turned part, whose move would shift every
+    coaxiality, nor a partial round, which a drawing dimensions by its radius only and the
+    sheet measures as a blend: the bracket's "hole" was one, its move measured by nothing)."""
     cylinders = [p for p in gt["primitives"] if p["type"] == "cylinder"]
     holes = sorted((p for p in cylinders if not p["convex"]), key=lambda p: -p["area"])
-    for hole in holes:
-        if not any(_coaxial(hole, p) for p in cylinders if p["id"] != hole["id"]):
-            return hole["id"]
+
+    def full_turn(p):
+        ids = _vertex_set(faces, _faces_of(labels, p["id"]))
+        return _angular_coverage(vertices, ids, p["params"]) > 0.95
+
+    for wanted in (full_turn, lambda p: True):
+        for hole in holes:
+            alone = not any(_coaxial(hole, p) for p in cylinders if p["id"] != hole["id"])
+            if alone and wanted(hole):
+                return hole["id"]
     return holes[0]["id"]
 
 
@@ -144,9 +153,11 @@ def _away_from_parallel_axis(gt, pid):
     return np.linalg.svd(np.eye(3) - np.outer(axis, axis))[0][:, 0], None
 
 
-def _tilt(vertices, ids, gt, primitive, amount_deg):
+def _tilt(vertices, ids, gt, primitive, amount_deg, full_turn=None):
     """Turn the plane about the line it shares with its largest perpendicular neighbour;
-    returns that neighbour's id (their angle changes by ``amount_deg``)."""
+    returns that neighbour's id (their angle changes by ``amount_deg``). On a turned part
+    the neighbour is an axis (``full_turn``, when given, filters them: a chamfer's cone is
+    a blend, whose angle no drawing gives)."""
     normal = np.asarray(primitive["params"]["normal"])
     neighbours = [gt["primitives"][k] for k in primitive["neighbors"]]
     perpendicular = [
@@ -161,7 +172,9 @@ def _tilt(vertices, ids, gt, primitive, amount_deg):
         axes = [
             p
             for p in neighbours
-            if p["type"] in ("cylinder", "cone") and abs(np.dot(p["params"]["axis"], normal)) > 0.99
+            if p["type"] in ("cylinder", "cone")
+            and abs(np.dot(p["params"]["axis"], normal)) > 0.99
+            and (full_turn is None or full_turn(p))
         ]
         axes.sort(key=lambda p: -p["area"])
         partner = axes[0]["id"] if axes else None
@@ -191,6 +204,29 @@ def _bend(vertices, ids, params, amount, border):
     vertices[ids] -= np.outer(depth, normal)
 
 
+def _tilted(vertices, faces, labels, gt, amount):
+    """The third largest plane tilted against its perpendicular neighbour; on a turned part
+    with no full-turn cylinder beside it (the flange's hub top meets a chamfer and a fillet
+    only: its tilt was measured by nothing), the next plane by area that has one."""
+
+    def full_turn(p):
+        ids = _vertex_set(faces, _faces_of(labels, p["id"]))
+        return p["type"] == "cylinder" and _angular_coverage(vertices, ids, p["params"]) > 0.95
+
+    planes = sorted((p for p in gt["primitives"] if p["type"] == "plane"), key=lambda p: -p["area"])
+    order = [2, 1, 0] + list(range(3, len(planes)))
+    for rank in [r for r in order if r < len(planes)]:
+        plane = planes[rank]
+        trial = vertices.copy()
+        ids = _vertex_set(faces, _faces_of(labels, plane["id"]))
+        partner = _tilt(trial, ids, gt, plane, amount, full_turn)
+        if partner is not None:
+            return trial, plane["id"], partner
+    pid = _pick(gt, "plane", rank=2)
+    ids = _vertex_set(faces, _faces_of(labels, pid))
+    return vertices, pid, _tilt(vertices, ids, gt, gt["primitives"][pid], amount)
+
+
 def change_part(vertices, faces, labels, gt, change):
     """Apply one change; returns the vertices, the changed primitive id and the partner
     primitive id of the changed relation (None for a size or form change)."""
@@ -208,7 +244,7 @@ def change_part(vertices, faces, labels, gt, change):
         )
         return vertices, pid, None
     if change == "moved":
-        pid = _hole(gt)
+        pid = _hole(vertices, faces, labels, gt)
         axis = np.asarray(gt["primitives"][pid]["params"]["axis"])
         planes = _planes_parallel_to(gt, axis)
         if planes:  # moved along a plane's normal: its axis-to-plane distance changes
@@ -217,11 +253,10 @@ def change_part(vertices, faces, labels, gt, change):
             direction, partner = _away_from_parallel_axis(gt, pid)
         vertices[_vertex_set(faces, _faces_of(labels, pid))] += amount * direction
         return vertices, pid, partner
-    rank = 2 if change == "tilt" else 1
-    pid = _pick(gt, "plane", rank=rank)
-    ids = _vertex_set(faces, _faces_of(labels, pid))
     if change == "tilt":
-        return vertices, pid, _tilt(vertices, ids, gt, gt["primitives"][pid], amount)
+        return _tilted(vertices, faces, labels, gt, amount)
+    pid = _pick(gt, "plane", rank=1)
+    ids = _vertex_set(faces, _faces_of(labels, pid))
     others = _vertex_set(faces, np.flatnonzero(labels != pid))
     border = np.intersect1d(ids, others)
     _bend(vertices, ids, gt["primitives"][pid]["params"], amount, border)
