@@ -85,3 +85,23 @@ def test_without_the_extra_a_step_nominal_is_one_clear_error(tmp_path, monkeypat
         monkeypatch.setitem(sys.modules, name, None)  # import OCP... raises ImportError
     with pytest.raises(MeshError, match=r"curvhist\[step\]"):
         load_nominal(path)
+
+
+def test_the_weld_merges_nodes_on_either_side_of_a_rounding_cell():
+    """Two copies of a shared border node 0.2 tolerance apart across a cell edge of the
+    rounding grid the weld once used (it kept them apart: a crack along the face border);
+    the core's weld merges them and keeps the faces' labels. No OpenCASCADE needed."""
+    from curvhist.inspect.step import weld
+
+    share = 1e-7
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    diagonal = float(np.linalg.norm(np.ptp(square, axis=0)))
+    cell_edge = (0.4 + 1e4) * share * diagonal  # 0.1 cell from a cell edge of the grid
+    shared = np.array([cell_edge, 0.5, 0.0])
+    nudged = shared + [0.2 * share * diagonal, 0, 0]
+    points = np.vstack([square, shared, nudged])
+    corners = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 5], [3, 0, 5]])
+    labels = np.array([7, 7, 9, 9])
+    welded, faces, kept = weld(points, corners, labels, share)
+    assert len(welded) == 5
+    assert faces.max() == 4 and sorted(kept) == [7, 7, 9, 9]

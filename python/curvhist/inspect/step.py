@@ -151,8 +151,10 @@ def tessellate(shape) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
         offset += len(nodes)
     if not triangles:
         raise MeshError("the STEP shape has no faces to tessellate")
-    points, corners = _weld(np.concatenate(vertices), np.concatenate(triangles), 1e-7 * box)
-    return points, corners, np.concatenate(labels), faces
+    points, corners, labels = weld(
+        np.concatenate(vertices), np.concatenate(triangles), np.concatenate(labels), 1e-7
+    )
+    return points, corners, labels, faces
 
 
 def _bounding_diagonal(shape) -> float:
@@ -165,12 +167,22 @@ def _bounding_diagonal(shape) -> float:
     return float(np.linalg.norm(_xyz(high) - _xyz(low))) or 1.0
 
 
-def _weld(points: np.ndarray, corners: np.ndarray, tolerance: float):
-    """Merge points that round to the same ``tolerance`` grid cell (the nodes a face border
-    shares have the same coordinates in OpenCASCADE's triangulations)."""
-    cells = np.round(points / tolerance).astype(np.int64)
-    _, first, remap = np.unique(cells, axis=0, return_index=True, return_inverse=True)
-    return points[first], remap.ravel()[corners]
+def weld(points: np.ndarray, corners: np.ndarray, labels: np.ndarray, share: float):
+    """(points, corners, labels) with the points closer than ``share`` of the bounding-box
+    diagonal merged (the nodes a face border shares have the same coordinates in
+    OpenCASCADE's triangulations, up to rounding): the core's weld
+    (:func:`curvhist._core.repair_mesh`, orientation kept), which also drops the faces the
+    weld makes degenerate; ``labels`` follow the faces kept."""
+    from .. import _core
+
+    _, points, corners, _, _, kept = _core.repair_mesh(
+        np.ascontiguousarray(points, np.float64),
+        np.ascontiguousarray(corners, np.int64),
+        True,
+        False,
+        share,
+    )
+    return np.asarray(points), np.asarray(corners, np.int64), labels[np.asarray(kept, np.int64)]
 
 
 #: Longest edge of the nominal surface as a share of the bounding-box diagonal: OpenCASCADE
@@ -234,8 +246,11 @@ def _refined(vertices, corners, labels, primitives: dict, size: float):
     vertices, corners, origin = trimesh.remesh.subdivide_to_size(
         vertices, corners, size, return_index=True
     )
-    vertices, corners = _weld(np.asarray(vertices), np.asarray(corners), 1e-9 * size)
-    labels = labels[origin]
+    vertices = np.asarray(vertices)
+    diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0))) or 1.0
+    vertices, corners, labels = weld(
+        vertices, np.asarray(corners), labels[origin], 1e-9 * size / diagonal
+    )
     index = RegionIndex(corners, labels, len(vertices))
     for label, (kind, params) in primitives.items():
         ids = index.vertices(label)
