@@ -283,6 +283,7 @@ def crop(vertices, faces, keep_faces_of, generator):
         axis=1,
     )
     if keep_faces_of is not None and len(keep_faces_of):
+        best = (-1.0, direction)
         for _ in range(50):  # a direction whose kept side holds the changed faces
             height = centroids @ direction
             order = np.argsort(height)
@@ -292,10 +293,15 @@ def crop(vertices, faces, keep_faces_of, generator):
                 height = -height
                 order = np.argsort(height)
                 cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
-            if all(np.mean(height[f] <= cut) >= 0.9 for f in keep_faces_of):
+            held = min(np.mean(height[f] <= cut) for f in keep_faces_of)
+            best = max(best, (held, direction), key=lambda b: b[0])
+            if held >= 0.9:
                 break
             direction = generator.normal(size=3)
             direction /= np.linalg.norm(direction)
+        # none of 50 held 90 % of every set: the one that held most (the last random one
+        # drawn had cut the bracket's moved hole down to 4 of its 546 faces)
+        direction = best[1]
     height = centroids @ direction
     order = np.argsort(height)
     cut = height[order][np.searchsorted(np.cumsum(areas[order]) / areas.sum(), share)]
@@ -363,6 +369,18 @@ def _row_detail(row) -> dict:
     return {k: row.get(k) for k in keys}
 
 
+def _beyond(row, tolerance=None) -> bool:
+    """Is the measured value itself beyond the tolerance (simple acceptance, ILAC-G8: no
+    guard band; not the verdict, which is ISO 14253-1's, see :func:`decide`)?"""
+    from curvhist.inspect.tolerances import SIDES
+
+    tolerance = row["tolerance"] if tolerance is None else tolerance
+    if tolerance is None or row["deviation"] is None:
+        return False
+    value = abs(row["deviation"]) if SIDES[row["kind"]] == "size" else row["deviation"]
+    return value > tolerance
+
+
 def summarise(document, target, injected, sigma, seconds, changed_region=None):
     """One case's figures. Failures of other features on the changed region (a tilted face's
     parallelism) are the change's consequences; failures elsewhere are false."""
@@ -395,6 +413,17 @@ def summarise(document, target, injected, sigma, seconds, changed_region=None):
         }
         if hit
         else None,
+        "beyond_at": {str(f): _beyond(hit, f * injected) for f in FACTORS}
+        if hit and not hit["decision"].startswith("not judged")
+        else None,
+        "other_beyond": [
+            r["id"]
+            for r in rows
+            if r["id"] != target
+            and r["decision"] in ("pass", "fail", "undecided")
+            and changed_region not in r["nominal_regions"]
+            and _beyond(r)
+        ],
         "failed": [r["id"] for r in failed],
         "consequence_failed": [r["id"] for r in on_changed],
         "other_failed": [
@@ -430,6 +459,11 @@ def confusion(results) -> dict:
         for r in changed:
             key = (r["decision_at"] or {}).get(str(factor), "not measured")
             counts[key] = counts.get(key, 0) + 1
+    for factor in FACTORS:  # the measured values alone (no guard band), not the verdict
+        table[f"changed feature beyond {factor} x change as measured, nothing else beyond"] = sum(
+            bool((r.get("beyond_at") or {}).get(str(factor))) and not r.get("other_beyond", [1])
+            for r in changed
+        )
     others = table["other features"]
     for r in results:  # every feature but the changed one and its region's consequences
         fails = len(r["other_failed"])
