@@ -108,7 +108,7 @@ def border_covariance(fit: Fit, kind: str, points: np.ndarray, inner: np.ndarray
     the neighbour). Zero when the other set is the same or too small to fit.
 
     Net of noise: part of d is the scatter of two fits on nested point sets, whose
-    covariance is the difference D of their covariances (the fit term already counts it).
+    covariance is the difference D of their covariances: noise, not where the border lies.
     With H = d^T D^+ d (Hausman's statistic; about chi^2 with p = rank D degrees of freedom
     when the border shifts nothing), the systematic share of d d^T is estimated as
     max(0, 1 - p / H) (the positive-part James-Stein factor); measured at noise 0.15 edge,
