@@ -229,13 +229,13 @@ def _strip(seed: int, raised: float = 0.0, sigma: float = 0.1):
 def _border_and_shift(points, inner) -> tuple[float, float]:
     """(border term, shift of the fit a row in) of the plane normal's tilt across the strip,
     both over the fit term's standard deviation."""
-    from curvhist.inspect.fit import refit_theta
+    from curvhist.inspect.fit import refit_with_covariance
     from curvhist.inspect.measure import border_covariance
 
     fit = least_squares_fit("plane", points, {"normal": [0, 0, 1.0], "offset": 0.0})
     border = border_covariance(fit, "plane", points, inner)
     # the chart's first angle turns the normal about x: the tilt across the strip
-    shift = refit_theta(fit, inner)[0] - fit.theta[0]
+    shift = refit_with_covariance(fit, inner)[0][0] - fit.theta[0]
     scale = math.sqrt(fit.cov[0, 0])
     return math.sqrt(border[0, 0]) / scale, abs(shift) / scale
 

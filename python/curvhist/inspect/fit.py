@@ -299,12 +299,6 @@ def refit_with_covariance(fit: Fit, points: np.ndarray) -> tuple[np.ndarray, np.
     return theta, _covariance(fit.chart, theta, sample, len(points), fit.sigma)
 
 
-def refit_theta(fit: Fit, points: np.ndarray) -> np.ndarray:
-    """The least-squares parameters of ``points`` in ``fit``'s chart (so that they compare
-    with ``fit.theta`` component by component), started from ``fit.theta``."""
-    return _solve(fit.chart, _stride(np.asarray(points, float)), fit.theta)
-
-
 def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
     """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``."""
     from scipy.optimize import least_squares
