@@ -249,3 +249,30 @@ def test_the_border_term_is_net_of_the_scatter_of_nested_fits():
     for seed in range(4):
         border, shift = _border_and_shift(*_strip(seed, raised=0.3))
         assert shift > 3 and border > 0.9 * shift
+
+
+@pytest.mark.parametrize(
+    "kind, start",
+    [
+        (
+            "torus",
+            {
+                "center": [0, 0, -12.0],
+                "axis": [1, 0, 0.0],
+                "major_radius": 2.0,
+                "minor_radius": 10.0,
+            },
+        ),
+        ("cone", {"apex": [2.5, 2.5, -50.0], "axis": [0, 0, 1.0], "half_angle": 0.05}),
+    ],
+)
+def test_a_degenerate_fit_is_no_measurement(kind, start):
+    """30 points of a flat 5 mm patch fitted as a torus or a narrow cone: the parameters run
+    off without converging (on a subdivided nominal 98 such fits took 235 s at MINPACK's
+    default limit); the fit gives up within MAX_EVALUATIONS and says so."""
+    generator = rng(0)
+    points = np.column_stack(
+        [generator.uniform(0, 5, 30), generator.uniform(0, 5, 30), generator.normal(0, 0.01, 30)]
+    )
+    with pytest.raises(ValueError, match="did not converge"):
+        least_squares_fit(kind, points, start)

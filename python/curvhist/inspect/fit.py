@@ -299,8 +299,17 @@ def refit_with_covariance(fit: Fit, points: np.ndarray) -> tuple[np.ndarray, np.
     return theta, _covariance(fit.chart, theta, sample, len(points), fit.sigma)
 
 
+#: Distance evaluations a Levenberg-Marquardt fit may take (MINPACK's default: 100 (p + 1),
+#: 600-800). Measured on the 594 regions of a subdivided 1M-face nominal: a well-posed fit
+#: converges in 7-15 (median: cylinders 7, planes 14); 98 degenerate ones (tori of radius
+#: 9e4 mm, cones a few degrees wide on 20-40 points) ran to the default limit and took 235 of
+#: the 288 s of the fits. A fit that does not converge within this is no measurement.
+MAX_EVALUATIONS = 100
+
+
 def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``."""
+    """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``; raises
+    ``ValueError`` when it does not converge within MAX_EVALUATIONS."""
     from scipy.optimize import least_squares
 
     solution = least_squares(
@@ -311,7 +320,10 @@ def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
         x_scale="jac",
         xtol=1e-12,
         ftol=1e-12,
+        max_nfev=MAX_EVALUATIONS,
     )
+    if solution.status == 0:
+        raise ValueError(f"the fit did not converge in {MAX_EVALUATIONS} evaluations")
     return solution.x
 
 
