@@ -279,20 +279,37 @@ def least_squares_fit(kind: str, points: np.ndarray, start: dict) -> Fit:
     residuals = chart.distance(chart.params(theta), points)
     dof = max(len(points) - chart.size, 1)
     sigma = float(np.sqrt(residuals @ residuals / dof))
-    jac = chart.jacobian(theta, sample)
-    normal = jac.T @ jac * (len(points) / len(sample))
-    cov = sigma**2 * np.linalg.pinv(normal)
+    cov = _covariance(chart, theta, sample, len(points), sigma)
     return Fit(kind, chart.params(theta), theta, cov, sigma, len(points), chart)
 
 
-def refit_theta(fit: Fit, points: np.ndarray) -> np.ndarray:
-    """The least-squares parameters of ``points`` in ``fit``'s chart (so that they compare
-    with ``fit.theta`` component by component), started from ``fit.theta``."""
-    return _solve(fit.chart, _stride(np.asarray(points, float)), fit.theta)
+def _covariance(chart, theta, sample, count: int, sigma: float) -> np.ndarray:
+    """s^2 (J^T J)^-1 at ``theta``, J on ``sample`` scaled to ``count`` points."""
+    jac = chart.jacobian(theta, sample)
+    normal = jac.T @ jac * (count / len(sample))
+    return sigma**2 * np.linalg.pinv(normal)
+
+
+def refit_with_covariance(fit: Fit, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, covariance) of the least-squares fit of ``points`` in ``fit``'s chart, started
+    from ``fit.theta``, with ``fit``'s residual sigma (the same surface and noise)."""
+    points = np.asarray(points, float)
+    sample = _stride(points)
+    theta = _solve(fit.chart, sample, fit.theta)
+    return theta, _covariance(fit.chart, theta, sample, len(points), fit.sigma)
+
+
+#: Distance evaluations a Levenberg-Marquardt fit may take (MINPACK's default: 100 (p + 1),
+#: 600-800). Measured on the 594 regions of a subdivided 1M-face nominal: a well-posed fit
+#: converges in 7-15 (median: cylinders 7, planes 14); 98 degenerate ones (tori of radius
+#: 9e4 mm, cones a few degrees wide on 20-40 points) ran to the default limit and took 235 of
+#: the 288 s of the fits. A fit that does not converge within this is no measurement.
+MAX_EVALUATIONS = 100
 
 
 def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``."""
+    """Levenberg-Marquardt from ``start`` on the orthogonal distances of ``sample``; raises
+    ``ValueError`` when it does not converge within MAX_EVALUATIONS."""
     from scipy.optimize import least_squares
 
     solution = least_squares(
@@ -303,7 +320,10 @@ def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
         x_scale="jac",
         xtol=1e-12,
         ftol=1e-12,
+        max_nfev=MAX_EVALUATIONS,
     )
+    if solution.status == 0:
+        raise ValueError(f"the fit did not converge in {MAX_EVALUATIONS} evaluations")
     return solution.x
 
 
