@@ -141,9 +141,15 @@ impl<'a> Growth<'a> {
 /// on either side), and the key of a face is the largest cost on its growth path (minimax, as
 /// a watershed), so a region that has crossed a curvature ridge cannot undercut the region on
 /// the ridge's far side. Ties break on face index then label: deterministic.
+///
+/// A face takes the label of the first of its queue entries to come out, the smallest
+/// (key, face, label) queued before; so an entry whose key is above one already queued for
+/// its face can never decide, and is not queued ([`Frontier`]): the same labels as queueing
+/// every entry, with a fraction of the queue's work.
 fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
     let adjacency = &surface.topology.face_neighbors;
-    let mut heap: BinaryHeap<Reverse<(u64, u32, i32)>> = BinaryHeap::new();
+    let mut frontier = Frontier::new(labels.len());
+    let mut seeds = Vec::new();
     for (f, &label) in labels.iter().enumerate() {
         if label >= 0 {
             continue;
@@ -152,11 +158,14 @@ fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
             let neighbor_label = labels[g as usize];
             if neighbor_label >= 0 && growth.allowed(f, g as usize, neighbor_label) {
                 let cost = growth.cost(f, g as usize, neighbor_label);
-                heap.push(Reverse((cost, f as u32, neighbor_label)));
+                if frontier.improves(f, cost) {
+                    seeds.push(Reverse((cost, f as u32, neighbor_label)));
+                }
             }
         }
     }
-    while let Some(Reverse((key, f, label))) = heap.pop() {
+    frontier.heap = BinaryHeap::from(seeds);
+    while let Some(Reverse((key, f, label))) = frontier.heap.pop() {
         let f = f as usize;
         if labels[f] >= 0 {
             continue;
@@ -166,8 +175,37 @@ fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
             let g = g as usize;
             if labels[g] < 0 && growth.allowed(g, f, label) {
                 // Minimax path cost: crossing a curvature ridge costs the ridge for good.
-                heap.push(Reverse((key.max(growth.cost(g, f, label)), g as u32, label)));
+                frontier.push(key.max(growth.cost(g, f, label)), g, label);
             }
+        }
+    }
+}
+
+/// The queue of [`grow_back`] with the smallest key queued for each face so far.
+struct Frontier {
+    heap: BinaryHeap<Reverse<(u64, u32, i32)>>,
+    smallest: Vec<u64>,
+}
+
+impl Frontier {
+    fn new(face_count: usize) -> Self {
+        Frontier { heap: BinaryHeap::new(), smallest: vec![u64::MAX; face_count] }
+    }
+
+    /// Whether an entry of `face` with `key` can still decide its label (its key is at most the
+    /// smallest queued: an equal key may carry a smaller label); if so it becomes the smallest.
+    fn improves(&mut self, face: usize, key: u64) -> bool {
+        let smallest = &mut self.smallest[face];
+        if key > *smallest {
+            return false;
+        }
+        *smallest = key;
+        true
+    }
+
+    fn push(&mut self, key: u64, face: usize, label: i32) {
+        if self.improves(face, key) {
+            self.heap.push(Reverse((key, face as u32, label)));
         }
     }
 }

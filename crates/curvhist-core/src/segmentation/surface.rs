@@ -55,9 +55,12 @@ impl<'a> Surface<'a> {
             .map(|f| f.iter().map(|&v| values[v as usize]).sum::<f64>() / 3.0)
             .collect();
         let face_normals = crate::normals::face_normals(mesh);
-        let smooth_cos = angle_quantile_cosine(&face_normals, topology, LOOSE_SMOOTH_ANGLE, 0.5);
-        let tight_cos = angle_quantile_cosine(&face_normals, topology, TIGHT_SMOOTH_ANGLE, 0.5);
-        let crease_cos = angle_quantile_cosine(&face_normals, topology, CREASE_ANGLE, 0.25);
+        let mut angles = adjacent_normal_angles(&face_normals, topology);
+        let median = angle_quantile(&mut angles, 0.5);
+        let quartile = angle_quantile(&mut angles, 0.25);
+        let smooth_cos = angle_cosine(LOOSE_SMOOTH_ANGLE, median);
+        let tight_cos = angle_cosine(TIGHT_SMOOTH_ANGLE, median);
+        let crease_cos = angle_cosine(CREASE_ANGLE, quartile);
         Surface { mesh, topology, face_values, face_normals, smooth_cos, tight_cos, crease_cos }
     }
 
@@ -67,27 +70,36 @@ impl<'a> Surface<'a> {
     }
 }
 
-/// `floor_degrees + factor x` the `quantile` of the angles between adjacent face normals (one
-/// neighbour a face), at most 80 degrees, as a cosine.
-fn angle_quantile_cosine(
-    face_normals: &[Vec3],
-    topology: &Topology,
-    (floor_degrees, factor): (f64, f64),
-    quantile: f64,
-) -> f64 {
-    let mut angles: Vec<f64> = (0..face_normals.len())
+/// The angle (radians) between each face's normal and its first neighbour's, where both are
+/// defined (one angle a face, in face order; in parallel, the same whatever the thread count).
+fn adjacent_normal_angles(face_normals: &[Vec3], topology: &Topology) -> Vec<f64> {
+    (0..face_normals.len())
+        .into_par_iter()
+        .with_min_len(1 << 14)
         .filter_map(|f| {
             let g = *topology.face_neighbors.row(f).first()? as usize;
             let c = dot(face_normals[f], face_normals[g]);
             c.is_finite().then(|| c.clamp(-1.0, 1.0).acos())
         })
-        .collect();
-    if angles.is_empty() {
-        return floor_degrees.to_radians().cos();
-    }
-    let rank = ((angles.len() as f64 * quantile) as usize).min(angles.len() - 1);
+        .collect()
+}
+
+/// The `quantile` of `angles` (the element of rank `floor(n x quantile)` in total order; it
+/// reorders `angles`), `None` for no angle.
+fn angle_quantile(angles: &mut [f64], quantile: f64) -> Option<f64> {
+    let last = angles.len().checked_sub(1)?;
+    let rank = ((angles.len() as f64 * quantile) as usize).min(last);
     let (_, value, _) = angles.select_nth_unstable_by(rank, f64::total_cmp);
-    (floor_degrees.to_radians() + factor * *value).min(80f64.to_radians()).cos()
+    Some(*value)
+}
+
+/// `floor_degrees + factor x` the measured angle (the floor alone without one), at most 80
+/// degrees, as a cosine.
+fn angle_cosine((floor_degrees, factor): (f64, f64), measured: Option<f64>) -> f64 {
+    let Some(measured) = measured else {
+        return floor_degrees.to_radians().cos();
+    };
+    (floor_degrees.to_radians() + factor * measured).min(80f64.to_radians()).cos()
 }
 
 #[cfg(test)]
