@@ -14,6 +14,41 @@ use crate::topology::Topology;
 /// Fewest interior vertices the histograms want before the erosion is reduced.
 pub const MIN_INTERIOR: usize = 12;
 
+/// The distinct labels (ascending, negative ones left out) and each face's index among them
+/// (`usize::MAX` for a negative label). Labels are dense in every caller (`0..R`), so a table
+/// as long as the largest label finds them without sorting; sparse labels are sorted.
+fn dense_index(labels: &[i64]) -> (Vec<i64>, Vec<usize>) {
+    let largest = labels.par_iter().copied().max().unwrap_or(-1);
+    if largest < 0 || largest as usize > 2 * labels.len() + 1024 {
+        return sorted_index(labels);
+    }
+    let mut slot = vec![usize::MAX; largest as usize + 1];
+    labels.iter().filter(|&&l| l >= 0).for_each(|&l| slot[l as usize] = 0);
+    let mut unique = Vec::new();
+    for (label, s) in slot.iter_mut().enumerate().filter(|(_, s)| **s == 0) {
+        *s = unique.len();
+        unique.push(label as i64);
+    }
+    let index = labels.par_iter().map(|&l| if l >= 0 { slot[l as usize] } else { usize::MAX });
+    (unique, index.collect())
+}
+
+/// [`dense_index`] by sorting the labels.
+fn sorted_index(labels: &[i64]) -> (Vec<i64>, Vec<usize>) {
+    let mut unique: Vec<i64> = labels.iter().copied().filter(|&l| l >= 0).collect();
+    unique.par_sort_unstable();
+    unique.dedup();
+    let index = labels.par_iter().map(|l| {
+        if *l >= 0 {
+            unique.binary_search(l).unwrap_or(usize::MAX)
+        } else {
+            usize::MAX
+        }
+    });
+    let index = index.collect();
+    (unique, index)
+}
+
 /// Faces grouped by label (counting sort over the dense label index).
 pub(super) struct Regions {
     pub(super) labels: Vec<i64>,
@@ -23,20 +58,7 @@ pub(super) struct Regions {
 
 impl Regions {
     pub(super) fn build(labels: &[i64]) -> Regions {
-        let mut unique: Vec<i64> = labels.iter().copied().filter(|&l| l >= 0).collect();
-        unique.par_sort_unstable();
-        unique.dedup();
-        let index: Vec<usize> =
-            labels
-                .par_iter()
-                .map(|l| {
-                    if *l >= 0 {
-                        unique.binary_search(l).unwrap_or(usize::MAX)
-                    } else {
-                        usize::MAX
-                    }
-                })
-                .collect();
+        let (unique, index) = dense_index(labels);
         let mut offsets = vec![0usize; unique.len() + 1];
         for &i in index.iter().filter(|&&i| i != usize::MAX) {
             offsets[i + 1] += 1;

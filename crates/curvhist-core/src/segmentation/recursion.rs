@@ -83,7 +83,7 @@ pub(super) fn recurse<'a>(
     if children.is_empty() {
         leaves.add(all, everything, 0);
     } else {
-        leaves.attach_children(state.children_subtrees(children));
+        leaves.attach_children(state.into_children_subtrees(children));
     }
     leaves
 }
@@ -142,14 +142,12 @@ impl<'a> State<'a> {
         }
     }
 
-    /// A fresh scratch with the same inputs (for a worker thread).
-    fn fork(&self) -> State<'a> {
-        State::new(self.surface, self.values, self.secondary, self.options)
-    }
-
     /// The children's subtrees, in child order, computed in parallel in contiguous chunks of
-    /// children of about equal face counts, one chunk a worker.
-    fn children_subtrees(&self, children: Vec<Child>) -> Vec<Subtree> {
+    /// children of about equal face counts, one chunk a worker; the first chunk reuses this
+    /// scratch (a node's result does not depend on what a scratch held before: every array is
+    /// set for the node's faces and vertices before it is read), so that one scratch fewer is
+    /// held at the peak.
+    fn into_children_subtrees(self, children: Vec<Child>) -> Vec<Subtree> {
         let workers = rayon::current_num_threads().max(1);
         let total: usize = children.iter().map(|(c, _)| c.len()).sum();
         let target = total.div_ceil(workers);
@@ -163,10 +161,17 @@ impl<'a> State<'a> {
             current += child.0.len();
             chunks.last_mut().expect("one chunk at least").push(child);
         }
+        let (surface, values, secondary, options) =
+            (self.surface, self.values, self.secondary, self.options);
+        let mut scratches: Vec<Option<State<'a>>> = Vec::with_capacity(chunks.len());
+        scratches.push(Some(self));
+        scratches.resize_with(chunks.len(), || None);
         let per_chunk: Vec<Vec<Subtree>> = chunks
             .into_par_iter()
-            .map(|chunk| {
-                let mut state = self.fork();
+            .zip(scratches)
+            .map(|(chunk, scratch)| {
+                let mut state =
+                    scratch.unwrap_or_else(|| State::new(surface, values, secondary, options));
                 chunk
                     .into_iter()
                     .map(|(faces, interval)| state.subtree(faces, 1, interval))
