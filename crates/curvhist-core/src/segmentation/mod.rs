@@ -65,7 +65,7 @@ pub use scale::{choose_rings, dominant_peak_noise};
 
 use std::sync::Arc;
 
-use crate::curvature::{self, Curvature, CurvatureOptions};
+use crate::curvature::{self, Curvature};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::topology::Topology;
@@ -80,10 +80,14 @@ pub fn segment(
     topology: &Topology,
     options: &SegmentationOptions,
 ) -> Result<Segmentation> {
+    // The vertex normals are the same at every scale: computed once for the one ring and
+    // the scale chosen (as `curvature::compute` computes them).
+    let normals = std::sync::OnceLock::new();
     let compute = |rings: usize| {
-        let curvature_options =
-            CurvatureOptions { rings, normal_weighting: options.normal_weighting };
-        curvature::compute(mesh, topology, &curvature_options).map(Arc::new)
+        let normals = normals.get_or_init(|| {
+            crate::normals::vertex_normals(mesh, topology, options.normal_weighting)
+        });
+        curvature::principal_curvatures(mesh, topology, normals, rings).map(Arc::new)
     };
     segment_with_curvature(mesh, topology, options, &compute)
 }

@@ -220,16 +220,18 @@ fn table_of(mesh: &Mesh, topology: &Topology, partition: &Partition) -> Vec<Regi
 
 /// Every ordered pair of different labels sharing an edge, ascending, once each.
 fn adjacent_label_pairs(topology: &Topology, labels: &[i32]) -> Vec<(u32, u32)> {
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for (f, &label) in labels.iter().enumerate().filter(|(_, &l)| l >= 0) {
-        for &g in topology.face_neighbors.row(f) {
-            let other = labels[g as usize];
-            if other >= 0 && other != label {
-                pairs.push((label as u32, other as u32));
-            }
-        }
-    }
-    pairs.sort_unstable();
+    let mut pairs: Vec<(u32, u32)> = labels
+        .par_iter()
+        .enumerate()
+        .filter(|(_, &label)| label >= 0)
+        .flat_map_iter(|(f, &label)| {
+            topology.face_neighbors.row(f).iter().filter_map(move |&g| {
+                let other = labels[g as usize];
+                (other >= 0 && other != label).then_some((label as u32, other as u32))
+            })
+        })
+        .collect();
+    pairs.par_sort_unstable();
     pairs.dedup();
     pairs
 }
