@@ -13,6 +13,8 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use rayon::prelude::*;
+
 use super::coplanar::{merge_coplanar_islands, merge_coplanar_siblings};
 use super::crease_split::{below_crease_split, split_regions_along_creases};
 use super::options::SegmentationOptions;
@@ -149,21 +151,8 @@ impl<'a> Growth<'a> {
 fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
     let adjacency = &surface.topology.face_neighbors;
     let mut frontier = Frontier::new(labels.len());
-    let mut seeds = Vec::new();
-    for (f, &label) in labels.iter().enumerate() {
-        if label >= 0 {
-            continue;
-        }
-        for &g in adjacency.row(f) {
-            let neighbor_label = labels[g as usize];
-            if neighbor_label >= 0 && growth.allowed(f, g as usize, neighbor_label) {
-                let cost = growth.cost(f, g as usize, neighbor_label);
-                if frontier.improves(f, cost) {
-                    seeds.push(Reverse((cost, f as u32, neighbor_label)));
-                }
-            }
-        }
-    }
+    let mut seeds = seed_entries(surface, growth, labels);
+    seeds.retain(|Reverse((cost, f, _))| frontier.improves(*f as usize, *cost));
     frontier.heap = BinaryHeap::from(seeds);
     while let Some(Reverse((key, f, label))) = frontier.heap.pop() {
         let f = f as usize;
@@ -179,6 +168,31 @@ fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
             }
         }
     }
+}
+
+/// The first entries of [`grow_back`]: each unassigned face reached from each labelled
+/// neighbour, in face then neighbour order (gathered in parallel, in that order).
+fn seed_entries(
+    surface: &Surface,
+    growth: &Growth,
+    labels: &[i32],
+) -> Vec<Reverse<(u64, u32, i32)>> {
+    let adjacency = &surface.topology.face_neighbors;
+    labels
+        .par_iter()
+        .enumerate()
+        .with_min_len(1 << 12)
+        .filter(|(_, &label)| label < 0)
+        .flat_map_iter(|(f, _)| {
+            adjacency.row(f).iter().filter_map(move |&g| {
+                let neighbor_label = labels[g as usize];
+                let allowed = neighbor_label >= 0 && growth.allowed(f, g as usize, neighbor_label);
+                allowed.then(|| {
+                    Reverse((growth.cost(f, g as usize, neighbor_label), f as u32, neighbor_label))
+                })
+            })
+        })
+        .collect()
 }
 
 /// The queue of [`grow_back`] with the smallest key queued for each face so far.

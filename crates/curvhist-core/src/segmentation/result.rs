@@ -236,18 +236,36 @@ fn adjacent_label_pairs(topology: &Topology, labels: &[i32]) -> Vec<(u32, u32)> 
     pairs
 }
 
-/// Vertices of each region: a vertex counts once for every region among its faces.
+/// Vertices of each region: a vertex counts once for every region among its faces (counted
+/// over chunks of vertices in parallel; integer counts, so the same whatever the split).
 fn count_vertices(topology: &Topology, labels: &[i32], regions: &mut [Region]) {
     let vertex_faces = &topology.vertex_faces;
-    let mut seen: Vec<i32> = Vec::with_capacity(16);
-    for v in 0..vertex_faces.len() {
-        seen.clear();
-        for &f in vertex_faces.row(v) {
-            let label = labels[f as usize];
-            if label >= 0 && !seen.contains(&label) {
-                seen.push(label);
-                regions[label as usize].vertex_count += 1;
+    let count_chunk = |vertices: std::ops::Range<usize>| {
+        let mut counts = vec![0usize; regions.len()];
+        let mut seen: Vec<i32> = Vec::with_capacity(16);
+        for v in vertices {
+            seen.clear();
+            for &f in vertex_faces.row(v) {
+                let label = labels[f as usize];
+                if label >= 0 && !seen.contains(&label) {
+                    seen.push(label);
+                    counts[label as usize] += 1;
+                }
             }
+        }
+        counts
+    };
+    const VERTICES_PER_TASK: usize = 1 << 16;
+    let chunks: Vec<Vec<usize>> = (0..vertex_faces.len().div_ceil(VERTICES_PER_TASK))
+        .into_par_iter()
+        .map(|c| {
+            let start = c * VERTICES_PER_TASK;
+            count_chunk(start..(start + VERTICES_PER_TASK).min(vertex_faces.len()))
+        })
+        .collect();
+    for counts in chunks {
+        for (region, count) in regions.iter_mut().zip(counts) {
+            region.vertex_count += count;
         }
     }
 }
