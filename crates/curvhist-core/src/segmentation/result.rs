@@ -220,32 +220,52 @@ fn table_of(mesh: &Mesh, topology: &Topology, partition: &Partition) -> Vec<Regi
 
 /// Every ordered pair of different labels sharing an edge, ascending, once each.
 fn adjacent_label_pairs(topology: &Topology, labels: &[i32]) -> Vec<(u32, u32)> {
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for (f, &label) in labels.iter().enumerate().filter(|(_, &l)| l >= 0) {
-        for &g in topology.face_neighbors.row(f) {
-            let other = labels[g as usize];
-            if other >= 0 && other != label {
-                pairs.push((label as u32, other as u32));
-            }
-        }
-    }
-    pairs.sort_unstable();
+    let mut pairs: Vec<(u32, u32)> = labels
+        .par_iter()
+        .enumerate()
+        .filter(|(_, &label)| label >= 0)
+        .flat_map_iter(|(f, &label)| {
+            topology.face_neighbors.row(f).iter().filter_map(move |&g| {
+                let other = labels[g as usize];
+                (other >= 0 && other != label).then_some((label as u32, other as u32))
+            })
+        })
+        .collect();
+    pairs.par_sort_unstable();
     pairs.dedup();
     pairs
 }
 
-/// Vertices of each region: a vertex counts once for every region among its faces.
+/// Vertices of each region: a vertex counts once for every region among its faces (counted
+/// over chunks of vertices in parallel; integer counts, so the same whatever the split).
 fn count_vertices(topology: &Topology, labels: &[i32], regions: &mut [Region]) {
     let vertex_faces = &topology.vertex_faces;
-    let mut seen: Vec<i32> = Vec::with_capacity(16);
-    for v in 0..vertex_faces.len() {
-        seen.clear();
-        for &f in vertex_faces.row(v) {
-            let label = labels[f as usize];
-            if label >= 0 && !seen.contains(&label) {
-                seen.push(label);
-                regions[label as usize].vertex_count += 1;
+    let count_chunk = |vertices: std::ops::Range<usize>| {
+        let mut counts = vec![0usize; regions.len()];
+        let mut seen: Vec<i32> = Vec::with_capacity(16);
+        for v in vertices {
+            seen.clear();
+            for &f in vertex_faces.row(v) {
+                let label = labels[f as usize];
+                if label >= 0 && !seen.contains(&label) {
+                    seen.push(label);
+                    counts[label as usize] += 1;
+                }
             }
+        }
+        counts
+    };
+    const VERTICES_PER_TASK: usize = 1 << 16;
+    let chunks: Vec<Vec<usize>> = (0..vertex_faces.len().div_ceil(VERTICES_PER_TASK))
+        .into_par_iter()
+        .map(|c| {
+            let start = c * VERTICES_PER_TASK;
+            count_chunk(start..(start + VERTICES_PER_TASK).min(vertex_faces.len()))
+        })
+        .collect();
+    for counts in chunks {
+        for (region, count) in regions.iter_mut().zip(counts) {
+            region.vertex_count += count;
         }
     }
 }
