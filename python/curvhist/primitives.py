@@ -73,6 +73,9 @@ class Primitive:
         Region size; rings of erosion the histograms used (border vertices excluded).
     candidates : dict[str, float]
         Robust residual scale (mesh units) of every type fitted.
+    misfit_ratio : float
+        Variance of the fit's spatially coherent residuals over the mesh's noise variance
+        (``docs/primitives.md``, "Free forms"); above 1 the region is ``other``. NaN unfitted.
     """
 
     label: int
@@ -95,6 +98,7 @@ class Primitive:
     erosion: int
     noise_source: str = "fit"
     candidates: dict = field(default_factory=dict)
+    misfit_ratio: float = math.nan
 
     @property
     def sigma_min(self) -> float:
@@ -316,4 +320,5 @@ def _primitive(r: dict) -> Primitive:
         erosion=int(r["erosion"]),
         noise_source=r["noise_source"],
         candidates=dict(r["candidates"]),
+        misfit_ratio=float(r["misfit_ratio"]),
     )

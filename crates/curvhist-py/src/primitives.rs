@@ -67,6 +67,10 @@ fn region_dict<'py>(py: Python<'py>, r: &RegionPrimitive) -> PyResult<Bound<'py,
     d.set_item("face_count", r.face_count)?;
     d.set_item("vertex_count", r.vertex_count)?;
     d.set_item("erosion", r.erosion)?;
+    d.set_item("misfit_ratio", r.misfit_ratio)?;
+    d.set_item("residual_correlation", r.residual_structure.correlation)?;
+    d.set_item("residual_mean_square", r.residual_structure.mean_square)?;
+    d.set_item("mesh_noise_sigma", r.mesh_noise_sigma)?;
     let t = PyDict::new(py);
     t.set_item("plane_zero", r.tolerances.plane_zero)?;
     t.set_item("sphere_interval", r.tolerances.sphere_interval.to_vec())?;

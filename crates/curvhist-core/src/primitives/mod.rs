@@ -38,7 +38,10 @@
 //!    (accepted) when the inlier share reaches `min_inlier_share`; otherwise its type is `other`
 //!    with the reason. The region's `noise_sigma` is the trimmed RMS (|r| <= 4 robust sigmas,
 //!    truncation-corrected) of the residuals of its non-border vertices; the sign of the
-//!    curvature of curved types comes from [`convexity`].
+//!    curvature of curved types comes from [`convexity`]. Beyond the paper, a fit whose
+//!    residuals are structured (lag-one correlation along edges above 1/2) and whose sigma
+//!    exceeds the mesh's vertex noise ([`vertex_noise`], local quadrics) by more than
+//!    `max_misfit_ratio` in variance is rejected too: a free form is `other`.
 //!
 //! Tolerances, two modes ([`ToleranceMode`]):
 //! * `Adaptive` (the paper's curvature analysis): curvature tolerances from the region's own
@@ -66,8 +69,9 @@ mod region;
 pub mod selection;
 pub mod statistics;
 pub mod tolerances;
+pub mod vertex_noise;
 
-pub use acceptance::{quality_coefficient, trimmed_sigma};
+pub use acceptance::{quality_coefficient, trimmed_sigma, ResidualStructure, MAX_MISFIT_RATIO};
 pub use interior::MIN_INTERIOR;
 pub use statistics::CurvatureStats;
 pub use tolerances::{
@@ -150,6 +154,11 @@ pub struct PrimitiveOptions {
     /// prefers simpler types (a sphere for a narrow cone band under noise); lowering it lets
     /// structured noise pick needlessly complex types.
     pub model_f_critical: f64,
+    /// Largest ratio of a fit's residual variance to the mesh's vertex noise variance when its
+    /// residuals are structured ([`acceptance::judge_misfit`]): above it the fit does not
+    /// explain the region within the noise (a free form fitted by a primitive) and the region
+    /// is `other`. Default 4, chosen by leave-one-part-out (`docs/primitives.md`).
+    pub max_misfit_ratio: f64,
     /// Adaptive distance tolerance in predicted noise sigmas. Default 3.
     pub inlier_sigmas: f64,
     /// Floor of the adaptive distance tolerance, x mean edge. Default 0.02.
@@ -177,6 +186,7 @@ impl Default for PrimitiveOptions {
             early_stop: false,
             min_inlier_share: 0.8,
             model_f_critical: 16.0,
+            max_misfit_ratio: MAX_MISFIT_RATIO,
             inlier_sigmas: 3.0,
             distance_floor: 0.02,
             distance_cap: 0.5,
@@ -203,6 +213,7 @@ impl PrimitiveOptions {
         }
         let positives = [
             ("model_f_critical", self.model_f_critical),
+            ("max_misfit_ratio", self.max_misfit_ratio),
             ("inlier_sigmas", self.inlier_sigmas),
             ("distance_cap", self.distance_cap),
             ("fixed_distance_tolerance", self.fixed_distance_tolerance),
@@ -256,6 +267,15 @@ pub struct RegionPrimitive {
     pub erosion: usize,
     /// Robust residual scale of every type fitted, mesh units.
     pub candidates: Vec<(PrimitiveType, f64)>,
+    /// Residual structure of the chosen fit on the region's own vertices
+    /// ([`acceptance::ResidualStructure`]): the part that is noise and the part that is misfit.
+    pub residual_structure: acceptance::ResidualStructure,
+    /// `(noise_sigma / mesh_noise_sigma)^2`: the fit's residual variance over the mesh's vertex
+    /// noise variance ([`acceptance::judge_misfit`]); NaN when not fitted.
+    pub misfit_ratio: f64,
+    /// The mesh's vertex noise sigma the misfit is compared with
+    /// ([`vertex_noise::jet_noise_sigma`], floored), mesh units.
+    pub mesh_noise_sigma: f64,
 }
 
 impl RegionPrimitive {
@@ -282,6 +302,9 @@ impl RegionPrimitive {
             vertex_count,
             erosion: 0,
             candidates: Vec::new(),
+            residual_structure: acceptance::ResidualStructure::default(),
+            misfit_ratio: f64::NAN,
+            mesh_noise_sigma: f64::NAN,
         }
     }
 }
@@ -298,9 +321,13 @@ pub fn detect(
     labels: &[i64],
     options: &PrimitiveOptions,
 ) -> Result<Vec<RegionPrimitive>> {
-    per_region(mesh, topology, curvature, labels, options, |context, label, faces| {
-        context.region(label, faces)
-    })
+    let mut found =
+        per_region(mesh, topology, curvature, labels, options, |context, label, faces| {
+            context.region(label, faces)
+        })?;
+    let noise = vertex_noise::jet_noise_sigma(mesh, topology, curvature.normals);
+    acceptance::judge_misfit(&mut found, noise, topology.mean_edge_length, options);
+    Ok(found)
 }
 
 /// The fitted shape of every region, `(label, shape)` in ascending label order: the `shape`
@@ -340,6 +367,7 @@ fn per_region<T: Send>(
     let depth = interior::border_depth(topology, &vertex_region, curvature.rings + 1);
     let context = region::Context {
         mesh,
+        topology,
         curvature,
         options,
         mean_edge: e,

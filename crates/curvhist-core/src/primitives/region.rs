@@ -8,11 +8,14 @@ use super::{CurvatureView, PrimitiveOptions, RegionPrimitive};
 use crate::fitting::{PrimitiveType, Shape};
 use crate::linalg::principal_axes;
 use crate::mesh::Mesh;
+use crate::topology::Topology;
 use crate::vec3::{add, cross, is_finite, normalized, scale, sub, Vec3};
 
 /// What every region of one [`super::detect`] call reads.
 pub(super) struct Context<'a> {
     pub(super) mesh: &'a Mesh,
+    /// Vertex neighbours, for the residuals' correlation along edges (acceptance).
+    pub(super) topology: &'a Topology,
     pub(super) curvature: &'a CurvatureView<'a>,
     pub(super) options: &'a PrimitiveOptions,
     pub(super) mean_edge: f64,
@@ -158,7 +161,7 @@ impl Context<'_> {
         let chosen = self.select(
             &fits,
             &samples.screen,
-            &samples.face_points,
+            (&samples.face_points, &samples.face_normals),
             curvature_kind,
             stats.small_median,
             size,

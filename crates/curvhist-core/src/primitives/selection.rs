@@ -18,6 +18,12 @@ use crate::vec3::{dot, normalized, sub, Vec3};
 /// A type, its fit and the sentence saying why it was chosen.
 pub(super) type Choice = (PrimitiveType, Fit, String);
 
+/// Fits whose robust residual is below this many mean edges are exact: their vertices lie on
+/// the surface up to the rounding of the coordinates (a float32 STL export of a 200 mm part
+/// rounds at about 1e-5 mm), and the F test would compare roundings. Every exact fit passes,
+/// and the tie-breaks (face centroids, face normals) choose among them.
+const EXACT_FIT: f64 = 1e-4;
+
 /// A type, its fit and its F statistic against the best fit.
 type Candidate = (PrimitiveType, Fit, f64);
 
@@ -172,7 +178,8 @@ impl Context<'_> {
         let refined = refine(best_fit.shape, sample, size, &options).unwrap_or(best_fit);
         finals.push((best_kind, refined));
         finals.sort_by_key(|(k, _)| k.parameter_count());
-        self.select(&finals, sample, &samples.face_points, curvature_kind, stats.small_median, size)
+        let faces = (&samples.face_points[..], &samples.face_normals[..]);
+        self.select(&finals, sample, faces, curvature_kind, stats.small_median, size)
             .map(|(k, f, r)| {
                 if k == kind {
                     (k, f, reason.clone())
@@ -189,7 +196,7 @@ impl Context<'_> {
         &self,
         fits: &[(PrimitiveType, Fit)],
         sample: &[Vec3],
-        face_points: &[Vec3],
+        faces: (&[Vec3], &[Vec3]),
         curvature_kind: PrimitiveType,
         small_curvature: f64,
         size: f64,
@@ -202,13 +209,15 @@ impl Context<'_> {
             .copied()?;
         let test = ModelTest::new(best, sample, self.mean_edge);
         let f_critical = self.options.model_f_critical;
+        let exact = EXACT_FIT * self.mean_edge;
         let passing: Vec<Candidate> = plausible
             .iter()
             .map(|(k, f)| (*k, *f, test.f_statistic(*k, &f.shape)))
-            .filter(|(_, _, f)| *f <= f_critical)
+            .filter(|(_, fit, f)| *f <= f_critical || fit.robust_scale <= exact)
             .collect();
         let first = *passing.first()?;
-        let (candidate, chord) = self.prefer_by_centroids(first, &passing, face_points);
+        let (candidate, chord) = self.prefer_by_centroids(first, &passing, faces.0);
+        let (candidate, chord) = prefer_by_face_normals(candidate, chord, &passing, faces);
         let ((kind, fit, f), band) =
             self.prefer_cone_for_band(candidate, chord, &passing, sample, small_curvature);
         if kind == curvature_kind {
@@ -325,6 +334,78 @@ impl Context<'_> {
             format!("the {name} fits no better than a simpler type")
         }
     }
+}
+
+/// Face normals within this RMS angle of a shape's normals are no evidence against it (the
+/// tilt of faces a few degrees off is tessellation and rounding).
+const NORMAL_EVIDENCE_DEGREES: f64 = 5.0;
+
+/// Types that fit the vertices alike can differ in their normals: the wall of a hole made of
+/// one row of long triangles has its vertices on two circles, on a sphere as exactly as on
+/// the cylinder, but its face normals are perpendicular to the cylinder's axis and tilted
+/// against the sphere's radii. A more complex passing type whose face normals agree with
+/// the faces' at under a quarter of the mean squared sine of the simpler (whose RMS angle is
+/// at least [`NORMAL_EVIDENCE_DEGREES`]) wins; under noise both carry the noise's tilt and
+/// the quarter is not reached. The string says so.
+fn prefer_by_face_normals(
+    candidate: Candidate,
+    why: String,
+    passing: &[Candidate],
+    (points, normals): (&[Vec3], &[Vec3]),
+) -> (Candidate, String) {
+    if passing.len() < 2 || points.is_empty() {
+        return (candidate, why);
+    }
+    let first = normal_misfit(&candidate.1.shape, points, normals);
+    if !(first > NORMAL_EVIDENCE_DEGREES.to_radians().sin().powi(2)) {
+        return (candidate, why);
+    }
+    let complexity = candidate.0.parameter_count();
+    let better = passing
+        .iter()
+        .filter(|(k, _, _)| k.parameter_count() > complexity)
+        .map(|c| (c, normal_misfit(&c.1.shape, points, normals)))
+        .filter(|(_, m)| *m < 0.25 * first)
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match better {
+        Some((better, misfit)) => {
+            let why = format!(
+                "{why}{} and {} fit the vertices alike, face normals off by {:.1} vs {:.1} deg \
+                 RMS: {}; ",
+                candidate.0.name(),
+                better.0.name(),
+                first.sqrt().asin().to_degrees(),
+                misfit.sqrt().asin().to_degrees(),
+                better.0.name()
+            );
+            (*better, why)
+        }
+        None => (candidate, why),
+    }
+}
+
+/// Mean squared sine of the angle between the face normals and the shape's normal (the
+/// gradient of its signed distance, central differences) at the face centroids.
+fn normal_misfit(shape: &Shape, points: &[Vec3], normals: &[Vec3]) -> f64 {
+    let prepared = shape.prepared();
+    let sum: f64 = points
+        .iter()
+        .zip(normals)
+        .map(|(&p, &n)| {
+            let step = 1e-6 * (1.0 + crate::vec3::norm(p));
+            let gradient: Vec3 = std::array::from_fn(|i| {
+                let (mut a, mut b) = (p, p);
+                a[i] += step;
+                b[i] -= step;
+                (prepared.distance(a) - prepared.distance(b)) / (2.0 * step)
+            });
+            match normalized(gradient) {
+                Some(g) => 1.0 - dot(g, n).powi(2).min(1.0),
+                None => 1.0,
+            }
+        })
+        .sum();
+    sum / points.len() as f64
 }
 
 /// Span (degrees, 2%-98% quantiles) of the angle between `axis` and the directions from
