@@ -24,9 +24,9 @@
 
 use super::convexity::convexity;
 use super::region::{Context, RegionPoints};
+use super::PrimitiveOptions;
 use super::{CurvatureStats, RegionPrimitive};
 use crate::fitting::{Fit, PrimitiveType};
-use super::PrimitiveOptions;
 use crate::robust::median_abs;
 use crate::topology::Topology;
 

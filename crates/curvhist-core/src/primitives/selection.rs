@@ -179,14 +179,15 @@ impl Context<'_> {
         finals.push((best_kind, refined));
         finals.sort_by_key(|(k, _)| k.parameter_count());
         let faces = (&samples.face_points[..], &samples.face_normals[..]);
-        self.select(&finals, sample, faces, curvature_kind, stats.small_median, size)
-            .map(|(k, f, r)| {
+        self.select(&finals, sample, faces, curvature_kind, stats.small_median, size).map(
+            |(k, f, r)| {
                 if k == kind {
                     (k, f, reason.clone())
                 } else {
                     (k, f, format!("{r} (on {} vertices)", sample.len()))
                 }
-            })
+            },
+        )
     }
 
     /// The type to report among the fits: the simplest whose robust residual sum is not
