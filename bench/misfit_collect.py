@@ -2,14 +2,16 @@
 residual-structure statistics, with the ground-truth type of each matched region: the input
 of ``bench/misfit_loo.py`` (which chooses the misfit threshold by leave-one-part-out).
 
-Run: ``.venv/bin/python bench/misfit_collect.py --out bench/results/misfit_regions.json``
-(the 4 shared parts and, with ``--generated /work/devparts``, the generated ones).
+Run: ``.venv/bin/python bench/misfit_collect.py --generated /work/devparts --real
+--out bench/results/misfit_regions.json`` (the 4 shared parts, the generated ones, and with
+``--real`` the meshes of ``../shared/data/real``, without ground truth).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from pathlib import Path
 
 import curvhist
@@ -32,10 +34,11 @@ KEYS = (
     "vertex_count",
     "noise_sigma",
     "mesh_noise_sigma",
+    "candidates",
 )
 
 
-def collect(path: Path) -> dict:
+def collect(path: Path, truth: bool = True) -> dict:
     """The raw region dicts of one pipeline run on ``path`` and their ground-truth pairs."""
     captured = {}
     detect = _core.detect_primitives
@@ -45,21 +48,24 @@ def collect(path: Path) -> dict:
         captured["regions"] = regions
         return regions, summary
 
-    gt = load_ground_truth(path)
-    mesh = curvhist.load(path)
+    gt = load_ground_truth(path) if truth else None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the real meshes' repairs
+        mesh = curvhist.load(path)
     segmentation = curvhist.segment(mesh)
     _core.detect_primitives = capture
     try:
         found = curvhist.primitives(mesh, segmentation)
     finally:
         _core.detect_primitives = detect
-    score = score_segmentation(segmentation.labels, gt)
-    scored = score_primitives([p.to_dict() for p in found], found.labels, gt, score=score)
-    gt_type = {p["region"]: p["gt_type"] for p in scored["pairs"]}
+    gt_type = {}
+    if gt is not None:
+        score = score_segmentation(segmentation.labels, gt)
+        scored = score_primitives([p.to_dict() for p in found], found.labels, gt, score=score)
+        gt_type = {p["region"]: p["gt_type"] for p in scored["pairs"]}
     regions = []
     for r in captured["regions"]:
         row = {k: r[k] for k in KEYS}
-        row["patches"] = r["lof_raw"]
         row["gt_type"] = gt_type.get(int(r["label"]))
         regions.append(row)
     return {"mean_edge": mesh.mean_edge_length, "regions": regions}
@@ -68,6 +74,7 @@ def collect(path: Path) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--generated", type=Path, help="folder of generated parts")
+    parser.add_argument("--real", action="store_true", help="also ../shared/data/real")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     sources = [(shared_data("synthetic"), part) for part in SHARED_PARTS]
@@ -81,6 +88,14 @@ def main() -> None:
             row.update(part=part, variant=variant)
             rows.append(row)
             print(part, variant, len(row["regions"]), flush=True)
+    if args.real:
+        real = shared_data("real")
+        for folder in ("cad", "labelled_mesh", "scan"):
+            for path in sorted((real / folder).glob("*.ply")):
+                row = collect(path, truth=False)
+                row.update(part=f"{folder}/{path.name}", variant="real")
+                rows.append(row)
+                print(row["part"], len(row["regions"]), flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(rows))
 
