@@ -159,6 +159,11 @@ pub struct PrimitiveOptions {
     /// explain the region within the noise (a free form fitted by a primitive) and the region
     /// is `other`. Default 4, chosen by leave-one-part-out (`docs/primitives.md`).
     pub max_misfit_ratio: f64,
+    /// On sparse regions (few interior vertices, as sparse CAD exports), let every exact fit
+    /// (robust residual under 1e-4 mean edges) pass the model selection and break their ties by
+    /// the face normals (`selection.rs`). Default true; the segmentation's first fits
+    /// (`refine`) keep it off, so its labels are those measured without it.
+    pub exact_fit_ties: bool,
     /// Adaptive distance tolerance in predicted noise sigmas. Default 3.
     pub inlier_sigmas: f64,
     /// Floor of the adaptive distance tolerance, x mean edge. Default 0.02.
@@ -187,6 +192,7 @@ impl Default for PrimitiveOptions {
             min_inlier_share: 0.8,
             model_f_critical: 16.0,
             max_misfit_ratio: MAX_MISFIT_RATIO,
+            exact_fit_ties: true,
             inlier_sigmas: 3.0,
             distance_floor: 0.02,
             distance_cap: 0.5,

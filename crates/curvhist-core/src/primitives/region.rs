@@ -161,7 +161,7 @@ impl Context<'_> {
         let chosen = self.select(
             &fits,
             &samples.screen,
-            (&samples.face_points, &samples.face_normals),
+            (&samples.face_points, self.tie_normals(&samples)),
             curvature_kind,
             stats.small_median,
             size,

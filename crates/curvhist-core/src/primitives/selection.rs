@@ -178,7 +178,8 @@ impl Context<'_> {
         let refined = refine(best_fit.shape, sample, size, &options).unwrap_or(best_fit);
         finals.push((best_kind, refined));
         finals.sort_by_key(|(k, _)| k.parameter_count());
-        let faces = (&samples.face_points[..], &samples.face_normals[..]);
+        let normals = self.tie_normals(samples);
+        let faces = (&samples.face_points[..], normals);
         self.select(&finals, sample, faces, curvature_kind, stats.small_median, size).map(
             |(k, f, r)| {
                 if k == kind {
@@ -192,12 +193,14 @@ impl Context<'_> {
 
     /// The type to report among the fits: the simplest whose robust residual sum is not
     /// significantly above the best fit's (F statistic at most `f_critical`), which is the
-    /// curvature type whenever that one passes too and no simpler type does.
+    /// curvature type whenever that one passes too and no simpler type does. `faces`: the face
+    /// centroids, and on sparse regions their normals (exact fits all pass there, and the
+    /// normals break their ties).
     pub(super) fn select(
         &self,
         fits: &[(PrimitiveType, Fit)],
         sample: &[Vec3],
-        faces: (&[Vec3], &[Vec3]),
+        faces: (&[Vec3], Option<&[Vec3]>),
         curvature_kind: PrimitiveType,
         small_curvature: f64,
         size: f64,
@@ -210,7 +213,9 @@ impl Context<'_> {
             .copied()?;
         let test = ModelTest::new(best, sample, self.mean_edge);
         let f_critical = self.options.model_f_critical;
-        let exact = EXACT_FIT * self.mean_edge;
+        // Sparse regions only (face normals given): there the vertices are exact, few, and
+        // all on the region's border.
+        let exact = if faces.1.is_some() { EXACT_FIT * self.mean_edge } else { 0.0 };
         let passing: Vec<Candidate> = plausible
             .iter()
             .map(|(k, f)| (*k, *f, test.f_statistic(*k, &f.shape)))
@@ -240,6 +245,11 @@ impl Context<'_> {
                 best.0.name()
             ),
         ))
+    }
+
+    /// The face normals of a sparse region when `exact_fit_ties` is on, else `None`.
+    pub(super) fn tie_normals<'s>(&self, samples: &'s FitSamples) -> Option<&'s [Vec3]> {
+        (samples.sparse && self.options.exact_fit_ties).then_some(&samples.face_normals[..])
     }
 
     /// Types that fit the vertices alike can differ between them: two coaxial circles of
@@ -337,7 +347,7 @@ impl Context<'_> {
     }
 }
 
-/// Face normals within this RMS angle of a shape's normals are no evidence against it (the
+/// (Sparse regions only.) Face normals within this RMS angle of a shape's normals are no evidence against it (the
 /// tilt of faces a few degrees off is tessellation and rounding).
 const NORMAL_EVIDENCE_DEGREES: f64 = 5.0;
 
@@ -352,8 +362,11 @@ fn prefer_by_face_normals(
     candidate: Candidate,
     why: String,
     passing: &[Candidate],
-    (points, normals): (&[Vec3], &[Vec3]),
+    (points, normals): (&[Vec3], Option<&[Vec3]>),
 ) -> (Candidate, String) {
+    let Some(normals) = normals else {
+        return (candidate, why);
+    };
     if passing.len() < 2 || points.is_empty() {
         return (candidate, why);
     }
