@@ -371,7 +371,7 @@ fn prefer_by_face_normals(
         return (candidate, why);
     }
     let first = normal_misfit(&candidate.1.shape, points, normals);
-    if !(first > NORMAL_EVIDENCE_DEGREES.to_radians().sin().powi(2)) {
+    if first.is_nan() || first <= NORMAL_EVIDENCE_DEGREES.to_radians().sin().powi(2) {
         return (candidate, why);
     }
     let complexity = candidate.0.parameter_count();
