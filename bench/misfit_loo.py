@@ -2,7 +2,7 @@
 ``primitives/acceptance.rs``) from the regions ``bench/misfit_collect.py`` wrote.
 
 A region is re-decided offline for every candidate ratio L: its type before the rule (the fitted
-type when only the rule rejected it) becomes ``other`` when its residual correlation is above
+type when only the rule rejected it), unless a plane, becomes ``other`` when its residual correlation is above
 1/2 and ``misfit_ratio`` (trimmed residual variance over the mesh's vertex noise variance) is
 above L. For each part left out, the L with the best type accuracy on the other parts (ties: the
 strictest) is applied to it. Prints JSON (per L and noise level, and the leave-one-part-out
@@ -38,7 +38,7 @@ def type_before_rule(region: dict) -> str:
 def decide(region: dict, limit: float) -> str:
     kind = type_before_rule(region)
     ratio = region["misfit_ratio"]
-    if kind == "other" or ratio is None or ratio != ratio:
+    if kind in ("other", "plane") or ratio is None or ratio != ratio:
         return kind
     structured = region["residual_correlation"] > STRUCTURED_CORRELATION
     return "other" if structured and ratio > limit else kind

@@ -14,7 +14,8 @@
 //!   of the residual variance that is coherent (the decomposition of the segmentation's noise
 //!   model, `refine/verify.rs`).
 //!
-//! A fit is rejected (the region is `other`) when its residuals are mostly coherent
+//! A curved fit (not a plane: a plane with structured residuals is a plane with a form error,
+//! its flatness) is rejected (the region is `other`) when its residuals are mostly coherent
 //! (`rho > 1/2`: the misfit variance exceeds the noise variance within them) *and* their
 //! trimmed sigma exceeds the vertex noise by more than `sqrt(max_misfit_ratio)` (variance
 //! ratio above [`MAX_MISFIT_RATIO`], chosen by leave-one-part-out). A free-form patch fitted
@@ -32,7 +33,7 @@ use crate::topology::Topology;
 
 /// Default of [`PrimitiveOptions::max_misfit_ratio`]: chosen by leave-one-part-out over the
 /// 13 synthetic parts (`bench/misfit_loo.py`; figures in `docs/primitives.md`).
-pub const MAX_MISFIT_RATIO: f64 = 4.0;
+pub const MAX_MISFIT_RATIO: f64 = 2.0;
 
 /// Floor of the mesh's noise sigma for the misfit test, x mean edge: the split's noise floor
 /// (`refine/split/noise.rs`); a noise-free mesh still has rounding and fitting error.
@@ -102,7 +103,10 @@ pub fn judge_misfit(
         r.mesh_noise_sigma = sigma;
         r.misfit_ratio = (r.noise_sigma / sigma).powi(2);
         let correlation = r.residual_structure.correlation;
+        // A plane with structured residuals is a plane with a form error (its flatness, which
+        // inspection measures); free forms are fitted by curved types.
         if r.accepted
+            && r.kind != PrimitiveType::Plane
             && correlation > STRUCTURED_CORRELATION
             && r.misfit_ratio > options.max_misfit_ratio
         {

@@ -38,7 +38,7 @@
 //!    (accepted) when the inlier share reaches `min_inlier_share`; otherwise its type is `other`
 //!    with the reason. The region's `noise_sigma` is the trimmed RMS (|r| <= 4 robust sigmas,
 //!    truncation-corrected) of the residuals of its non-border vertices; the sign of the
-//!    curvature of curved types comes from [`convexity`]. Beyond the paper, a fit whose
+//!    curvature of curved types comes from [`convexity`]. Beyond the paper, a curved fit whose
 //!    residuals are structured (lag-one correlation along edges above 1/2) and whose sigma
 //!    exceeds the mesh's vertex noise ([`vertex_noise`], local quadrics) by more than
 //!    `max_misfit_ratio` in variance is rejected too: a free form is `other`.
@@ -157,7 +157,8 @@ pub struct PrimitiveOptions {
     /// Largest ratio of a fit's residual variance to the mesh's vertex noise variance when its
     /// residuals are structured ([`acceptance::judge_misfit`]): above it the fit does not
     /// explain the region within the noise (a free form fitted by a primitive) and the region
-    /// is `other`. Default 4, chosen by leave-one-part-out (`docs/primitives.md`).
+    /// is `other`; planes are exempt (a warped plane is a plane out of flatness). Default 2,
+    /// chosen by leave-one-part-out (`docs/primitives.md`).
     pub max_misfit_ratio: f64,
     /// On sparse regions (few interior vertices, as sparse CAD exports), let every exact fit
     /// (robust residual under 1e-4 mean edges) pass the model selection and break their ties by
