@@ -1,12 +1,13 @@
 """Leave-one-part-out choice of ``max_misfit_ratio`` (the free-form rule of
 ``primitives/acceptance.rs``) from the regions ``bench/misfit_collect.py`` wrote.
 
-A region is re-decided offline for every candidate ratio L: its type before the rule (the fitted
-type when only the rule rejected it), unless a plane, becomes ``other`` when its residual correlation is above
-1/2 and ``misfit_ratio`` (trimmed residual variance over the mesh's vertex noise variance) is
-above L. For each part left out, the L with the best type accuracy on the other parts (ties: the
-strictest) is applied to it. Prints JSON (per L and noise level, and the leave-one-part-out
-result) and a markdown table on stderr; real meshes (``variant`` "real") are counted apart.
+A region is re-decided offline for every candidate ratio L: its type before the rule
+(the fitted type when only the rule rejected it), unless a plane, becomes ``other`` when
+its residual correlation is above 1/2 and ``misfit_ratio`` (trimmed residual variance over
+the mesh's vertex noise variance) is above L. For each part left out, the L with the best
+type accuracy on the other parts (ties: the strictest) is applied to it. Prints JSON (per L
+and noise level, and the leave-one-part-out result) and a markdown table on stderr; real
+meshes (``variant`` "real") are counted apart.
 
 Run: ``.venv/bin/python bench/misfit_loo.py bench/results/misfit_regions.json``
 """
