@@ -26,7 +26,9 @@ commit) runs that version too, interleaved run by run with this one so that both
 machine load; ratios new/base are reported per stage.
 
 The numpy reference (``numpy_curvature``) is the textbook estimator with numpy arrays only:
-area-weighted vertex normals (``np.add.at``), unique edges (``np.unique``), eq. 3 samples on both
+area-weighted vertex normals (``np.add.at``), unique edges (one sort of an integer key per edge:
+numpy 2.4.6's ``np.unique(edges, axis=0)`` took 2.6 of the reference's 4.2 s at 1M here, which
+made the reference look slower than a competent numpy user's), eq. 3 samples on both
 directions of every edge, per-vertex least squares of Euler's formula by ``np.bincount`` and a
 batched 3x3 solve; timed in its own interpreter after the analyze runs of that size.
 
@@ -153,7 +155,9 @@ def numpy_curvature(vertices, faces):
         np.add.at(normals, f[:, corner], face_normals)
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
     edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    edges = np.unique(edges, axis=0)
+    keys = np.sort(edges[:, 0] * len(v) + edges[:, 1])
+    keys = keys[np.concatenate([[True], keys[1:] != keys[:-1]])]
+    edges = np.stack(np.divmod(keys, len(v)), axis=1)
     i = np.concatenate([edges[:, 0], edges[:, 1]])
     j = np.concatenate([edges[:, 1], edges[:, 0]])
     d = v[j] - v[i]
