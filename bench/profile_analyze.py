@@ -313,15 +313,10 @@ def profile_size(size: int, args, versions: dict[str, str], folder: Path, log) -
     return entry
 
 
-def parse_size(text: str) -> int:
-    text = text.strip().lower()
-    scale = {"k": 1_000, "m": 1_000_000}.get(text[-1:], 1)
-    return round(float(text[:-1] if scale != 1 else text) * scale)
-
-
 def main(argv: list[str] | None = None) -> int:
     sys.path.insert(0, str(HERE))
     from _common import add_json_out, emit, machine_info, shared_data
+    from bench_pipeline import parse_size
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="100k,1m,3.4m")

@@ -157,24 +157,13 @@ fn noisy_cylinder_curvature(seed: u64, rings: usize) -> (Mesh, Topology, curvatu
     (mesh, topology, c)
 }
 
-fn view_of(c: &curvature::Curvature, rings: usize) -> CurvatureView<'_> {
-    CurvatureView {
-        kmin: &c.kmin,
-        kmax: &c.kmax,
-        dmin: &c.dmin,
-        dmax: &c.dmax,
-        normals: &c.normals,
-        rings,
-    }
-}
-
 #[test]
 fn detect_cylinder_under_noise_statistically() {
     // 10 seeds at noise 0.1 mean edge: at least 8 give a cylinder with radius within 1 %.
     let mut good = 0;
     for seed in 0..10 {
         let (mesh, topology, c) = noisy_cylinder_curvature(seed, 3);
-        let view = view_of(&c, 3);
+        let view = CurvatureView::of(&c, 3);
         let labels = vec![0i64; mesh.face_count()];
         let found = detect(&mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap();
         if let (PrimitiveType::Cylinder, Some(Shape::Cylinder { radius, .. })) =
@@ -193,14 +182,7 @@ fn degenerate_regions_are_other() {
     let mesh = noisy_cylinder(0.0, 1);
     let topology = Topology::build(&mesh);
     let c = curvature::compute(&mesh, &topology, &CurvatureOptions::default()).unwrap();
-    let view = CurvatureView {
-        kmin: &c.kmin,
-        kmax: &c.kmax,
-        dmin: &c.dmin,
-        dmax: &c.dmax,
-        normals: &c.normals,
-        rings: 1,
-    };
+    let view = CurvatureView::of(&c, 1);
     let mut labels = vec![0i64; mesh.face_count()];
     labels[..4].iter_mut().for_each(|l| *l = 9);
     labels[4] = -1;
@@ -274,7 +256,7 @@ fn detection_is_deterministic_whatever_the_thread_count() {
     // A noisy cylinder cut into 12 sector regions and a cap-free band: many regions fitted in
     // parallel must give the same primitives (bit for bit) on 1, 2 and 3 threads.
     let (mesh, topology, c) = noisy_cylinder_curvature(7, 2);
-    let view = view_of(&c, 2);
+    let view = CurvatureView::of(&c, 2);
     let labels: Vec<i64> = mesh
         .faces()
         .iter()

@@ -8,6 +8,7 @@ use std::f64::consts::TAU;
 
 use common::analytic::{cylinder, plane, Tessellation};
 use common::rng::Rng;
+use common::segmentation::grid;
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::fitting::PrimitiveType;
 use curvhist_core::primitives::{
@@ -21,14 +22,7 @@ fn one_region(mesh: &Mesh) -> RegionPrimitive {
     let topology = Topology::build(mesh);
     let options = CurvatureOptions { rings: 3, ..Default::default() };
     let c = curvature::compute(mesh, &topology, &options).unwrap();
-    let view = CurvatureView {
-        kmin: &c.kmin,
-        kmax: &c.kmax,
-        dmin: &c.dmin,
-        dmax: &c.dmax,
-        normals: &c.normals,
-        rings: 3,
-    };
+    let view = CurvatureView::of(&c, 3);
     let labels = vec![0i64; mesh.face_count()];
     detect(mesh, &topology, &view, &labels, &PrimitiveOptions::default()).unwrap().remove(0)
 }
@@ -38,31 +32,15 @@ fn one_region(mesh: &Mesh) -> RegionPrimitive {
 /// `sigma` cells along z. Its amplitude (about 0.6 cells) keeps 80% of the vertices within
 /// the adaptive tolerance of the best primitive, which accepted it before the misfit rule.
 fn free_form_patch(sigma: f64, seed: u64) -> Mesh {
-    let n = 40usize;
+    let n = 40;
     let mut rng = Rng::new(seed);
-    let mut vertices = Vec::new();
-    for i in 0..=n {
-        for j in 0..=n {
-            let (x, y) = (i as f64, j as f64);
-            let (u, v) = (x / n as f64 - 0.5, y / n as f64 - 0.5);
-            let bump = 1.2 * (-((u - 0.15).powi(2) + v * v) / 0.02).exp();
-            let saddle = 1.5 * (u * u - v * v) + 2.0 * u * v * v;
-            vertices.push([x, y, bump + saddle + sigma * rng.gaussian()]);
-        }
-    }
-    Mesh::new(vertices, grid_faces(n)).unwrap()
-}
-
-fn grid_faces(n: usize) -> Vec<[u32; 3]> {
-    let index = |i: usize, j: usize| (i * (n + 1) + j) as u32;
-    let mut faces = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            faces.push([index(i, j), index(i + 1, j), index(i + 1, j + 1)]);
-            faces.push([index(i, j), index(i + 1, j + 1), index(i, j + 1)]);
-        }
-    }
-    faces
+    grid(n, n, |i, j| {
+        let (x, y) = (i as f64, j as f64);
+        let (u, v) = (x / n as f64 - 0.5, y / n as f64 - 0.5);
+        let bump = 1.2 * (-((u - 0.15).powi(2) + v * v) / 0.02).exp();
+        let saddle = 1.5 * (u * u - v * v) + 2.0 * u * v * v;
+        [x, y, bump + saddle + sigma * rng.gaussian()]
+    })
 }
 
 #[test]

@@ -4,6 +4,9 @@
 //! blend with noise whose proposed boundaries bleed two face rows across. Plus determinism
 //! across thread counts and invariance under rigid motion and uniform scale.
 
+mod common;
+
+use common::segmentation::grid;
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::fitting::PrimitiveType;
 use curvhist_core::normals::NormalWeighting;
@@ -11,25 +14,6 @@ use curvhist_core::refine::{refine_labels, RefineOptions};
 use curvhist_core::segmentation::{segment, SegmentationOptions};
 use curvhist_core::topology::Topology;
 use curvhist_core::{Mesh, Vec3};
-
-/// Grid mesh of a parametric surface: `rows x cols` quads split in two triangles.
-fn grid(rows: usize, cols: usize, point: impl Fn(usize, usize) -> Vec3) -> Mesh {
-    let mut vertices = Vec::new();
-    for i in 0..=rows {
-        for j in 0..=cols {
-            vertices.push(point(i, j));
-        }
-    }
-    let id = |i: usize, j: usize| (i * (cols + 1) + j) as u32;
-    let mut faces = Vec::new();
-    for i in 0..rows {
-        for j in 0..cols {
-            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    Mesh::new(vertices, faces).expect("valid grid")
-}
 
 fn refine(mesh: &Mesh, labels: &[i32]) -> curvhist_core::refine::Refinement {
     let topology = Topology::build(mesh);

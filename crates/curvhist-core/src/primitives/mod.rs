@@ -91,6 +91,20 @@ pub struct CurvatureView<'a> {
     pub rings: usize,
 }
 
+impl<'a> CurvatureView<'a> {
+    /// The view of a computed curvature at `rings` rings.
+    pub fn of(curvature: &'a crate::curvature::Curvature, rings: usize) -> CurvatureView<'a> {
+        CurvatureView {
+            kmin: &curvature.kmin,
+            kmax: &curvature.kmax,
+            dmin: &curvature.dmin,
+            dmax: &curvature.dmax,
+            normals: &curvature.normals,
+            rings,
+        }
+    }
+}
+
 /// Where the tolerances come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ToleranceMode {

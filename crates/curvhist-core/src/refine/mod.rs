@@ -274,14 +274,7 @@ fn fit_shapes(
     labels: &[i64],
     count: usize,
 ) -> Result<Vec<Option<Shape>>> {
-    let view = CurvatureView {
-        kmin: &curvature.kmin,
-        kmax: &curvature.kmax,
-        dmin: &curvature.dmin,
-        dmax: &curvature.dmax,
-        normals: &curvature.normals,
-        rings,
-    };
+    let view = CurvatureView::of(curvature, rings);
     let options = PrimitiveOptions {
         screen_points: ctx.options.fit_points,
         max_fit_points: ctx.options.fit_points,

@@ -2,7 +2,27 @@
 
 use std::collections::HashMap;
 
-use curvhist_core::Mesh;
+use curvhist_core::{Mesh, Vec3};
+
+/// Grid mesh of a parametric surface: `rows x cols` quads split in two triangles; `point` is
+/// called row by row (i, then j).
+pub fn grid(rows: usize, cols: usize, mut point: impl FnMut(usize, usize) -> Vec3) -> Mesh {
+    let mut vertices = Vec::new();
+    for i in 0..=rows {
+        for j in 0..=cols {
+            vertices.push(point(i, j));
+        }
+    }
+    let id = |i: usize, j: usize| (i * (cols + 1) + j) as u32;
+    let mut faces = Vec::new();
+    for i in 0..rows {
+        for j in 0..cols {
+            faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    Mesh::new(vertices, faces).expect("valid grid")
+}
 
 /// An axis-aligned box of `n = [nx, ny, nz]` grid steps of `step` along each axis, outward
 /// oriented, with the side (0..6: -x, +x, -y, +y, -z, +z) of every face.
