@@ -309,13 +309,13 @@ def segment(
         refine_level=refine_level,
         refine_fit_points=refine_fit_points,
     )
-    out = _core.segment(mesh._core, **core_options)
-    wanted = normal_filter == "bilateral" or (
-        normal_filter == "auto" and rings is None and int(out["rings"]) >= FILTER_FROM_RINGS
-    )
-    if wanted:
+    filtered = normal_filter == "bilateral"
+    out = _core.segment((_bilateral(mesh) if filtered else mesh)._core, **core_options)
+    # "auto" learns the rings the scale rule needs from the segmentation of the mesh itself.
+    if normal_filter == "auto" and rings is None and int(out["rings"]) >= FILTER_FROM_RINGS:
+        filtered = True
         out = _core.segment(_bilateral(mesh)._core, **core_options)
-    out["options"] = {**out["options"], "normal_filter": "bilateral" if wanted else "none"}
+    out["options"] = {**out["options"], "normal_filter": "bilateral" if filtered else "none"}
     seconds = time.perf_counter() - start
     offsets, indices = out["neighbor_offsets"], out["neighbor_indices"]
     regions = [

@@ -50,6 +50,9 @@ def _run(args, argv: list[str] | None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("always")
+            # Python's default: resource warnings are for developers (an import cut short by
+            # Ctrl-C in the writers' preload thread left one beside "interrupted").
+            warnings.simplefilter("ignore", ResourceWarning)
             warnings.showwarning = _one_line_warning
             return args.run(args)
     except (MeshError, OSError, ValueError) as error:  # bad input or a bad option
