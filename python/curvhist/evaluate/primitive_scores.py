@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from ..geometry import sorted_distinct
 from ..jsonsafe import json_safe
 from ..labels import as_labels
 from ..primitive_types import PRIMITIVE_TYPES
@@ -82,7 +83,7 @@ def _unit_points(gt: GroundTruth, units: np.ndarray) -> dict[int, np.ndarray]:
     order = np.argsort(gt.labels, kind="stable")
     bounds = np.searchsorted(gt.labels[order], [units, units + 1])
     return {
-        int(u): gt.vertices[np.unique(gt.faces[order[lo:hi]])]
+        int(u): gt.vertices[sorted_distinct(gt.faces[order[lo:hi]])]
         for u, lo, hi in zip(units, bounds[0], bounds[1])
     }
 
