@@ -99,6 +99,21 @@ class _Plane:
         _, da, db = _axis_derivatives(self.frame, theta[0], theta[1])
         return np.stack([points @ da, points @ db, -np.ones(len(points))], axis=1)
 
+    def solve(self, points):
+        """The exact least-squares plane (closed form, what Levenberg-Marquardt converges to):
+        through the centroid, normal to the direction of least spread, in this chart (the
+        normal on the start's side). Measured on a subdivided 1M-face nominal: its 300 plane
+        fits took 10-40 LM evaluations each."""
+        centre = points.mean(axis=0)
+        normal = np.linalg.svd(points - centre, full_matrices=False)[2][2]
+        a0, u, v = self.frame
+        along = float(normal @ a0)
+        if along < 0:
+            normal, along = -normal, -along
+        if along < 1e-9:
+            raise ValueError("the plane's normal turned a right angle from its start")
+        return np.array([normal @ u / along, normal @ v / along, float(normal @ centre)])
+
 
 class _Sphere:
     size = 4
@@ -312,6 +327,8 @@ def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
     ``ValueError`` when it does not converge within MAX_EVALUATIONS."""
     from scipy.optimize import least_squares
 
+    if isinstance(chart, _Plane):
+        return chart.solve(sample)
     solution = least_squares(
         lambda t: chart.distance(chart.params(t), sample),
         start,
@@ -344,18 +361,38 @@ def uncertainty(function, *fits: Fit) -> float:
     """Standard uncertainty of ``function(params_1, params_2, ...)``: its standard deviation
     over parameters drawn from the fits' Gaussian covariances (independent fits), seeded so
     that the result is reproducible. ``function`` takes the parameters of all draws at once
-    (arrays with a leading axis of PROPAGATION_DRAWS, as the charts give them for a batch of
-    ``theta``) and returns one value per draw."""
-    generator = np.random.default_rng(0)
-    draws = [
-        # rounding leaves some covariances (pinv of a near-singular J^T J) with eigenvalues of
-        # -1e-20: numpy's eigh factor takes their absolute value, the warning would be noise
-        generator.multivariate_normal(
-            f.theta, f.cov, PROPAGATION_DRAWS, method="eigh", check_valid="ignore"
-        )
-        for f in fits
-    ]
-    values = np.broadcast_to(
-        function(*(f.params_at(d) for f, d in zip(fits, draws))), (PROPAGATION_DRAWS,)
+    (arrays with a leading axis of draws, as the charts give them for a batch of ``theta``)
+    and returns one value per draw."""
+    return uncertainty_terms(function, *fits)[0]
+
+
+def _zero_mean_draws(generator, cov: np.ndarray, count: int) -> np.ndarray:
+    """``count`` draws of N(0, cov) (zeros, and no random numbers used, for a zero cov)."""
+    if not np.any(cov):
+        return np.zeros((count, len(cov)))
+    # rounding leaves some covariances (pinv of a near-singular J^T J) with eigenvalues of
+    # -1e-20: numpy's eigh factor takes their absolute value, the warning would be noise
+    return generator.multivariate_normal(
+        np.zeros(len(cov)), cov, count, method="eigh", check_valid="ignore"
     )
-    return float(np.std(values, ddof=1))
+
+
+def uncertainty_terms(function, *fits: Fit) -> tuple[float, float, float]:
+    """(total, fit, border) standard uncertainties of ``function`` (see :func:`uncertainty`):
+    the fits' covariances whole, their least-squares part alone (``cov - extra``), their
+    border part alone (``extra``). One set of draws per part, z_fit and z_border, serves all
+    three (theta + z_fit + z_border is a draw of the whole covariance, the parts being
+    independent), and ``function`` runs once on the 3 x PROPAGATION_DRAWS parameter sets:
+    one call instead of three (three were most of the time of a sheet's pair features)."""
+    generator = np.random.default_rng(0)
+    count = PROPAGATION_DRAWS
+    thetas = []
+    for f in fits:
+        extra = np.zeros_like(f.cov) if f.extra is None else f.extra
+        own = _zero_mean_draws(generator, f.cov - extra, count)
+        border = _zero_mean_draws(generator, extra, count)
+        thetas.append(f.theta + np.concatenate([own + border, own, border]))
+    values = function(*(f.params_at(t) for f, t in zip(fits, thetas)))
+    values = np.broadcast_to(values, (3 * count,)).reshape(3, count)
+    total, own, border = np.std(values, axis=1, ddof=1)
+    return float(total), float(own), float(border)

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fit import Fit, least_squares_fit, signed_distance, uncertainty, with_extra_covariance
+from .fit import Fit, least_squares_fit, signed_distance, uncertainty_terms, with_extra_covariance
 from .regions import RegionIndex, query_workers
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
@@ -294,16 +294,10 @@ def measure_region(mesh, index: RegionIndex, primitive) -> RegionMeasure | None:
 def _value(function, *regions) -> tuple[float, float, dict]:
     """(value, standard uncertainty, the expanded uncertainty of each term alone: ``fit``
     the least-squares covariance, ``border`` the type-B term of where the region ends)."""
-    from dataclasses import replace
-
     fits = [r.fit for r in regions]
-    value, u = float(function(*(f.params for f in fits))), uncertainty(function, *fits)
-    zero = [np.zeros_like(f.cov) if f.extra is None else f.extra for f in fits]
-    terms = {
-        "fit": uncertainty(function, *(replace(f, cov=f.cov - z) for f, z in zip(fits, zero))),
-        "border": uncertainty(function, *(replace(f, cov=z) for f, z in zip(fits, zero))),
-    }
-    return value, u, {k: COVERAGE * v for k, v in terms.items()}
+    value = float(function(*(f.params for f in fits)))
+    u, fit_u, border_u = uncertainty_terms(function, *fits)
+    return value, u, {"fit": COVERAGE * fit_u, "border": COVERAGE * border_u}
 
 
 SIZE_FUNCTIONS = {
@@ -580,10 +574,40 @@ def related_pairs(regions: dict, neighbours: dict):
         for label, region in regions.items()
         if not is_blend(region) and not region.border_only
     )
-    for i, la in enumerate(labels):
-        for lb in labels[i + 1 :]:
-            a, b = datum_first(regions[la], regions[lb])
-            adjacent = lb in neighbours.get(la, ()) or la in neighbours.get(lb, ())
-            kinds = pair_kinds(a, b, adjacent)
-            if kinds:
-                yield a, b, kinds
+    for i, j in _candidate_pairs([regions[label] for label in labels], neighbours):
+        la, lb = labels[i], labels[j]
+        a, b = datum_first(regions[la], regions[lb])
+        adjacent = lb in neighbours.get(la, ()) or la in neighbours.get(lb, ())
+        kinds = pair_kinds(a, b, adjacent)
+        if kinds:
+            yield a, b, kinds
+
+
+def _candidate_pairs(regions: list, neighbours: dict) -> np.ndarray:
+    """(i, j), i < j, in row order, of the pairs of ``regions`` that :func:`pair_kinds` can
+    relate: adjacent ones, and the others whose directions (plane normals, axes) are parallel
+    (two planes, two axes) or perpendicular (a plane normal and an axis) within a margin over
+    RELATION_ANGLE_DEG; every other pair has no relation, and testing all of them one by one
+    was O(regions^2) (4.1 s at 468 regions). Spheres have no direction and relate to
+    nothing."""
+    count = len(regions)
+    directions = np.zeros((count, 3))
+    plane = np.zeros(count, bool)
+    for i, region in enumerate(regions):
+        if region.type == "plane":
+            directions[i], plane[i] = region.fit.params["normal"], True
+        elif region.axis is not None:
+            directions[i] = region.axis
+    margin = math.radians(RELATION_ANGLE_DEG + 0.5)
+    cosine = np.abs(directions @ directions.T)
+    same = plane[:, None] == plane[None, :]
+    related = np.where(same, cosine >= math.cos(margin), cosine <= math.sin(margin))
+    position = {region.label: i for i, region in enumerate(regions)}
+    for i, region in enumerate(regions):
+        for other in neighbours.get(region.label, ()):
+            j = position.get(int(other))
+            if j is not None:
+                related[i, j] = related[j, i] = True
+    has = np.any(directions != 0, axis=1)
+    related &= has[:, None] & has[None, :]
+    return np.argwhere(np.triu(related, 1))
