@@ -46,6 +46,13 @@ def add_inspect(subcommands: argparse._SubParsersAction) -> None:
         help="per-face regions of the scan (.npy, int; negative = none) instead of the "
         "segmentation",
     )
+    parser.add_argument(
+        "--nominal-cache",
+        metavar="CACHE_DIR",
+        help="keep the measured nominal mesh in CACHE_DIR (created if needed; your own "
+        "folder: entries are pickles) and read it back on later runs against the same "
+        "nominal, instead of segmenting and measuring it again",
+    )
     parser.add_argument("--json", action="store_true", help="print inspect.json to stdout")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing")
 
@@ -69,6 +76,7 @@ def run_inspect(args) -> int:
             out_dir=folder,
             scan_labels=labels,
             title=Path(args.mesh).name,
+            nominal_cache=args.nominal_cache,
         )
     if args.json:
         print((Path(args.output) / "inspect.json").read_text(), end="")

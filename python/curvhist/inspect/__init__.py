@@ -127,6 +127,7 @@ def inspect_part(
     nominal_labels=None,
     title=None,
     scan_analysis=None,
+    nominal_cache=None,
 ):
     """Measure ``scan_mesh``; against ``nominal_mesh`` when given (a mesh, or a measured
     :class:`Sheet` such as a golden part's from :func:`load_nominal`). Returns the
@@ -134,7 +135,8 @@ def inspect_part(
     ``scan_labels``, ``nominal_labels``: per-face regions instead of the segmentation;
     ``title``: the scan's name in ``inspect.html``; ``scan_analysis``: the
     :func:`curvhist.analyze` result of ``scan_mesh``, whose regions and primitives are then
-    used instead of segmenting again."""
+    used instead of segmenting again; ``nominal_cache``: a folder where the measured nominal
+    mesh is kept and read back by later runs (:mod:`.cache`)."""
     tolerances = tolerances or Tolerances()
     scan = measure_part(scan_mesh, scan_labels, analysis=scan_analysis)
     if nominal_mesh is None:
@@ -145,7 +147,12 @@ def inspect_part(
         return document
     if isinstance(nominal_mesh, Sheet):
         return inspect_sheets(scan, nominal_mesh, tolerances, out_dir, title=title)
-    nominal = measure_part(nominal_mesh, nominal_labels)
+    if nominal_cache is not None:
+        from .cache import cached_nominal
+
+        nominal = cached_nominal(nominal_mesh, nominal_labels, nominal_cache)
+    else:
+        nominal = measure_part(nominal_mesh, nominal_labels)
     return inspect_sheets(scan, nominal, tolerances, out_dir, title=title)
 
 
