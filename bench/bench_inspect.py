@@ -97,7 +97,7 @@ def speed(path, times: int, noise: float, nominal_times: int) -> dict:
         document, inspect_seconds = _timed(
             inspect_part, _copy(scan_mesh), _copy(nominal_mesh), _tolerances(), folder
         )
-    nominal, nominal_seconds = _timed(measure_part, _copy(nominal_mesh))
+    nominal, nominal_seconds = _timed(measure_part, _copy(nominal_mesh), nominal=True)
     with tempfile.TemporaryDirectory() as folder:
         _, scan_seconds = _timed(inspect_part, _copy(scan_mesh), nominal, _tolerances(), folder)
     with tempfile.TemporaryDirectory() as folder:

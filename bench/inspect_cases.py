@@ -578,7 +578,7 @@ def main() -> None:
         gt = json.loads((DATA / f"{part}.gt.json").read_text())
         labels = np.load(DATA / f"{part}.labels.npy")
         nominal_mesh = load(DATA / f"{part}.ply")
-        nominal_sheet = measure_part(nominal_mesh)
+        nominal_sheet = measure_part(nominal_mesh, nominal=True)
         for c, change in enumerate(args.changes):
             for n, noise in enumerate(NOISE):
                 seed = 1000 * (args.first_case + len(results)) + 10 * c + n

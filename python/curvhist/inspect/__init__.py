@@ -152,7 +152,7 @@ def inspect_part(
 
         nominal = cached_nominal(nominal_mesh, nominal_labels, nominal_cache)
     else:
-        nominal = measure_part(nominal_mesh, nominal_labels)
+        nominal = measure_part(nominal_mesh, nominal_labels, nominal=True)
     return inspect_sheets(scan, nominal, tolerances, out_dir, title=title)
 
 

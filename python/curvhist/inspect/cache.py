@@ -86,7 +86,7 @@ def cached_nominal(mesh, labels, folder) -> Sheet:
     if sheet is not None:
         sheet.timings = {"cache_read": time.perf_counter() - start}
         return sheet
-    sheet = measure_part(mesh, labels)
+    sheet = measure_part(mesh, labels, nominal=True)
     start = time.perf_counter()
     try:
         _write(path, sheet)

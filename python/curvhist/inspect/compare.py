@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .measure import pair_feature, region_features, size_feature
+from .measure import pair_feature, region_features, settle_uncertainty, size_feature
 from .sheet import Sheet, feature_id
 
 #: A scan region matches the nominal region holding this share of its aligned vertices (and
@@ -16,7 +16,10 @@ MATCH_SHARE = 0.5
 def match_regions(scan: Sheet, nominal: Sheet, nominal_face_of_vertex: np.ndarray) -> dict:
     """``{nominal label: scan label}``: each scan region votes with its vertices for the
     nominal region of their nearest nominal face; the majority (>= MATCH_SHARE, same type)
-    wins, and each nominal region keeps its largest scan region."""
+    wins, and each nominal region keeps the scan region with the largest area on it (its
+    area times its vote share: a scan region straddling two nominal faces at a share just
+    over one half no longer wins over one lying whole on the face because it is larger;
+    measured: that flipped with the ties of a single nearest face, at 1e-15 pose changes)."""
     index = scan.region_index()
     nominal_labels = np.asarray(nominal.labels)[nominal_face_of_vertex]
     matches: dict[int, tuple[float, int]] = {}
@@ -32,8 +35,9 @@ def match_regions(scan: Sheet, nominal: Sheet, nominal_face_of_vertex: np.ndarra
         target = nominal.regions.get(winner)
         if share < MATCH_SHARE or target is None or target.type != region.type:
             continue
-        if winner not in matches or matches[winner][0] < region.area:
-            matches[winner] = (region.area, label)
+        on_face = region.area * share
+        if winner not in matches or matches[winner][0] < on_face:
+            matches[winner] = (on_face, label)
     return {k: v[1] for k, v in matches.items()}
 
 
@@ -65,7 +69,8 @@ def feature_rows(scan: Sheet, nominal: Sheet, match: dict) -> tuple[list[dict], 
             continue
         scan_labels = [r.label for r in measured["region_measures"]]
         nominal_value = feature["measured"] if _is_size(feature["kind"]) else 0.0
-        nominal_u = feature.get("U", 0.0) if _is_size(feature["kind"]) else 0.0
+        size = _is_size(feature["kind"])
+        nominal_u = settle_uncertainty(feature).get("U", 0.0) if size else 0.0
         expanded = _combined(measured["U"], nominal_u)
         row = {
             "id": fid,

@@ -370,11 +370,12 @@ def _zero_mean_draws(generator, cov: np.ndarray, count: int) -> np.ndarray:
     """``count`` draws of N(0, cov) (zeros, and no random numbers used, for a zero cov)."""
     if not np.any(cov):
         return np.zeros((count, len(cov)))
-    # rounding leaves some covariances (pinv of a near-singular J^T J) with eigenvalues of
-    # -1e-20: numpy's eigh factor takes their absolute value, the warning would be noise
-    return generator.multivariate_normal(
-        np.zeros(len(cov)), cov, count, method="eigh", check_valid="ignore"
-    )
+    # numpy's multivariate_normal(method="eigh") without its checks (they were half of the
+    # propagation's time): rounding leaves some covariances (pinv of a near-singular J^T J)
+    # with eigenvalues of -1e-20, whose absolute value it takes too
+    values, vectors = np.linalg.eigh(cov)
+    factor = vectors * np.sqrt(np.abs(values))
+    return generator.standard_normal((count, len(cov))) @ factor.T
 
 
 def uncertainty_terms(function, *fits: Fit) -> tuple[float, float, float]:

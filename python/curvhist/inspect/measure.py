@@ -535,13 +535,32 @@ def _axis_plane(kind, a, b):
     return ordered(distance), "distance (axis to plane)", 0.0
 
 
-def pair_feature(kind: str, a: RegionMeasure, b: RegionMeasure) -> dict:
-    """One relation of two regions (``a`` the datum), with its uncertainty."""
+def pair_feature(kind: str, a: RegionMeasure, b: RegionMeasure, *, deferred=False) -> dict:
+    """One relation of two regions (``a`` the datum), with its uncertainty; ``deferred``:
+    without it (``u``, ``U`` NaN, ``deferred`` True) until :func:`settle_uncertainty`."""
     function, iso, length = _pair_function(kind, a, b)
-    value, u, terms = _value(function, a, b)
+    if deferred:
+        value, u, terms = float(function(a.fit.params, b.fit.params)), math.nan, {}
+    else:
+        value, u, terms = _value(function, a, b)
     if kind == "distance":
         length = value
-    return _feature(kind, iso, (a, b), value, u, length, terms)
+    feature = _feature(kind, iso, (a, b), value, u, length, terms)
+    if deferred:
+        feature["deferred"] = True
+    return feature
+
+
+def settle_uncertainty(feature: dict) -> dict:
+    """``feature`` with its uncertainty, computed now if :func:`pair_feature` deferred it. A
+    nominal's pair relations are O(regions^2) (a subdivided 1M-face nominal: 2,600 of them)
+    and an inspection uses the uncertainty of the few matched in the scan only; the others
+    are listed as missing, by id."""
+    if feature.pop("deferred", False):
+        a, b = feature["region_measures"]
+        settled = pair_feature(feature["kind"], a, b)
+        feature.update({k: settled[k] for k in ("u", "U", "U_terms")})
+    return feature
 
 
 def datum_first(a: RegionMeasure, b: RegionMeasure) -> tuple[RegionMeasure, RegionMeasure]:

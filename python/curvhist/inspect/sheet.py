@@ -100,10 +100,11 @@ def face_adjacency_neighbours(mesh, labels: np.ndarray) -> dict[int, tuple]:
     return {k: tuple(sorted(v)) for k, v in neighbours.items()}
 
 
-def measure_part(mesh, labels=None, *, analysis=None) -> Sheet:
+def measure_part(mesh, labels=None, *, analysis=None, nominal=False) -> Sheet:
     """Segment (unless ``labels``; or take the regions and primitives of ``analysis``, the
     :class:`~curvhist.pipeline.PipelineResult` of ``mesh``), fit, refit and measure every
-    region and related pair."""
+    region and related pair. ``nominal``: the part is a nominal, whose pair relations get
+    their uncertainty only when a scan matches them (:func:`~.measure.settle_uncertainty`)."""
     timings: dict = {}
     labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels, analysis)
     start = time.perf_counter()
@@ -119,7 +120,7 @@ def measure_part(mesh, labels=None, *, analysis=None) -> Sheet:
     for label in sorted(regions):
         features += region_features(regions[label])
     for a, b, kinds in related_pairs(regions, neighbours):
-        features += [pair_feature(kind, a, b) for kind in kinds]
+        features += [pair_feature(kind, a, b, deferred=nominal) for kind in kinds]
     timings["measure"] = time.perf_counter() - start
     return Sheet(mesh, labels, regions, neighbours, features, noise, timings, index=index)
 
