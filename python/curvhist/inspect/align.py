@@ -224,12 +224,28 @@ def _rotation_vector(omega: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * cross + (1 - math.cos(angle)) * cross @ cross
 
 
+#: ICP stops early once a step moves no point by more than this share of the points' extent:
+#: the correspondences, and so every later step, are then the same to rounding (measured: the
+#: fine alignment of a 1M-face scan settled in a few of its 20 steps).
+SETTLED_SHARE = 1e-10
+
+
 def icp(points, surface: Surface, rotation, translation, *, iterations: int, keep=None):
-    """Trimmed point-to-plane ICP; returns (rotation, translation, the residuals of every
-    point at the last step)."""
+    """Trimmed point-to-plane ICP of at most ``iterations`` steps (fewer once settled);
+    returns (rotation, translation, the residuals of every point at the last step)."""
     residual = np.zeros(1)
+    centre = points.mean(axis=0)
+    radius = float(np.sqrt(((points - centre) ** 2).sum(axis=1).max())) if len(points) else 0.0
     for _ in range(iterations):
-        rotation, translation, residual = _step(points, rotation, translation, surface, keep)
+        turned, moved, residual = _step(points, rotation, translation, surface, keep)
+        # largest displacement of a point of the ball around the centre the points fill
+        change = turned @ rotation.T
+        shift = (turned @ centre + moved) - (rotation @ centre + translation)
+        sine = 0.5 * np.linalg.norm(change - change.T)  # |sin angle| * sqrt(2): exact near 0
+        bound = float(sine) * radius + float(np.linalg.norm(shift))
+        rotation, translation = turned, moved
+        if bound <= SETTLED_SHARE * max(radius, 1e-300):
+            break
     return rotation, translation, residual
 
 
