@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .regions import query_workers
+from .regions import FAST_TREE, query_workers
 
 PAIR_ANGLE_DEG = 3.0
 TRIM_SIGMAS = 3.0
@@ -68,7 +68,7 @@ class Surface:
         self.faces = np.asarray(mesh.faces)
         self.normals = np.asarray(mesh.vertex_normals())
         self.face_normals = np.asarray(mesh.face_normals())
-        self.tree = cKDTree(self.vertices)
+        self.tree = cKDTree(self.vertices, **FAST_TREE)
         edges = self.vertices[self.faces] - self.vertices[np.roll(self.faces, 1, axis=1)]
         #: The longest edge: every point of the surface lies within it of a vertex.
         self.reach = float(np.sqrt((edges**2).sum(axis=2).max())) if len(self.faces) else 0.0

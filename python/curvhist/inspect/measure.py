@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fit import Fit, least_squares_fit, signed_distance, uncertainty_terms, with_extra_covariance
-from .regions import RegionIndex, query_workers
+from .regions import FAST_TREE, RegionIndex, query_workers
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
@@ -178,7 +178,8 @@ def form_error(kind: str, fit: Fit, points: np.ndarray) -> tuple[dict, float]:
     # smoothed at up to FORM_POINTS of the points (a stride), over the neighbours among all
     stride = max(1, math.ceil(len(points) / FORM_POINTS))
     centres = points[::stride]
-    _, neighbours = cKDTree(points).query(centres, k=k, workers=query_workers(len(centres), k))
+    tree = cKDTree(points, **FAST_TREE)
+    _, neighbours = tree.query(centres, k=k, workers=query_workers(len(centres), k))
     smoothed = residuals[neighbours].mean(axis=1)
     sigma = float(np.std(residuals[::stride] - smoothed) * math.sqrt(k / (k - 1)))
     rms = float(np.sqrt(np.mean(residuals**2)))

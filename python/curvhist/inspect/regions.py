@@ -83,6 +83,12 @@ def sorted_unique(values: np.ndarray) -> np.ndarray:
 THREADED_QUERY_SIZE = 200_000
 
 
+#: cKDTree options for the trees built here: sliding-midpoint splits (no median search) and no
+#: node shrinking build a 500K-point tree in half the time, with the same neighbours found
+#: and queries as fast (measured interleaved: 0.55 -> 0.28 s build, queries 0.8 s both).
+FAST_TREE = {"balanced_tree": False, "compact_nodes": False}
+
+
 def query_workers(points: int, neighbours: int = 1) -> int:
     """``workers`` for a cKDTree query of ``points`` x ``neighbours``: -1 (all cores) for
     large queries, else 1."""
