@@ -17,6 +17,8 @@ Timed, interleaved in one process (every run on a fresh copy of the meshes):
   its stages (scan and nominal) in ``inspect_stages``;
 * ``inspect_scan_seconds``: the same with the nominal measured once beforehand (a batch
   measures it once per worker): the scan's share;
+* ``cached_nominal_seconds``: ``curvhist inspect ... --nominal-cache DIR`` once the cache
+  holds the nominal (a production line's second part on): the nominal read back, not measured;
 * ``after_analyze_seconds``: the inspection of the scan that ``analyze`` has just analysed
   (``scan_analysis``: its regions and primitives reused), the nominal measured beforehand:
   what ``curvhist batch --nominal`` adds to each part's analysis.
@@ -100,6 +102,11 @@ def speed(path, times: int, noise: float, nominal_times: int) -> dict:
     nominal, nominal_seconds = _timed(measure_part, _copy(nominal_mesh), nominal=True)
     with tempfile.TemporaryDirectory() as folder:
         _, scan_seconds = _timed(inspect_part, _copy(scan_mesh), nominal, _tolerances(), folder)
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as folder:
+        inspect_part(_copy(scan_mesh), _copy(nominal_mesh), None, folder, nominal_cache=cache)
+        cached, cached_seconds = _timed(
+            inspect_part, _copy(scan_mesh), _copy(nominal_mesh), None, folder, nominal_cache=cache
+        )
     with tempfile.TemporaryDirectory() as folder:
         _, after_seconds = _timed(
             inspect_part, analysis.mesh, nominal, _tolerances(), folder, scan_analysis=analysis
@@ -121,6 +128,8 @@ def speed(path, times: int, noise: float, nominal_times: int) -> dict:
         "inspect_stage_share": {k: v / inspect_seconds for k, v in stages.items()},
         "nominal_measure_seconds": nominal_seconds,
         "inspect_scan_seconds": scan_seconds,
+        "cached_nominal_seconds": cached_seconds,
+        "cached_nominal_stages": cached["nominal"]["timings"],
         "after_analyze_seconds": after_seconds,
         "after_analyze_over_analyze": after_seconds / analyze_seconds,
         "regions": {"scan": len(document["regions"]), "nominal": document["nominal"]["regions"]},
