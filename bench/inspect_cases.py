@@ -486,6 +486,28 @@ def confusion(results) -> dict:
         ),
         "unchanged cases": len(unchanged),
         "unchanged cases with no failure": sum(not r["failed"] for r in unchanged),
+        "uncertainty check": uncertainty_check(results),
+    }
+
+
+def uncertainty_check(results) -> dict:
+    """Is U honest? z = (|deviation| - injected) / u of each measured changed feature (u = U /
+    2) should be standard normal: median |z| 0.674, |z| > 2 in 4.6 % of cases. Larger: U
+    understates the error; smaller: U is inflated. Sizes, positions and angles apart from
+    form errors (flatness)."""
+    groups: dict[str, list[float]] = {"size, position, angle": [], "form": []}
+    for r in results:
+        if r["change"] == "none" or r.get("measured_deviation") is None or not r.get("U"):
+            continue
+        z = (abs(r["measured_deviation"]) - r["injected"]) / (0.5 * r["U"])
+        groups["form" if r["change"] == "bend" else "size, position, angle"].append(z)
+    return {
+        name: {
+            "cases": len(values),
+            "median |z|": float(np.median(np.abs(values))) if values else None,
+            "share |z| > 2": float(np.mean(np.abs(values) > 2)) if values else None,
+        }
+        for name, values in groups.items()
     }
 
 

@@ -276,3 +276,27 @@ def test_a_degenerate_fit_is_no_measurement(kind, start):
     )
     with pytest.raises(ValueError, match="did not converge"):
         least_squares_fit(kind, points, start)
+
+
+def _bumped_plane(depth: float, sigma: float, seed: int = 4) -> np.ndarray:
+    """A 60 x 60 grid of 1 mm with a Gaussian bump of ``depth`` and normal noise ``sigma``."""
+    x, y = np.meshgrid(np.arange(60.0), np.arange(60.0))
+    bump = depth * np.exp(-(((x - 30) / 8) ** 2 + ((y - 30) / 8) ** 2))
+    z = bump + rng(seed).normal(0, sigma, x.shape)
+    return np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+
+def test_the_form_uncertainty_grows_where_the_noise_floor_is_removed():
+    from curvhist.inspect.measure import SMOOTHING_NEIGHBOURS, form_error
+
+    start = {"normal": np.array([0.0, 0.0, 1.0]), "offset": 0.0}
+    sigma = 0.1
+    ratios = {}
+    for depth in (0.04, 2.0):  # a bump about the smoothed noise's range; one far above it
+        points = _bumped_plane(depth, sigma)
+        form, noise = form_error("plane", least_squares_fit("plane", points, start), points)
+        assert abs(noise / sigma - 1) < 0.1
+        ratios[depth] = form["u"] / (math.sqrt(2) * noise / math.sqrt(SMOOTHING_NEIGHBOURS))
+    # far above the floor the removal changes nothing; near it it magnifies the scatter
+    assert abs(ratios[2.0] - 1) < 0.05
+    assert ratios[0.04] > 1.5

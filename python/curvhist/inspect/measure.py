@@ -10,8 +10,12 @@ Form error net of scan noise (issue 11, item 6), per region:
 * RMS form = sqrt(rms(r)^2 - sigma^2) (noise removed in quadrature);
 * peak-to-valley form = the 0.5 % .. 99.5 % quantile range of ``s`` (0.5 % trimmed each side),
   with the range pure smoothed noise would give, 2 z_0.995 sigma / sqrt(k), removed in
-  quadrature. Its standard uncertainty: sqrt(2) sigma / sqrt(k) (two extremes of the smoothed
-  residual).
+  quadrature. Its standard uncertainty: that of the smoothed range, u_s = sqrt(2) sigma /
+  sqrt(k) (two extremes of the smoothed residual), carried through the quadrature removal by
+  half the difference of its values at range +- u_s: where the floor is a large part of the
+  range, the removal magnifies u_s (by range / value to first order), which u_s alone missed;
+  never below u_s (under the floor the removal's slope is zero, and the value is only bounded
+  there, not known better than the range it comes from).
 """
 
 from __future__ import annotations
@@ -185,13 +189,17 @@ def form_error(kind: str, fit: Fit, points: np.ndarray) -> tuple[dict, float]:
     rms = float(np.sqrt(np.mean(residuals**2)))
     low, high = np.quantile(smoothed, [PV_TRIM, 1 - PV_TRIM])
     floor = 2 * _normal_quantile(1 - PV_TRIM) * sigma / math.sqrt(k)
-    pv = float(math.sqrt(max((high - low) ** 2 - floor**2, 0.0)))
+
+    def net(spread: float) -> float:  # the noise floor removed in quadrature
+        return math.sqrt(max(max(spread, 0.0) ** 2 - floor**2, 0.0))
+
+    spread, u_spread = float(high - low), math.sqrt(2) * sigma / math.sqrt(k)
     name, iso = FORM_KINDS[kind]
     form = {
         "kind": name,
         "iso1101": iso,
-        "value": pv,
-        "u": math.sqrt(2) * sigma / math.sqrt(k),
+        "value": net(spread),
+        "u": max(u_spread, 0.5 * (net(spread + u_spread) - net(spread - u_spread))),
         "rms": float(math.sqrt(max(rms**2 - sigma**2, 0.0))),
         "rms_raw": rms,
         "peak_to_valley_raw": float(residuals.max() - residuals.min()),
