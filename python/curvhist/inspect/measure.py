@@ -10,8 +10,12 @@ Form error net of scan noise (issue 11, item 6), per region:
 * RMS form = sqrt(rms(r)^2 - sigma^2) (noise removed in quadrature);
 * peak-to-valley form = the 0.5 % .. 99.5 % quantile range of ``s`` (0.5 % trimmed each side),
   with the range pure smoothed noise would give, 2 z_0.995 sigma / sqrt(k), removed in
-  quadrature. Its standard uncertainty: sqrt(2) sigma / sqrt(k) (two extremes of the smoothed
-  residual).
+  quadrature. Its standard uncertainty: that of the smoothed range, u_s = sqrt(2) sigma /
+  sqrt(k) (two extremes of the smoothed residual), carried through the quadrature removal by
+  half the difference of its values at range +- u_s: where the floor is a large part of the
+  range, the removal magnifies u_s (by range / value to first order), which u_s alone missed;
+  never below u_s (under the floor the removal's slope is zero, and the value is only bounded
+  there, not known better than the range it comes from).
 """
 
 from __future__ import annotations
@@ -21,8 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fit import Fit, least_squares_fit, signed_distance, uncertainty, with_extra_covariance
-from .regions import RegionIndex, query_workers
+from .fit import Fit, least_squares_fit, signed_distance, uncertainty_terms, with_extra_covariance
+from .regions import FAST_TREE, RegionIndex, query_workers
 
 #: Neighbours averaged by the form-error smoothing (noise falls by sqrt(k) ~ 5.7).
 SMOOTHING_NEIGHBOURS = 32
@@ -178,19 +182,24 @@ def form_error(kind: str, fit: Fit, points: np.ndarray) -> tuple[dict, float]:
     # smoothed at up to FORM_POINTS of the points (a stride), over the neighbours among all
     stride = max(1, math.ceil(len(points) / FORM_POINTS))
     centres = points[::stride]
-    _, neighbours = cKDTree(points).query(centres, k=k, workers=query_workers(len(centres), k))
+    tree = cKDTree(points, **FAST_TREE)
+    _, neighbours = tree.query(centres, k=k, workers=query_workers(len(centres), k))
     smoothed = residuals[neighbours].mean(axis=1)
     sigma = float(np.std(residuals[::stride] - smoothed) * math.sqrt(k / (k - 1)))
     rms = float(np.sqrt(np.mean(residuals**2)))
     low, high = np.quantile(smoothed, [PV_TRIM, 1 - PV_TRIM])
     floor = 2 * _normal_quantile(1 - PV_TRIM) * sigma / math.sqrt(k)
-    pv = float(math.sqrt(max((high - low) ** 2 - floor**2, 0.0)))
+
+    def net(spread: float) -> float:  # the noise floor removed in quadrature
+        return math.sqrt(max(max(spread, 0.0) ** 2 - floor**2, 0.0))
+
+    spread, u_spread = float(high - low), math.sqrt(2) * sigma / math.sqrt(k)
     name, iso = FORM_KINDS[kind]
     form = {
         "kind": name,
         "iso1101": iso,
-        "value": pv,
-        "u": math.sqrt(2) * sigma / math.sqrt(k),
+        "value": net(spread),
+        "u": max(u_spread, 0.5 * (net(spread + u_spread) - net(spread - u_spread))),
         "rms": float(math.sqrt(max(rms**2 - sigma**2, 0.0))),
         "rms_raw": rms,
         "peak_to_valley_raw": float(residuals.max() - residuals.min()),
@@ -294,16 +303,10 @@ def measure_region(mesh, index: RegionIndex, primitive) -> RegionMeasure | None:
 def _value(function, *regions) -> tuple[float, float, dict]:
     """(value, standard uncertainty, the expanded uncertainty of each term alone: ``fit``
     the least-squares covariance, ``border`` the type-B term of where the region ends)."""
-    from dataclasses import replace
-
     fits = [r.fit for r in regions]
-    value, u = float(function(*(f.params for f in fits))), uncertainty(function, *fits)
-    zero = [np.zeros_like(f.cov) if f.extra is None else f.extra for f in fits]
-    terms = {
-        "fit": uncertainty(function, *(replace(f, cov=f.cov - z) for f, z in zip(fits, zero))),
-        "border": uncertainty(function, *(replace(f, cov=z) for f, z in zip(fits, zero))),
-    }
-    return value, u, {k: COVERAGE * v for k, v in terms.items()}
+    value = float(function(*(f.params for f in fits)))
+    u, fit_u, border_u = uncertainty_terms(function, *fits)
+    return value, u, {"fit": COVERAGE * fit_u, "border": COVERAGE * border_u}
 
 
 SIZE_FUNCTIONS = {
@@ -541,13 +544,32 @@ def _axis_plane(kind, a, b):
     return ordered(distance), "distance (axis to plane)", 0.0
 
 
-def pair_feature(kind: str, a: RegionMeasure, b: RegionMeasure) -> dict:
-    """One relation of two regions (``a`` the datum), with its uncertainty."""
+def pair_feature(kind: str, a: RegionMeasure, b: RegionMeasure, *, deferred=False) -> dict:
+    """One relation of two regions (``a`` the datum), with its uncertainty; ``deferred``:
+    without it (``u``, ``U`` NaN, ``deferred`` True) until :func:`settle_uncertainty`."""
     function, iso, length = _pair_function(kind, a, b)
-    value, u, terms = _value(function, a, b)
+    if deferred:
+        value, u, terms = float(function(a.fit.params, b.fit.params)), math.nan, {}
+    else:
+        value, u, terms = _value(function, a, b)
     if kind == "distance":
         length = value
-    return _feature(kind, iso, (a, b), value, u, length, terms)
+    feature = _feature(kind, iso, (a, b), value, u, length, terms)
+    if deferred:
+        feature["deferred"] = True
+    return feature
+
+
+def settle_uncertainty(feature: dict) -> dict:
+    """``feature`` with its uncertainty, computed now if :func:`pair_feature` deferred it. A
+    nominal's pair relations are O(regions^2) (a subdivided 1M-face nominal: 2,600 of them)
+    and an inspection uses the uncertainty of the few matched in the scan only; the others
+    are listed as missing, by id."""
+    if feature.pop("deferred", False):
+        a, b = feature["region_measures"]
+        settled = pair_feature(feature["kind"], a, b)
+        feature.update({k: settled[k] for k in ("u", "U", "U_terms")})
+    return feature
 
 
 def datum_first(a: RegionMeasure, b: RegionMeasure) -> tuple[RegionMeasure, RegionMeasure]:
@@ -580,10 +602,40 @@ def related_pairs(regions: dict, neighbours: dict):
         for label, region in regions.items()
         if not is_blend(region) and not region.border_only
     )
-    for i, la in enumerate(labels):
-        for lb in labels[i + 1 :]:
-            a, b = datum_first(regions[la], regions[lb])
-            adjacent = lb in neighbours.get(la, ()) or la in neighbours.get(lb, ())
-            kinds = pair_kinds(a, b, adjacent)
-            if kinds:
-                yield a, b, kinds
+    for i, j in _candidate_pairs([regions[label] for label in labels], neighbours):
+        la, lb = labels[i], labels[j]
+        a, b = datum_first(regions[la], regions[lb])
+        adjacent = lb in neighbours.get(la, ()) or la in neighbours.get(lb, ())
+        kinds = pair_kinds(a, b, adjacent)
+        if kinds:
+            yield a, b, kinds
+
+
+def _candidate_pairs(regions: list, neighbours: dict) -> np.ndarray:
+    """(i, j), i < j, in row order, of the pairs of ``regions`` that :func:`pair_kinds` can
+    relate: adjacent ones, and the others whose directions (plane normals, axes) are parallel
+    (two planes, two axes) or perpendicular (a plane normal and an axis) within a margin over
+    RELATION_ANGLE_DEG; every other pair has no relation, and testing all of them one by one
+    was O(regions^2) (4.1 s at 468 regions). Spheres have no direction and relate to
+    nothing."""
+    count = len(regions)
+    directions = np.zeros((count, 3))
+    plane = np.zeros(count, bool)
+    for i, region in enumerate(regions):
+        if region.type == "plane":
+            directions[i], plane[i] = region.fit.params["normal"], True
+        elif region.axis is not None:
+            directions[i] = region.axis
+    margin = math.radians(RELATION_ANGLE_DEG + 0.5)
+    cosine = np.abs(directions @ directions.T)
+    same = plane[:, None] == plane[None, :]
+    related = np.where(same, cosine >= math.cos(margin), cosine <= math.sin(margin))
+    position = {region.label: i for i, region in enumerate(regions)}
+    for i, region in enumerate(regions):
+        for other in neighbours.get(region.label, ()):
+            j = position.get(int(other))
+            if j is not None:
+                related[i, j] = related[j, i] = True
+    has = np.any(directions != 0, axis=1)
+    related &= has[:, None] & has[None, :]
+    return np.argwhere(np.triu(related, 1))
