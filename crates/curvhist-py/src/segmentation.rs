@@ -238,6 +238,20 @@ fn result_dict<'py>(
     }
     d.set_item("neighbor_offsets", PyArray1::from_vec(py, offsets))?;
     d.set_item("neighbor_indices", PyArray1::from_vec(py, indices))?;
+    let stages = PyDict::new(py);
+    let s = &result.seconds;
+    for (stage, lap) in [
+        ("scale", s.scale),
+        ("surface", s.surface),
+        ("root", s.root),
+        ("subtrees", s.subtrees),
+        ("handback", s.handback),
+        ("table", s.table),
+        ("refine", s.refine),
+    ] {
+        stages.set_item(stage, (lap.wall, lap.cpu))?;
+    }
+    d.set_item("stage_seconds", stages)?;
     let tree: Vec<Bound<'py, PyDict>> =
         result.tree.iter().map(|n| node_dict(py, n)).collect::<PyResult<_>>()?;
     d.set_item("tree", tree)?;

@@ -121,6 +121,17 @@ impl<'a> Growth<'a> {
         value > lo && value <= hi && self.surface.normal_cosine(f, from) >= self.surface.tight_cos
     }
 
+    /// `|face value - region value|` as the bits of [`Growth::cost`] (`u64::MAX` when not
+    /// finite): a lower bound of the cost, since the angle added is not negative.
+    fn value_gap(&self, f: usize, label: i32) -> u64 {
+        let gap = (self.surface.face_values[f] - self.region_values[label as usize]).abs();
+        if gap.is_finite() {
+            gap.to_bits()
+        } else {
+            u64::MAX
+        }
+    }
+
     /// `|face value - region value|` plus the angle (radians) between the normals of `f` and
     /// `from`: commensurate with normalized curvature, which is about the angle the surface
     /// turns over one mean edge length. As bits (non-negative finite floats order like their
@@ -162,10 +173,17 @@ fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
         labels[f] = label;
         for &g in adjacency.row(f) {
             let g = g as usize;
-            if labels[g] < 0 && growth.allowed(g, f, label) {
-                // Minimax path cost: crossing a curvature ridge costs the ridge for good.
-                frontier.push(key.max(growth.cost(g, f, label)), g, label);
+            // The key queued is at least `key` and at least the value gap: an entry whose
+            // bound is above the smallest key queued for `g` cannot decide (as `push` would
+            // find), so its angle (an `acos`) is not computed.
+            if labels[g] >= 0 || frontier.cannot_improve(g, key) || !growth.allowed(g, f, label) {
+                continue;
             }
+            if frontier.cannot_improve(g, key.max(growth.value_gap(g, label))) {
+                continue;
+            }
+            // Minimax path cost: crossing a curvature ridge costs the ridge for good.
+            frontier.push(key.max(growth.cost(g, f, label)), g, label);
         }
     }
 }
@@ -204,6 +222,12 @@ struct Frontier {
 impl Frontier {
     fn new(face_count: usize) -> Self {
         Frontier { heap: BinaryHeap::new(), smallest: vec![u64::MAX; face_count] }
+    }
+
+    /// A lower bound on every key of an entry of `face` that is at least `key`: such an entry
+    /// cannot decide, and need not be built.
+    fn cannot_improve(&self, face: usize, key: u64) -> bool {
+        key > self.smallest[face]
     }
 
     /// Whether an entry of `face` with `key` can still decide its label (its key is at most the

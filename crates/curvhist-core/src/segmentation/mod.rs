@@ -60,7 +60,7 @@ pub use crate::refine::RefineMode;
 pub use options::{SegmentationCurvature, SegmentationOptions};
 pub use regions::DEFAULT_EROSION;
 pub(crate) use result::relabelled_region_table;
-pub use result::{NodeOutcome, Region, Segmentation, TreeNode};
+pub use result::{Lap, NodeOutcome, Region, SegmentSeconds, Segmentation, TreeNode};
 pub use scale::{choose_rings, dominant_peak_noise};
 
 use std::sync::Arc;
@@ -109,6 +109,7 @@ pub fn segment_with_curvature(
     if !(mean_edge > 0.0 && mean_edge.is_finite()) {
         return Err(Error::InvalidParameter("mesh has no edge of positive length".into()));
     }
+    let mut clock = Laps::start();
     let scale = scale::curvature_at_scale(topology, options, curvature_at)?;
     let values = options.curvature.values(&scale.curvature, mean_edge);
     let secondary = if options.secondary_split {
@@ -117,13 +118,20 @@ pub fn segment_with_curvature(
         None
     };
     let noise_used = scale::noise_used(&scale, &values, options)?;
-    let mut result =
-        segment_values(mesh, topology, &values, secondary.as_deref(), scale.rings, options)?;
+    let scale_seconds = clock.lap();
+    let refined = options.refine == RefineMode::Fit && !options.keep_edges;
+    // The refinement replaces the region table; it reads only each region's value, core
+    // faces and leaf.
+    let table = if refined { Table::Relabelled } else { Table::Full };
+    let input = Values { values: &values, secondary: secondary.as_deref(), rings: scale.rings };
+    let mut result = propose(mesh, topology, input, options, table)?;
+    result.seconds.scale = scale_seconds;
     result.noise_one_ring = scale.noise_one_ring;
     result.noise_used = noise_used;
     result.values = values;
     crate::cancel::check()?;
-    if options.refine == RefineMode::Fit && !options.keep_edges {
+    if refined {
+        clock.lap();
         crate::refine::apply(
             mesh,
             topology,
@@ -132,6 +140,7 @@ pub fn segment_with_curvature(
             &mut result,
         )?;
         crate::cancel::check()?;
+        result.seconds.refine = clock.lap();
     }
     Ok(result)
 }
@@ -150,17 +159,59 @@ pub fn segment_values(
     rings: usize,
     options: &SegmentationOptions,
 ) -> Result<Segmentation> {
+    propose(mesh, topology, Values { values, secondary, rings }, options, Table::Full)
+}
+
+/// The per-vertex values [`propose`] segments, and the scale they were estimated at.
+struct Values<'a> {
+    values: &'a [f64],
+    secondary: Option<&'a [f64]>,
+    rings: usize,
+}
+
+/// How much of the region table [`propose`] fills.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Table {
+    /// Every column.
+    Full,
+    /// Only what the refinement reads before it relabels: each region's value, core face
+    /// count and leaf (face and vertex counts, area and neighbours left empty).
+    Relabelled,
+}
+
+/// [`segment_values`], with the region table filled as `table` says.
+fn propose(
+    mesh: &Mesh,
+    topology: &Topology,
+    Values { values, secondary, rings }: Values<'_>,
+    options: &SegmentationOptions,
+    table: Table,
+) -> Result<Segmentation> {
     options.validate()?;
     check_inputs(mesh, topology, values, secondary)?;
+    let mut seconds = SegmentSeconds::default();
+    let mut clock = Laps::start();
     let surface = Surface::measure(mesh, topology, values);
+    seconds.surface = clock.lap();
     let leaves = recursion::recurse(&surface, values, secondary, options);
     crate::cancel::check()?;
     let mut partition = leaf_partition(&surface, &leaves);
+    let recursion = clock.lap();
+    seconds.root = leaves.root_seconds;
+    seconds.subtrees = Lap {
+        wall: recursion.wall - leaves.root_seconds.wall,
+        cpu: recursion.cpu - leaves.root_seconds.cpu,
+    };
     if !options.keep_edges {
         handback::hand_back(&surface, &leaves, options, &mut partition);
         crate::cancel::check()?;
     }
-    let regions = result::region_table(&surface, &partition);
+    seconds.handback = clock.lap();
+    let regions = match table {
+        Table::Full => result::region_table(&surface, &partition),
+        Table::Relabelled => result::values_table(&partition),
+    };
+    seconds.table = clock.lap();
     Ok(Segmentation {
         labels: partition.labels,
         regions,
@@ -170,7 +221,49 @@ pub fn segment_values(
         noise_used: f64::NAN,
         values: Vec::new(),
         refinement: None,
+        seconds,
     })
+}
+
+/// A wall clock and the process CPU clock, read in laps.
+pub(super) struct Laps {
+    wall: std::time::Instant,
+    cpu: f64,
+}
+
+impl Laps {
+    pub(super) fn start() -> Self {
+        Laps { wall: std::time::Instant::now(), cpu: process_cpu_seconds() }
+    }
+
+    /// Wall and CPU seconds since the start or the last lap.
+    pub(super) fn lap(&mut self) -> Lap {
+        let (now, cpu) = (std::time::Instant::now(), process_cpu_seconds());
+        let lap = Lap { wall: (now - self.wall).as_secs_f64(), cpu: cpu - self.cpu };
+        (self.wall, self.cpu) = (now, cpu);
+        lap
+    }
+}
+
+/// User plus system CPU seconds of this process, all threads (Linux `/proc/self/stat`, at the
+/// kernel's clock tick; NaN elsewhere): the bench's CPU/wall ratio per stage.
+fn process_cpu_seconds() -> f64 {
+    const TICKS_PER_SECOND: f64 = 100.0;
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the command name (which may hold spaces) closed by ')': utime and stime
+    // are the 12th and 13th of them.
+    let Some((_, after)) = stat.rsplit_once(')') else {
+        return f64::NAN;
+    };
+    let ticks: Vec<f64> =
+        after.split_whitespace().skip(11).take(2).filter_map(|t| t.parse().ok()).collect();
+    if ticks.len() == 2 {
+        (ticks[0] + ticks[1]) / TICKS_PER_SECOND
+    } else {
+        f64::NAN
+    }
 }
 
 /// One value a vertex, and a topology of this mesh.

@@ -33,6 +33,8 @@ pub(super) struct Leaves {
     pub faces: Vec<Vec<u32>>,
     /// The homogeneous interval each leaf's faces were classified in.
     pub intervals: Vec<Interval>,
+    /// Seconds of the root node's analysis (the speed bench's share).
+    pub root_seconds: super::Lap,
 }
 
 /// Scratch of the recursion: per-face and per-vertex arrays reused by every node.
@@ -75,10 +77,13 @@ pub(super) fn recurse<'a>(
         face_region: vec![NO_COMPONENT; face_count],
         faces: Vec::new(),
         intervals: Vec::new(),
+        root_seconds: super::Lap::default(),
     };
     let everything = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut clock = super::Laps::start();
     let all: Vec<u32> = (0..face_count as u32).collect();
     let (root, children) = state.analyse_node(0, &all, None, 0, everything);
+    leaves.root_seconds = clock.lap();
     leaves.tree.push(root);
     if children.is_empty() {
         leaves.add(all, everything, 0);

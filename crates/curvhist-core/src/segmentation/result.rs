@@ -126,6 +126,35 @@ pub struct Segmentation {
     /// What the fit-verified refinement did (`None` with `refine: None`); its `labels` are
     /// moved into `labels` above and left empty here.
     pub refinement: Option<crate::refine::Refinement>,
+    /// Wall seconds of the stages (the speed bench reports their shares).
+    pub seconds: SegmentSeconds,
+}
+
+/// Wall and CPU seconds (all threads: a CPU/wall ratio near 2 on two cores means both are
+/// busy) of the segmentation's stages: the histogram proposal's, then the whole refinement
+/// (its steps' wall seconds in [`crate::refine::Refinement`]'s `seconds`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SegmentSeconds {
+    /// Curvature at the one ring and at the scale chosen, the segmentation values.
+    pub scale: Lap,
+    /// Face values, face normals and the smooth and crease angles (`surface`).
+    pub surface: Lap,
+    /// The root node alone, then its subtrees.
+    pub root: Lap,
+    pub subtrees: Lap,
+    /// Edge faces handed back, coplanar merges and crease cuts.
+    pub handback: Lap,
+    /// The region table.
+    pub table: Lap,
+    /// The whole refinement call (0 without one).
+    pub refine: Lap,
+}
+
+/// Wall and process CPU seconds of one stage (CPU NaN where the platform does not say).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Lap {
+    pub wall: f64,
+    pub cpu: f64,
 }
 
 /// Regions under construction: a label per face (-1: not assigned yet) and, per region in
@@ -173,6 +202,26 @@ pub(super) fn region_table(surface: &Surface, partition: &Partition) -> Vec<Regi
     table_of(surface.mesh, surface.topology, partition)
 }
 
+/// The region table with only each region's value, core face count and leaf filled (counts,
+/// area and neighbours empty): what the refinement reads before it builds its own table.
+pub(super) fn values_table(partition: &Partition) -> Vec<Region> {
+    (0..partition.region_count()).map(|r| empty_region(partition, r)).collect()
+}
+
+/// Region `r` of `partition` with its value, core face count and leaf, nothing counted yet.
+fn empty_region(partition: &Partition, r: usize) -> Region {
+    Region {
+        label: r as u32,
+        face_count: 0,
+        core_face_count: partition.cores[r],
+        area: 0.0,
+        vertex_count: 0,
+        mean_value: partition.values[r],
+        neighbors: Vec::new(),
+        node: partition.nodes[r],
+    }
+}
+
 /// The region table of labels made after the segmentation (the refinement's): per region its
 /// value, core face count and leaf node as given.
 pub(crate) fn relabelled_region_table(
@@ -194,18 +243,7 @@ pub(crate) fn relabelled_region_table(
 
 fn table_of(mesh: &Mesh, topology: &Topology, partition: &Partition) -> Vec<Region> {
     let labels = &partition.labels;
-    let mut regions: Vec<Region> = (0..partition.region_count())
-        .map(|r| Region {
-            label: r as u32,
-            face_count: 0,
-            core_face_count: partition.cores[r],
-            area: 0.0,
-            vertex_count: 0,
-            mean_value: partition.values[r],
-            neighbors: Vec::new(),
-            node: partition.nodes[r],
-        })
-        .collect();
+    let mut regions = values_table(partition);
     let areas = face_areas(mesh);
     for (f, &label) in labels.iter().enumerate().filter(|(_, &l)| l >= 0) {
         regions[label as usize].face_count += 1;
