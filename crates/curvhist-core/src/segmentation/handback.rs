@@ -159,42 +159,160 @@ impl<'a> Growth<'a> {
 /// (key, face, label) queued before; so an entry whose key is above one already queued for
 /// its face can never decide, and is not queued ([`Frontier`]): the same labels as queueing
 /// every entry, with a fraction of the queue's work.
+///
+/// Growth flows only through unassigned faces, so each connected piece of them grows alone
+/// from its own seeds: the entries of one piece come out in the same order with or without
+/// the others' between them. The pieces grow in parallel ([`Pieces`]), with the labels of one
+/// queue over the whole mesh.
 fn grow_back(surface: &Surface, growth: &Growth, labels: &mut [i32]) {
+    let seeds = seed_entries(surface, growth, labels);
+    let pieces = Pieces::of_unassigned(surface, labels);
+    let tasks = pieces.tasks();
+    let mut seeds = pieces.seeds_by_piece(seeds).into_iter();
+    let task_seeds: Vec<Vec<Vec<Entry>>> =
+        tasks.iter().map(|range| seeds.by_ref().take(range.len()).collect()).collect();
+    let fixed: &[i32] = labels;
+    let grown: Vec<Vec<i32>> = tasks
+        .into_par_iter()
+        .zip(task_seeds)
+        .map(|(range, seeds)| {
+            let mut task_labels = Vec::new();
+            for (p, piece_seeds) in range.zip(seeds) {
+                task_labels.extend(grow_piece(surface, growth, fixed, &pieces, p, piece_seeds));
+            }
+            task_labels
+        })
+        .collect();
+    for (&f, label) in pieces.faces.iter().zip(grown.into_iter().flatten()) {
+        labels[f as usize] = label;
+    }
+}
+
+/// The growth of one piece of [`Pieces`] from its seeds (in face then neighbour order), with
+/// `labels` the labels before the growth; returns the labels of its faces (-1: not reached).
+fn grow_piece(
+    surface: &Surface,
+    growth: &Growth,
+    labels: &[i32],
+    pieces: &Pieces,
+    piece: usize,
+    mut seeds: Vec<Entry>,
+) -> Vec<i32> {
     let adjacency = &surface.topology.face_neighbors;
-    let mut frontier = Frontier::new(labels.len());
-    let mut seeds = seed_entries(surface, growth, labels);
-    seeds.retain(|Reverse((cost, f, _))| frontier.improves(*f as usize, *cost));
+    let local = |f: usize| pieces.local[f] as usize;
+    let mut grown = vec![-1i32; pieces.len_of(piece)];
+    let mut frontier = Frontier::new(grown.len());
+    seeds.retain(|Reverse((cost, f, _))| frontier.improves(local(*f as usize), *cost));
     frontier.heap = BinaryHeap::from(seeds);
     while let Some(Reverse((key, f, label))) = frontier.heap.pop() {
         let f = f as usize;
-        if labels[f] >= 0 {
+        if grown[local(f)] >= 0 {
             continue;
         }
-        labels[f] = label;
+        grown[local(f)] = label;
         for &g in adjacency.row(f) {
             let g = g as usize;
+            // Faces labelled before lie outside every piece; the others are in this one.
+            if labels[g] >= 0 {
+                continue;
+            }
+            let at = local(g);
             // The key queued is at least `key` and at least the value gap: an entry whose
             // bound is above the smallest key queued for `g` cannot decide (as `push` would
             // find), so its angle (an `acos`) is not computed.
-            if labels[g] >= 0 || frontier.cannot_improve(g, key) || !growth.allowed(g, f, label) {
+            if grown[at] >= 0 || frontier.cannot_improve(at, key) || !growth.allowed(g, f, label) {
                 continue;
             }
-            if frontier.cannot_improve(g, key.max(growth.value_gap(g, label))) {
+            if frontier.cannot_improve(at, key.max(growth.value_gap(g, label))) {
                 continue;
             }
             // Minimax path cost: crossing a curvature ridge costs the ridge for good.
-            frontier.push(key.max(growth.cost(g, f, label)), g, label);
+            frontier.push(key.max(growth.cost(g, f, label)), at, g, label);
         }
+    }
+    grown
+}
+
+/// A queue entry of [`grow_back`]: (key, face, label), smallest first.
+type Entry = Reverse<(u64, u32, i32)>;
+
+/// The connected pieces of the unassigned faces (label -1), connected across any edge, in
+/// order of their first face; each piece's faces in breadth-first order.
+struct Pieces {
+    /// The faces of piece p are `faces[starts[p]..starts[p + 1]]`.
+    faces: Vec<u32>,
+    starts: Vec<usize>,
+    /// Piece of each face (`u32::MAX`: labelled) and its position in the piece.
+    piece: Vec<u32>,
+    local: Vec<u32>,
+}
+
+/// Faces a parallel task of [`grow_back`] grows at least (whole pieces).
+const FACES_PER_TASK: usize = 1 << 13;
+
+impl Pieces {
+    fn of_unassigned(surface: &Surface, labels: &[i32]) -> Self {
+        let adjacency = &surface.topology.face_neighbors;
+        let mut piece = vec![u32::MAX; labels.len()];
+        let mut local = vec![u32::MAX; labels.len()];
+        let (mut faces, mut starts) = (Vec::new(), vec![0]);
+        for seed in 0..labels.len() {
+            if labels[seed] >= 0 || piece[seed] != u32::MAX {
+                continue;
+            }
+            let id = starts.len() as u32 - 1;
+            piece[seed] = id;
+            let mut members = vec![seed as u32];
+            flood_fill(adjacency, &mut members, |_, g| {
+                let joins = labels[g] < 0 && piece[g] == u32::MAX;
+                if joins {
+                    piece[g] = id;
+                }
+                joins
+            });
+            for (at, &f) in members.iter().enumerate() {
+                local[f as usize] = at as u32;
+            }
+            faces.extend_from_slice(&members);
+            starts.push(faces.len());
+        }
+        Pieces { faces, starts, piece, local }
+    }
+
+    fn len_of(&self, piece: usize) -> usize {
+        self.starts[piece + 1] - self.starts[piece]
+    }
+
+    /// The seeds of each piece, each piece's in their order in `seeds`.
+    fn seeds_by_piece(&self, seeds: Vec<Entry>) -> Vec<Vec<Entry>> {
+        let mut by_piece: Vec<Vec<Entry>> = vec![Vec::new(); self.starts.len() - 1];
+        for entry in seeds {
+            by_piece[self.piece[entry.0 .1 as usize] as usize].push(entry);
+        }
+        by_piece
+    }
+
+    /// Consecutive runs of pieces of at least [`FACES_PER_TASK`] faces (the last may hold
+    /// fewer), so that many small pieces make one task.
+    fn tasks(&self) -> Vec<std::ops::Range<usize>> {
+        let mut tasks = Vec::new();
+        let mut first = 0;
+        for p in 0..self.starts.len() - 1 {
+            if self.starts[p + 1] - self.starts[first] >= FACES_PER_TASK {
+                tasks.push(first..p + 1);
+                first = p + 1;
+            }
+        }
+        if first < self.starts.len() - 1 {
+            tasks.push(first..self.starts.len() - 1);
+        }
+        tasks
     }
 }
 
 /// The first entries of [`grow_back`]: each unassigned face reached from each labelled
 /// neighbour, in face then neighbour order (gathered in parallel, in that order).
-fn seed_entries(
-    surface: &Surface,
-    growth: &Growth,
-    labels: &[i32],
-) -> Vec<Reverse<(u64, u32, i32)>> {
+fn seed_entries(surface: &Surface, growth: &Growth, labels: &[i32]) -> Vec<Entry> {
     let adjacency = &surface.topology.face_neighbors;
     labels
         .par_iter()
@@ -213,9 +331,10 @@ fn seed_entries(
         .collect()
 }
 
-/// The queue of [`grow_back`] with the smallest key queued for each face so far.
+/// The queue of one piece's growth ([`grow_piece`]) with the smallest key queued for each of
+/// its faces so far (by position in the piece).
 struct Frontier {
-    heap: BinaryHeap<Reverse<(u64, u32, i32)>>,
+    heap: BinaryHeap<Entry>,
     smallest: Vec<u64>,
 }
 
@@ -241,8 +360,9 @@ impl Frontier {
         true
     }
 
-    fn push(&mut self, key: u64, face: usize, label: i32) {
-        if self.improves(face, key) {
+    /// Queues `face` (at position `at` in the piece) with `key` and `label` if it can decide.
+    fn push(&mut self, key: u64, at: usize, face: usize, label: i32) {
+        if self.improves(at, key) {
             self.heap.push(Reverse((key, face as u32, label)));
         }
     }
