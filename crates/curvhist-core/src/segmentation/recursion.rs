@@ -3,8 +3,9 @@
 //! a node, the secondary curvature is tried; where neither does, the crease split
 //! ([`super::crease_split`]). Curvature is computed once on the whole mesh and reused (the
 //! submeshes' cores are away from their borders, where a recomputation would differ).
-//! `max_depth` is a safeguard. The subtrees of the root's children run in parallel, each worker
-//! with its own scratch, joined in child order: the tree does not depend on the thread count.
+//! `max_depth` is a safeguard. The subtrees of the root's children run in parallel, one task a
+//! child with a scratch of its own while it runs, joined in child order: the tree does not
+//! depend on the thread count.
 
 use rayon::prelude::*;
 
@@ -147,43 +148,30 @@ impl<'a> State<'a> {
         }
     }
 
-    /// The children's subtrees, in child order, computed in parallel in contiguous chunks of
-    /// children of about equal face counts, one chunk a worker; the first chunk reuses this
-    /// scratch (a node's result does not depend on what a scratch held before: every array is
-    /// set for the node's faces and vertices before it is read), so that one scratch fewer is
-    /// held at the peak.
+    /// The children's subtrees, in child order, computed in parallel, one task a child (so
+    /// that the two cores stay busy whatever the children's sizes), each task with a scratch
+    /// taken from a pool (this one in it): one scratch a worker, plus one for each task started
+    /// by a worker waiting inside a large node's parallel histogram (a node's result
+    /// does not depend on what a scratch held before: every array is set for the node's faces
+    /// and vertices before it is read, and each scratch's stamps are its own).
     fn into_children_subtrees(self, children: Vec<Child>) -> Vec<Subtree> {
-        let workers = rayon::current_num_threads().max(1);
-        let total: usize = children.iter().map(|(c, _)| c.len()).sum();
-        let target = total.div_ceil(workers);
-        let mut chunks: Vec<Vec<Child>> = vec![Vec::new()];
-        let mut current = 0usize;
-        for child in children {
-            if current >= target && chunks.len() < workers {
-                chunks.push(Vec::new());
-                current = 0;
-            }
-            current += child.0.len();
-            chunks.last_mut().expect("one chunk at least").push(child);
-        }
         let (surface, values, secondary, options) =
             (self.surface, self.values, self.secondary, self.options);
-        let mut scratches: Vec<Option<State<'a>>> = Vec::with_capacity(chunks.len());
-        scratches.push(Some(self));
-        scratches.resize_with(chunks.len(), || None);
-        let per_chunk: Vec<Vec<Subtree>> = chunks
+        let pool = std::sync::Mutex::new(vec![self]);
+        let take = || pool.lock().ok().and_then(|mut free| free.pop());
+        children
             .into_par_iter()
-            .zip(scratches)
-            .map(|(chunk, scratch)| {
+            .with_max_len(1)
+            .map(|(faces, interval)| {
                 let mut state =
-                    scratch.unwrap_or_else(|| State::new(surface, values, secondary, options));
-                chunk
-                    .into_iter()
-                    .map(|(faces, interval)| state.subtree(faces, 1, interval))
-                    .collect()
+                    take().unwrap_or_else(|| State::new(surface, values, secondary, options));
+                let subtree = state.subtree(faces, 1, interval);
+                if let Ok(mut free) = pool.lock() {
+                    free.push(state);
+                }
+                subtree
             })
-            .collect();
-        per_chunk.into_iter().flatten().collect()
+            .collect()
     }
 
     /// Pre-order recursion from one node (local ids; see [`Subtree`]).
