@@ -17,7 +17,11 @@ hand-back, crease cut) is the rest of the call. A second call with ``refine="non
 estimated as the proposal minus that. ``--base PYTHON`` (another worktree's
 ``.venv/bin/python``) runs that build too, interleaved run by run with this one, so that both
 see the same machine load; a base without the step timers reports the total only. Labels are
-compared between the builds (``labels_equal``).
+compared between the builds (``labels_equal``). A build whose core reports its stage clocks
+(``stage_seconds``: scale, surface, root node, subtrees, hand-back, table, refinement; wall
+and CPU each) gets ``stage_wall_s``, ``stage_cpu_per_wall`` and ``share`` from them instead
+of the estimate above. ``peak_rss_mb``: the child's peak resident memory after the call
+(the mesh and its topology included).
 
 ``--interrupt`` adds the Ctrl-C latency inside the merge on the torus: a first run measures
 where the merge starts and how long it takes, then fresh runs get SIGINT at 10%, 30% and 50%
@@ -64,6 +68,7 @@ topology_s = time.perf_counter() - start
 start, c0 = time.perf_counter(), cpu()
 out = _core.segment(mesh._core, refine="fit")
 wall, cpu_s = time.perf_counter() - start, cpu() - c0
+peak_rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 labels = np.ascontiguousarray(out["labels"], dtype=np.int64)
 start = time.perf_counter()
 _core.segment(mesh._core, refine="none")
@@ -74,6 +79,8 @@ print(json.dumps({
     "segment_s": wall,
     "segment_cpu_s": cpu_s,
     "refine_seconds": out.get("refine_seconds"),
+    "stage_seconds": out.get("stage_seconds"),
+    "peak_rss_mb": peak_rss_mb,
     "regions": int(labels.max()) + 1 if len(labels) else 0,
     "merges": out.get("refine_merges"),
     "splits": out.get("refine_splits"),
@@ -165,7 +172,22 @@ def run(python: str, mesh: Path) -> dict:
     result = json.loads(done.stdout.strip().splitlines()[-1])
     result["cpu_per_wall"] = result["segment_cpu_s"] / result["segment_s"]
     steps = result.get("refine_seconds")
-    if steps:
+    stages = result.pop("stage_seconds", None)
+    if stages:
+        # The core's own stage clocks: [wall, CPU] each; the refinement split into its steps,
+        # its final region table the rest of its call.
+        refine_wall = stages["refine"][0]
+        parts = {name: wall for name, (wall, _) in stages.items() if name != "refine"}
+        parts.update(steps or {})
+        parts["refine_table"] = max(refine_wall - sum((steps or {}).values()), 0.0)
+        parts["outside_stages"] = result["segment_s"] - sum(w for w, _ in stages.values())
+        result["stage_wall_s"] = parts
+        result["stage_cpu_s"] = {name: cpu for name, (_, cpu) in stages.items()}
+        result["stage_cpu_per_wall"] = {
+            name: (cpu / wall if wall > 0 else None) for name, (wall, cpu) in stages.items()
+        }
+        result["share"] = {name: seconds / result["segment_s"] for name, seconds in parts.items()}
+    elif steps:
         refine = sum(steps.values())
         result["proposal_s"] = result["segment_s"] - refine
         # The proposal of refine="fit" is the histogram-only segmentation plus its crease cut
@@ -196,6 +218,13 @@ def profile(name: str, mesh: Path, triangles: int, versions: dict, runs: int, lo
         entry[version] = median_run(results[version])
     if "base" in versions:
         entry["ratio_new_over_base"] = entry["new"]["segment_s"] / entry["base"]["segment_s"]
+        # Under load the CPU seconds (all threads) are steadier than the wall.
+        entry["cpu_ratio_new_over_base"] = (
+            entry["new"]["segment_cpu_s"] / entry["base"]["segment_cpu_s"]
+        )
+        entry["peak_ratio_new_over_base"] = (
+            entry["new"]["peak_rss_mb"] / entry["base"]["peak_rss_mb"]
+        )
         entry["labels_equal"] = entry["new"]["labels_sha1"] == entry["base"]["labels_sha1"]
     return entry
 

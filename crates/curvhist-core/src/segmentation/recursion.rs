@@ -3,9 +3,12 @@
 //! a node, the secondary curvature is tried; where neither does, the crease split
 //! ([`super::crease_split`]). Curvature is computed once on the whole mesh and reused (the
 //! submeshes' cores are away from their borders, where a recomputation would differ).
-//! `max_depth` is a safeguard. The subtrees of the root's children run in parallel, one task a
-//! child with a scratch of its own while it runs, joined in child order: the tree does not
-//! depend on the thread count.
+//! `max_depth` is a safeguard. The subtrees of the root's children run in parallel, one loop a
+//! worker with its own scratch taking children from a queue, joined in child order: the tree
+//! does not depend on the thread count.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use rayon::prelude::*;
 
@@ -148,30 +151,42 @@ impl<'a> State<'a> {
         }
     }
 
-    /// The children's subtrees, in child order, computed in parallel, one task a child (so
-    /// that the two cores stay busy whatever the children's sizes), each task with a scratch
-    /// taken from a pool (this one in it): one scratch a worker, plus one for each task started
-    /// by a worker waiting inside a large node's parallel histogram (a node's result
-    /// does not depend on what a scratch held before: every array is set for the node's faces
-    /// and vertices before it is read, and each scratch's stamps are its own).
+    /// The children's subtrees, in child order, computed in parallel by one loop a worker,
+    /// each with its own scratch (this one for the first), taking the next child from a shared
+    /// queue, largest first, so that no core idles while children are left whatever their
+    /// sizes, and no more scratches are held than there are workers (a node's result does not
+    /// depend on what a scratch held before: every array is set for the node's faces and
+    /// vertices before it is read, and each scratch's stamps are its own).
     fn into_children_subtrees(self, children: Vec<Child>) -> Vec<Subtree> {
         let (surface, values, secondary, options) =
             (self.surface, self.values, self.secondary, self.options);
-        let pool = std::sync::Mutex::new(vec![self]);
-        let take = || pool.lock().ok().and_then(|mut free| free.pop());
-        children
+        let mut order: Vec<usize> = (0..children.len()).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(children[c].0.len()));
+        let count = children.len();
+        let queue: Vec<Mutex<Option<Child>>> =
+            children.into_iter().map(|c| Mutex::new(Some(c))).collect();
+        let next = AtomicUsize::new(0);
+        let workers = rayon::current_num_threads().clamp(1, count.max(1));
+        let mut scratches: Vec<Option<State<'a>>> = vec![Some(self)];
+        scratches.resize_with(workers, || None);
+        let done: Vec<Vec<(usize, Subtree)>> = scratches
             .into_par_iter()
-            .with_max_len(1)
-            .map(|(faces, interval)| {
+            .map(|scratch| {
                 let mut state =
-                    take().unwrap_or_else(|| State::new(surface, values, secondary, options));
-                let subtree = state.subtree(faces, 1, interval);
-                if let Ok(mut free) = pool.lock() {
-                    free.push(state);
+                    scratch.unwrap_or_else(|| State::new(surface, values, secondary, options));
+                let mut finished = Vec::new();
+                while let Some(&c) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    let child = queue[c].lock().ok().and_then(|mut slot| slot.take());
+                    if let Some((faces, interval)) = child {
+                        finished.push((c, state.subtree(faces, 1, interval)));
+                    }
                 }
-                subtree
+                finished
             })
-            .collect()
+            .collect();
+        let mut subtrees: Vec<(usize, Subtree)> = done.into_iter().flatten().collect();
+        subtrees.sort_unstable_by_key(|(c, _)| *c);
+        subtrees.into_iter().map(|(_, subtree)| subtree).collect()
     }
 
     /// Pre-order recursion from one node (local ids; see [`Subtree`]).

@@ -96,7 +96,13 @@ pub(super) fn curvature_at_scale(
     let one_ring = curvature_at(1)?;
     let one_ring_values = options.curvature.values(&one_ring, topology.mean_edge_length);
     let (rings, noise_one_ring) = choose_rings(&one_ring_values, options)?;
-    let curvature = if rings == 1 { one_ring } else { curvature_at(rings)? };
+    if rings == 1 {
+        return Ok(Scale { rings, noise_one_ring, curvature: one_ring });
+    }
+    // Let go of the one ring (unless the caller holds it) before the wider rings are computed:
+    // the two are not held at once.
+    drop((one_ring, one_ring_values));
+    let curvature = curvature_at(rings)?;
     Ok(Scale { rings, noise_one_ring, curvature })
 }
 
