@@ -3,8 +3,12 @@
 //! a node, the secondary curvature is tried; where neither does, the crease split
 //! ([`super::crease_split`]). Curvature is computed once on the whole mesh and reused (the
 //! submeshes' cores are away from their borders, where a recomputation would differ).
-//! `max_depth` is a safeguard. The subtrees of the root's children run in parallel, each worker
-//! with its own scratch, joined in child order: the tree does not depend on the thread count.
+//! `max_depth` is a safeguard. The subtrees of the root's children run in parallel, one loop a
+//! worker with its own scratch taking children from a queue, joined in child order: the tree
+//! does not depend on the thread count.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use rayon::prelude::*;
 
@@ -33,6 +37,8 @@ pub(super) struct Leaves {
     pub faces: Vec<Vec<u32>>,
     /// The homogeneous interval each leaf's faces were classified in.
     pub intervals: Vec<Interval>,
+    /// Seconds of the root node's analysis (the speed bench's share).
+    pub root_seconds: super::Lap,
 }
 
 /// Scratch of the recursion: per-face and per-vertex arrays reused by every node.
@@ -75,10 +81,13 @@ pub(super) fn recurse<'a>(
         face_region: vec![NO_COMPONENT; face_count],
         faces: Vec::new(),
         intervals: Vec::new(),
+        root_seconds: super::Lap::default(),
     };
     let everything = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut clock = super::Laps::start();
     let all: Vec<u32> = (0..face_count as u32).collect();
     let (root, children) = state.analyse_node(0, &all, None, 0, everything);
+    leaves.root_seconds = clock.lap();
     leaves.tree.push(root);
     if children.is_empty() {
         leaves.add(all, everything, 0);
@@ -142,43 +151,42 @@ impl<'a> State<'a> {
         }
     }
 
-    /// The children's subtrees, in child order, computed in parallel in contiguous chunks of
-    /// children of about equal face counts, one chunk a worker; the first chunk reuses this
-    /// scratch (a node's result does not depend on what a scratch held before: every array is
-    /// set for the node's faces and vertices before it is read), so that one scratch fewer is
-    /// held at the peak.
+    /// The children's subtrees, in child order, computed in parallel by one loop a worker,
+    /// each with its own scratch (this one for the first), taking the next child from a shared
+    /// queue, largest first, so that no core idles while children are left whatever their
+    /// sizes, and no more scratches are held than there are workers (a node's result does not
+    /// depend on what a scratch held before: every array is set for the node's faces and
+    /// vertices before it is read, and each scratch's stamps are its own).
     fn into_children_subtrees(self, children: Vec<Child>) -> Vec<Subtree> {
-        let workers = rayon::current_num_threads().max(1);
-        let total: usize = children.iter().map(|(c, _)| c.len()).sum();
-        let target = total.div_ceil(workers);
-        let mut chunks: Vec<Vec<Child>> = vec![Vec::new()];
-        let mut current = 0usize;
-        for child in children {
-            if current >= target && chunks.len() < workers {
-                chunks.push(Vec::new());
-                current = 0;
-            }
-            current += child.0.len();
-            chunks.last_mut().expect("one chunk at least").push(child);
-        }
         let (surface, values, secondary, options) =
             (self.surface, self.values, self.secondary, self.options);
-        let mut scratches: Vec<Option<State<'a>>> = Vec::with_capacity(chunks.len());
-        scratches.push(Some(self));
-        scratches.resize_with(chunks.len(), || None);
-        let per_chunk: Vec<Vec<Subtree>> = chunks
+        let mut order: Vec<usize> = (0..children.len()).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(children[c].0.len()));
+        let count = children.len();
+        let queue: Vec<Mutex<Option<Child>>> =
+            children.into_iter().map(|c| Mutex::new(Some(c))).collect();
+        let next = AtomicUsize::new(0);
+        let workers = rayon::current_num_threads().clamp(1, count.max(1));
+        let mut scratches: Vec<Option<State<'a>>> = vec![Some(self)];
+        scratches.resize_with(workers, || None);
+        let done: Vec<Vec<(usize, Subtree)>> = scratches
             .into_par_iter()
-            .zip(scratches)
-            .map(|(chunk, scratch)| {
+            .map(|scratch| {
                 let mut state =
                     scratch.unwrap_or_else(|| State::new(surface, values, secondary, options));
-                chunk
-                    .into_iter()
-                    .map(|(faces, interval)| state.subtree(faces, 1, interval))
-                    .collect()
+                let mut finished = Vec::new();
+                while let Some(&c) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                    let child = queue[c].lock().ok().and_then(|mut slot| slot.take());
+                    if let Some((faces, interval)) = child {
+                        finished.push((c, state.subtree(faces, 1, interval)));
+                    }
+                }
+                finished
             })
             .collect();
-        per_chunk.into_iter().flatten().collect()
+        let mut subtrees: Vec<(usize, Subtree)> = done.into_iter().flatten().collect();
+        subtrees.sort_unstable_by_key(|(c, _)| *c);
+        subtrees.into_iter().map(|(_, subtree)| subtree).collect()
     }
 
     /// Pre-order recursion from one node (local ids; see [`Subtree`]).
