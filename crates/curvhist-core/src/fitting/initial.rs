@@ -157,3 +157,38 @@ pub fn init_torus(points: &[Vec3], normals: &[Vec3], tube_curvature: f64) -> Opt
         minor_radius: 1.0 / tube_curvature.abs(),
     })
 }
+
+/// Tube radii [`scan_torus`] tries per factor of ten: neighbouring radii differ by 33%, well
+/// within the reach of the refinement.
+const TUBE_SCAN_STEPS_PER_DECADE: f64 = 8.0;
+
+/// Torus starts when no fit of the region gives its tube curvature (a torus cut into halves
+/// fitted as a sphere and a cone, the sphere's radius 18% off the tube's on the fandisk):
+/// [`init_torus`] at tube radii from `smallest` to `largest` (geometric steps, both signs of
+/// the curvature), the `keep` starts of least RMS distance to `points`, best first.
+pub fn scan_torus(
+    points: &[Vec3],
+    centroids: &[Vec3],
+    normals: &[Vec3],
+    (smallest, largest): (f64, f64),
+    keep: usize,
+) -> Vec<Shape> {
+    if !(smallest > 0.0 && largest > smallest && largest.is_finite()) || points.is_empty() {
+        return Vec::new();
+    }
+    let steps = (TUBE_SCAN_STEPS_PER_DECADE * (largest / smallest).log10()).ceil() as usize;
+    let ratio = (largest / smallest).powf(1.0 / steps.max(1) as f64);
+    let mut scored: Vec<(f64, Shape)> = (0..=steps)
+        .flat_map(|i| [1.0, -1.0].map(|sign| sign / (smallest * ratio.powi(i as i32))))
+        .filter_map(|k| init_torus(centroids, normals, k))
+        .filter(Shape::is_valid)
+        .map(|shape| {
+            let prepared = shape.prepared();
+            let ss: f64 = points.iter().map(|&p| prepared.distance(p).powi(2)).sum();
+            (ss, shape)
+        })
+        .filter(|(ss, _)| ss.is_finite())
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored.into_iter().take(keep).map(|(_, s)| s).collect()
+}

@@ -23,7 +23,7 @@ mod initial;
 mod refine;
 
 pub use initial::{
-    cylinder_with_axis, init_cone, init_cylinder, init_plane, init_sphere, init_torus,
+    cylinder_with_axis, init_cone, init_cylinder, init_plane, init_sphere, init_torus, scan_torus,
 };
 pub use refine::{fit_best, refine, Fit, FitOptions};
 

@@ -7,6 +7,11 @@
 //! primitive. The cost of a pair is that cross mean square over sigma^2. Pairs are taken
 //! greedily by ascending cost (ties by labels) and merged when their union passes the union
 //! test ([`super::union::test_union`], on bounded samples of large regions).
+//! One exception to the screen: two parts of different types neither of which is a limit of
+//! the other (a sphere and a cylinder or cone, [`super::union::joint_type`]) can be two halves
+//! of a torus, which neither part's primitive explains; such pairs, when small (at most the fit
+//! sample of vertices together), are queued after the screened ones (their cost is above the
+//! clip level) and tested as a torus ([`super::union::test_union_joint`]).
 //! Union-find keeps the labels; a merged region's pairs with its neighbours are pushed again.
 //!
 //! **Parallel, same result.** The greedy order is serial, but a pair's union test depends only
@@ -21,7 +26,10 @@ use std::collections::{BTreeSet, BinaryHeap, HashMap};
 
 use rayon::prelude::*;
 
-use super::union::{merge_sorted, sample_points, test_sample_size, test_union, tilt_of, Union};
+use super::union::{
+    joint_type, merge_sorted, sample_points, test_sample_size, test_union, test_union_joint,
+    tilt_of, Union,
+};
 use super::verify::{NoiseModel, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
 use crate::topology::Topology;
@@ -142,13 +150,18 @@ impl Merger<'_, '_> {
         }
         self.heap.extend(held.into_iter().map(Reverse));
         self.fill_tilts(regions, &used);
-        let (ctx, noise, tilt) = (self.ctx, self.noise, &self.own_tilt);
+        let (ctx, noise, tilt, limit) = (self.ctx, self.noise, &self.own_tilt, self.limit);
         let results: Vec<Option<Union>> = batch
             .par_iter()
-            .map(|&(_, a, b, _, _)| {
+            .map(|&(cost, a, b, _, _)| {
                 let (a, b) = (a as usize, b as usize);
                 let (ta, tb) = (tilt[a].unwrap_or(0.0), tilt[b].unwrap_or(0.0));
-                test_union(ctx, noise, (&regions[a], ta), (&regions[b], tb))
+                let (ra, rb) = ((&regions[a], ta), (&regions[b], tb));
+                if f64::from_bits(cost) <= CLIP_SIGMAS * CLIP_SIGMAS {
+                    test_union(ctx, noise, ra, rb)
+                } else {
+                    test_union_joint(ctx, noise, ra, rb, limit)
+                }
             })
             .collect();
         self.verdicts.extend(batch.into_iter().zip(results));
@@ -236,7 +249,16 @@ fn screen_cost(
         ss / points.len().max(1) as f64
     };
     let cost = cross(a, b).min(cross(b, a)) / (noise.sigma * noise.sigma);
-    (cost <= CLIP_SIGMAS * CLIP_SIGMAS).then_some(cost)
+    (cost <= CLIP_SIGMAS * CLIP_SIGMAS || joint_candidate(ctx, a, b)).then_some(cost)
+}
+
+/// A pair the screen rejects is still tested as one primitive of the parts' joint type
+/// ([`joint_type`], [`test_union_joint`]) when there is one and the union has at most the
+/// fit sample of vertices (its longer fit then costs about one fit of a large union).
+fn joint_candidate(ctx: &Context<'_>, a: &FittedRegion, b: &FittedRegion) -> bool {
+    let (Some(sa), Some(sb)) = (a.shape, b.shape) else { return false };
+    joint_type(sa.kind(), sb.kind()).is_some()
+        && a.vertices.len() + b.vertices.len() <= ctx.options.fit_points
 }
 
 /// Give every connected piece of a label but its largest to the label it shares most edges

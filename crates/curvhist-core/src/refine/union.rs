@@ -5,7 +5,8 @@
 //! [`super::verify`]: each part's vertex residuals under the union's primitive
 //! ([`part_ratio`]), each part's face normals (at most [`super::verify::TILTED_SHARE`] more of
 //! its area tilted than under its own primitive, [`tilted_area_ratio`]), and the union's own
-//! residuals ([`fit_ratio`], [`robust_ratio`]).
+//! residuals ([`fit_ratio`], [`robust_ratio`]). A sphere part and a cylinder or cone part
+//! are also fitted as their joint type, a torus ([`test_union_joint`]), with the same tests.
 //!
 //! **Bounded samples.** A test never looks at more than [`test_sample_size`] vertices (and
 //! twice as many faces) of a part: a strided subsample of its sorted lists. The chi-square
@@ -21,12 +22,13 @@
 
 use std::borrow::Cow;
 
+use super::split::fit::tube_curvature;
 use super::verify::{
     fit_ratio, part_ratio, robust_ratio, tilted_area_ratio, NoiseModel, RegionResiduals,
     MIN_SIGMA_SPREAD,
 };
 use super::{Context, FittedRegion};
-use crate::fitting::{fit_best, FitOptions, Shape};
+use crate::fitting::{fit_best, init_torus, scan_torus, FitOptions, PrimitiveType, Shape};
 use crate::Vec3;
 
 /// Most vertices (and faces) of a part a union test looks at: the smallest n whose test
@@ -132,6 +134,93 @@ pub fn test_union_within(
     }
     let fit_sample = union_points(ctx, a, b, ctx.options.fit_points, limit);
     let shape = fit_points(ctx, &[a.shape?, b.shape?], &fit_sample)?;
+    test_union_shape(ctx, noise, (a, own_tilt_a), (b, own_tilt_b), limit, shape)
+}
+
+/// The type of which both parts' types are special or limiting cases when neither type is
+/// one of the other's: a sphere (a torus of zero major radius) and a cylinder or cone (a torus
+/// tube over a short arc of its ring, or far from its axis) can be two halves of one torus.
+/// Planes are limits of every curved type and cylinders of cones, so every other pair's
+/// union is already fitted as one of the parts' own types.
+pub fn joint_type(a: PrimitiveType, b: PrimitiveType) -> Option<PrimitiveType> {
+    use PrimitiveType::{Cone, Cylinder, Sphere, Torus};
+    match (a, b) {
+        (Sphere, Cylinder | Cone) | (Cylinder | Cone, Sphere) => Some(Torus),
+        _ => None,
+    }
+}
+
+/// Most Levenberg-Marquardt iterations per robust round of a joint-type fit: the torus of
+/// two halves fitted as sphere and cone lies far from the closed-form start (a major radius
+/// of 50 tubes on the fandisk: 20 iterations stop at 80% of it). Joint-type unions have at
+/// most `fit_points` vertices, so ten times the default costs about one large union's fit.
+const JOINT_FIT_ITERATIONS: usize = 200;
+
+/// Widest torus tube a joint fit starts from, x the union's size: wider tubes are planes or
+/// cylinders within any noise (the split's plausibility limit is 1000 sizes).
+const TUBE_SCAN_LIMIT: f64 = 1e3;
+
+/// Scanned torus starts refined per joint fit (besides those from the parts' own tubes).
+const SCANNED_STARTS: usize = 2;
+
+/// [`test_union`] for a pair the screen rejects because the parts' types differ (neither
+/// part's primitive explains the other), fitted as their [`joint_type`] from the closed-form
+/// torus starts of the parts' tube curvatures; `None` without a joint type.
+pub fn test_union_joint(
+    ctx: &Context<'_>,
+    noise: &NoiseModel,
+    (a, own_tilt_a): (&FittedRegion, f64),
+    (b, own_tilt_b): (&FittedRegion, f64),
+    limit: usize,
+) -> Option<Union> {
+    if crate::cancel::is_requested() {
+        return None;
+    }
+    let own = [a.shape?, b.shape?];
+    joint_type(own[0].kind(), own[1].kind())?;
+    let vertices = merge_sorted(&a.vertices, &b.vertices);
+    let points = sample_points(ctx, &vertices, ctx.options.fit_points);
+    let faces = merge_sorted(&a.faces, &b.faces);
+    let (centroids, normals) = face_samples(ctx, &faces, 2 * ctx.options.fit_points);
+    let size = crate::vec3::bounding_box_diagonal(&points).max(ctx.topology.mean_edge_length);
+    let tubes = (ctx.topology.mean_edge_length, TUBE_SCAN_LIMIT * size);
+    let mut starts = scan_torus(&points, &centroids, &normals, tubes, SCANNED_STARTS);
+    starts.extend(
+        own.iter()
+            .filter_map(|s| tube_curvature(s, &centroids, &normals))
+            .filter_map(|k| init_torus(&centroids, &normals, k)),
+    );
+    let options = FitOptions {
+        scale_floor: 1e-9 * size,
+        max_iterations: JOINT_FIT_ITERATIONS,
+        ..FitOptions::default()
+    };
+    let shape = fit_best(&starts, &points, size, &options)?.shape;
+    test_union_shape(ctx, noise, (a, own_tilt_a), (b, own_tilt_b), limit, shape)
+}
+
+/// Centroids and unit normals of a strided sample of at most `count` of `faces`.
+fn face_samples(ctx: &Context<'_>, faces: &[u32], count: usize) -> (Vec<Vec3>, Vec<Vec3>) {
+    let (points, triangles) = (ctx.mesh.vertices(), ctx.mesh.faces());
+    let sample = strided(faces, count);
+    let centroid = |f: u32| {
+        let [i, j, k] = triangles[f as usize].map(|v| points[v as usize]);
+        crate::vec3::scale(crate::vec3::add(crate::vec3::add(i, j), k), 1.0 / 3.0)
+    };
+    let centroids = sample.iter().map(|&f| centroid(f)).collect();
+    let normals = sample.iter().map(|&f| ctx.face_normals[f as usize]).collect();
+    (centroids, normals)
+}
+
+/// The tests of this module for a union primitive `shape` already fitted.
+fn test_union_shape(
+    ctx: &Context<'_>,
+    noise: &NoiseModel,
+    (a, own_tilt_a): (&FittedRegion, f64),
+    (b, own_tilt_b): (&FittedRegion, f64),
+    limit: usize,
+    shape: Shape,
+) -> Option<Union> {
     // Each part must be explained by the union's primitive on its own (vertex residuals, and
     // face normals), then the union.
     for (part, own_tilt) in [(a, own_tilt_a), (b, own_tilt_b)] {

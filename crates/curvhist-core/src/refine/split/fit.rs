@@ -103,7 +103,7 @@ pub(super) fn starts_of(
 
 /// Signed curvature across a sphere or cylinder fit (positive where the normals point away
 /// from its centre or axis: convex).
-pub(super) fn tube_curvature(shape: &Shape, centroids: &[Vec3], normals: &[Vec3]) -> Option<f64> {
+pub(crate) fn tube_curvature(shape: &Shape, centroids: &[Vec3], normals: &[Vec3]) -> Option<f64> {
     let (radius, outward) = match *shape {
         Shape::Sphere { center, radius } => {
             let side: f64 =

@@ -32,7 +32,7 @@
 
 mod assignment;
 mod cleanup;
-mod fit;
+pub(crate) mod fit;
 mod growth;
 mod noise;
 mod region;
