@@ -285,3 +285,28 @@ fn detection_is_deterministic_whatever_the_thread_count() {
     assert!(full.iter().all(|(_, s)| s.is_some()));
     assert_eq!(format!("{full:?}"), format!("{shapes:?}"));
 }
+
+#[test]
+fn scanned_torus_starts_find_the_tube_without_a_curvature() {
+    // Points and outward normals of a narrow torus zone (major 13, tube 0.25, 45 degrees of
+    // the tube over 10 degrees of the ring): the best scanned start's tube is within one scan
+    // step (33%) of the truth, and it is a torus start at all.
+    let (major, minor) = (13.0f64, 0.25f64);
+    let (mut points, mut normals) = (Vec::new(), Vec::new());
+    for i in 0..5 {
+        let phi = (i as f64 - 2.0) * 11.25f64.to_radians();
+        for j in 0..40 {
+            let theta = 10f64.to_radians() * j as f64 / 39.0;
+            let n = [phi.cos() * theta.cos(), phi.cos() * theta.sin(), phi.sin()];
+            let rho = major + minor * phi.cos();
+            points.push([rho * theta.cos(), rho * theta.sin(), minor * phi.sin()]);
+            normals.push(n);
+        }
+    }
+    let starts = curvhist_core::fitting::scan_torus(&points, &points, &normals, (0.01, 100.0), 1);
+    let Some(Shape::Torus { minor_radius, major_radius, .. }) = starts.first().copied() else {
+        panic!("no torus start: {starts:?}");
+    };
+    assert!((minor_radius / minor).ln().abs() < 1.33f64.ln(), "tube {minor_radius}");
+    assert!((major_radius - major).abs() < 0.2 * major, "ring {major_radius}");
+}

@@ -134,3 +134,103 @@ fn strips_of_large_cylinders_merge_to_one_per_copy_whatever_the_thread_count() {
         assert_eq!(run.fit_ratios, runs[0].fit_ratios);
     }
 }
+
+/// A band of a torus (major radius 13, tube 0.25, as the fandisk's fillet) over `arc` radians
+/// of its ring in `segments` columns and two rows of triangles across 45 degrees of the tube:
+/// three circles of vertices. Faces of row 0 come first.
+fn torus_band(segments: usize, arc: f64) -> Mesh {
+    let (major, minor) = (13.0, 0.25);
+    let mut vertices = Vec::new();
+    for i in 0..3 {
+        let phi = (i as f64 - 1.0) * 22.5f64.to_radians();
+        for j in 0..=segments {
+            let theta = arc * j as f64 / segments as f64;
+            let rho = major + minor * phi.cos();
+            vertices.push([rho * theta.cos(), rho * theta.sin(), minor * phi.sin()]);
+        }
+    }
+    let id = |i: usize, j: usize| (i * (segments + 1) + j) as u32;
+    let mut faces = Vec::new();
+    for i in 0..2 {
+        for j in 0..segments {
+            faces.push([id(i, j), id(i, j + 1), id(i + 1, j + 1)]);
+            faces.push([id(i, j), id(i + 1, j + 1), id(i + 1, j)]);
+        }
+    }
+    Mesh::new(vertices, faces).expect("valid band")
+}
+
+#[test]
+fn two_halves_of_a_torus_fitted_as_sphere_and_cone_merge_into_the_torus() {
+    use curvhist_core::fitting::{init_cone, init_sphere};
+    use curvhist_core::refine::union::test_union_joint;
+    let segments = 23;
+    let mesh = torus_band(segments, 0.18);
+    let topology = Topology::build(&mesh);
+    let face_normals = normals::face_normals(&mesh);
+    let options = RefineOptions::default();
+    let ctx = Context {
+        mesh: &mesh,
+        topology: &topology,
+        face_normals: &face_normals,
+        options: &options,
+    };
+    let noise = noise(0.02 * topology.mean_edge_length);
+    let row = |r: u32| -> Vec<u32> {
+        (0..2 * segments as u32).map(|f| f + r * 2 * segments as u32).collect()
+    };
+    let part = |faces: Vec<u32>, sphere: bool| {
+        let vertices = ctx.vertices_of(&faces);
+        let points = sample_points(&ctx, &vertices, options.fit_points);
+        let start = if sphere {
+            init_sphere(&points)
+        } else {
+            let centroids: Vec<_> = faces
+                .iter()
+                .map(|&f| {
+                    let [a, b, c] = mesh.faces()[f as usize].map(|v| mesh.vertices()[v as usize]);
+                    [
+                        (a[0] + b[0] + c[0]) / 3.0,
+                        (a[1] + b[1] + c[1]) / 3.0,
+                        (a[2] + b[2] + c[2]) / 3.0,
+                    ]
+                })
+                .collect();
+            let normals: Vec<_> = faces.iter().map(|&f| face_normals[f as usize]).collect();
+            init_cone(&centroids, &normals)
+        };
+        let shape = fit_points(&ctx, &[start.expect("a start")], &points);
+        let region = ctx.region(faces, shape);
+        let tilt = tilt_of(&ctx, &region.shape.expect("fitted"), &region.faces, usize::MAX, &noise);
+        (region, tilt)
+    };
+    let (a, b) = (part(row(0), true), part(row(1), false));
+    assert_eq!(a.0.shape.map(|s| s.kind()), Some(PrimitiveType::Sphere));
+    assert_eq!(b.0.shape.map(|s| s.kind()), Some(PrimitiveType::Cone));
+    let limit = usize::MAX;
+    let union = test_union_joint(&ctx, &noise, (&a.0, a.1), (&b.0, b.1), limit)
+        .expect("the two halves are one torus");
+    let Shape::Torus { major_radius, minor_radius, .. } = union.shape else {
+        panic!("a torus, got {:?}", union.shape);
+    };
+    assert!(
+        // over 10 degrees of the ring its radius is the weakly determined parameter
+        (major_radius / 13.0 - 1.0).abs() < 0.05 && (minor_radius / 0.25 - 1.0).abs() < 0.02,
+        "torus {major_radius} / {minor_radius}"
+    );
+}
+
+#[test]
+fn only_a_sphere_with_a_cylinder_or_cone_has_a_joint_type() {
+    use curvhist_core::refine::union::joint_type;
+    use PrimitiveType::{Cone, Cylinder, Plane, Sphere, Torus};
+    assert_eq!(joint_type(Sphere, Cone), Some(Torus));
+    assert_eq!(joint_type(Cylinder, Sphere), Some(Torus));
+    // A plane and a fillet (cylinder or torus) are fitted as the fillet's type only: the
+    // third-type fit of such unions merged planar facets and a 12-face fillet into a cone.
+    for (a, b) in
+        [(Plane, Cylinder), (Plane, Torus), (Cylinder, Cone), (Plane, Cone), (Sphere, Torus)]
+    {
+        assert_eq!(joint_type(a, b), None, "{a:?} + {b:?}");
+    }
+}

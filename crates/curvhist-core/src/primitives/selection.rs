@@ -21,7 +21,9 @@ pub(super) type Choice = (PrimitiveType, Fit, String);
 /// Fits whose robust residual is below this many mean edges are exact: their vertices lie on
 /// the surface up to the rounding of the coordinates (a float32 STL export of a 200 mm part
 /// rounds at about 1e-5 mm), and the F test would compare roundings. Every exact fit passes,
-/// and the tie-breaks (face centroids, face normals) choose among them.
+/// and the tie-breaks (face centroids, face normals) choose among them. Exact means every
+/// vertex (the RMS), not half of them (the robust residual): a sphere through the vertices
+/// of half a sparse torus zone is no exact fit of the zone (gmsh Rook, typed "other" then).
 const EXACT_FIT: f64 = 1e-4;
 
 /// A type, its fit and its F statistic against the best fit.
@@ -219,7 +221,7 @@ impl Context<'_> {
         let passing: Vec<Candidate> = plausible
             .iter()
             .map(|(k, f)| (*k, *f, test.f_statistic(*k, &f.shape)))
-            .filter(|(_, fit, f)| *f <= f_critical || fit.robust_scale <= exact)
+            .filter(|(_, fit, f)| *f <= f_critical || fit.rms <= exact)
             .collect();
         let first = *passing.first()?;
         let (candidate, chord) = self.prefer_by_centroids(first, &passing, faces.0);
