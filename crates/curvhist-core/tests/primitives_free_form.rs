@@ -114,3 +114,43 @@ fn a_sparse_hole_wall_is_a_cylinder_not_the_sphere_through_its_circles() {
         assert_eq!(found.kind, PrimitiveType::Cylinder, "r {radius}: {}", found.type_reason);
     }
 }
+
+/// A fillet band of a torus as gmsh tessellates a thin one (gmsh_RookTargetv12's: ring 70,
+/// tube 0.9): one row of quads between two circles of `segments` vertices over 40 degrees of
+/// the tube, every tenth quad split at a vertex of the torus in its middle (5% interior
+/// vertices), the others in two triangles.
+fn fillet_band(segments: usize) -> Mesh {
+    let (major, minor) = (70.0, 0.9);
+    let at = |phi: f64, theta: f64| {
+        let rho = major + minor * phi.cos();
+        [rho * theta.cos(), rho * theta.sin(), minor * phi.sin()]
+    };
+    let theta = |k: f64| TAU * k / segments as f64;
+    let half = 20f64.to_radians();
+    let mut vertices: Vec<[f64; 3]> = Vec::new();
+    for phi in [-half, half] {
+        vertices.extend((0..segments).map(|k| at(phi, theta(k as f64))));
+    }
+    let s = segments as u32;
+    let mut faces = Vec::new();
+    for k in 0..s {
+        let (a, b, c, d) = (k, (k + 1) % s, s + (k + 1) % s, s + k);
+        if k % 10 == 0 {
+            let m = vertices.len() as u32;
+            vertices.push(at(0.0, theta(k as f64 + 0.5)));
+            faces.extend([[a, b, m], [b, c, m], [c, d, m], [d, a, m]]);
+        } else {
+            faces.extend([[a, b, c], [a, c, d]]);
+        }
+    }
+    Mesh::new(vertices, faces).unwrap()
+}
+
+#[test]
+fn a_thin_fillet_band_is_a_torus_not_the_sphere_through_its_two_circles() {
+    // The sphere through the two circles holds 95% of the vertices exactly (median residual
+    // zero) but not the interior ones: no exact fit, so the torus is chosen, not a sphere
+    // that the misfit rule then rejects as "other".
+    let found = one_region(&fillet_band(600));
+    assert_eq!(found.kind, PrimitiveType::Torus, "{}", found.type_reason);
+}
