@@ -176,8 +176,9 @@ pub struct PrimitiveOptions {
     pub max_misfit_ratio: f64,
     /// On sparse regions (few interior vertices, as sparse CAD exports), let every exact fit
     /// (robust residual under 1e-4 mean edges) pass the model selection and break their ties by
-    /// the face normals (`selection.rs`). Default true; the segmentation's first fits
-    /// (`refine`) keep it off, so its labels are those measured without it.
+    /// the face normals (`selection.rs`). Default true, also in the segmentation's first fits
+    /// (`refine`): without it a sparse hole wall (one row of triangles) fits as a sphere, and
+    /// the merge then joins it with its countersink as a torus.
     pub exact_fit_ties: bool,
     /// Adaptive distance tolerance in predicted noise sigmas. Default 3.
     pub inlier_sigmas: f64,

@@ -278,7 +278,6 @@ fn fit_shapes(
     let options = PrimitiveOptions {
         screen_points: ctx.options.fit_points,
         max_fit_points: ctx.options.fit_points,
-        exact_fit_ties: false,
         ..PrimitiveOptions::default()
     };
     let found = primitives::detect_shapes(ctx.mesh, ctx.topology, &view, labels, &options)?;
