@@ -101,6 +101,7 @@ def analyze(
     weld_tolerance: float | None = None,
     fit_primitives: bool = True,
     progress=None,
+    on_curvature_ready=None,
 ) -> PipelineResult:
     """Run the pipeline on a mesh or a mesh file; see :class:`PipelineResult`.
 
@@ -112,6 +113,9 @@ def analyze(
     ``fit_primitives`` is off, :func:`curvhist.primitives` and :func:`curvhist.quality` on
     those regions. ``weld_tolerance``: as for :func:`curvhist.load`, when ``source`` is a path.
     ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
+    ``on_curvature_ready``: optional function called with the result so far (mesh, curvature,
+    histograms) before the regions are computed, e.g. to start writing files meanwhile
+    (:class:`curvhist.report.writer.EarlyWrites`).
     """
     from .primitives import DEFAULT_RINGS as FIT_RINGS
     from .primitives import primitives
@@ -138,6 +142,8 @@ def analyze(
             },
         )
         result = PipelineResult(mesh, curv, histograms, watch.timings)
+        if on_curvature_ready is not None:
+            on_curvature_ready(result)
         if labels is not None:
             result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
         elif segment_regions:

@@ -102,6 +102,7 @@ def run_analyze(args) -> int:
     from ..pipeline import analyze
     from ..progress import Progress
     from ..report import preload, write_analysis
+    from ..report.writer import EarlyWrites
 
     if args.primitives and not args.labels:
         raise ValueError("--primitives needs --labels (the regions they belong to)")
@@ -110,6 +111,10 @@ def run_analyze(args) -> int:
     with (
         OutputFolder(args.output, ends_command=True) as folder,
         Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress,
+        # curvature.npz and the 3D view's decimation, made while the regions are computed
+        EarlyWrites(
+            folder, html=not args.no_html, max_display_faces=args.max_display_faces
+        ) as early,
     ):
         # the writers' libraries import during the Rust stages (which release the GIL),
         # once the segmentation's memory peak is over
@@ -125,6 +130,7 @@ def run_analyze(args) -> int:
             refine=args.refine,
             fit_primitives=not args.primitives,
             progress=_StageHooks(progress, {after_regions: preload}),
+            on_curvature_ready=early.start,
         )
         if primitives is not None:
             result.primitives = primitives
@@ -135,6 +141,7 @@ def run_analyze(args) -> int:
             max_display_faces=args.max_display_faces,
             progress=progress,
             units=args.units,
+            early=early,
         )
         if args.json:  # read while the folder is still ours
             report_text = Path(written["report"]).read_text()

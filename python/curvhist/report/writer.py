@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..output_folder import held
 from ..pipeline import with_driver_histogram
-from .display import MAX_DISPLAY_FACES, decimate_for_display
+from .display import MAX_DISPLAY_FACES, decimate_for_display, display_geometry
 from .document import build_report, region_table, segmentation_driver
 from .files import write_curvature, write_histogram_png, write_json, write_labels
 from .html import write_html
@@ -40,6 +40,63 @@ def preload() -> threading.Thread:
     thread = threading.Thread(target=work, name="curvhist-preload", daemon=True)
     thread.start()
     return thread
+
+
+class EarlyWrites:
+    """The writers' work that needs only the mesh and its curvature, done by a background
+    thread as soon as the pipeline has them (:meth:`start`, the ``on_curvature_ready`` hook of
+    :func:`~curvhist.pipeline.analyze`): ``curvature.npz`` into ``out_dir`` (a folder, or a
+    held :class:`~curvhist.output_folder.OutputFolder`: its staging folder) and the 3D view's
+    decimation, while the segmentation runs in Rust (which releases the GIL and leaves part
+    of the second core idle) instead of after the analysis. Hand it to :func:`write_analysis`
+    (``early=``), which then writes only what is left.
+
+    A context manager: leaving it waits for the job running (a fraction of a second) and drops
+    the others, so that nothing is written into a folder being removed after an error or a
+    Ctrl-C."""
+
+    def __init__(self, out_dir, *, html=True, curvature_file=True, max_display_faces=None):
+        self._target = out_dir  # an OutputFolder makes its staging folder on first use
+        self.html, self.curvature_file = html, curvature_file
+        self.max_faces = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
+        self.timer = _Timer()
+        self._pool = None
+        self._jobs: dict = {}
+
+    @property
+    def out_dir(self) -> Path:
+        return Path(getattr(self._target, "staging", self._target))
+
+    def __enter__(self) -> EarlyWrites:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def start(self, result) -> None:
+        """Queue the work on ``result`` (a pipeline result with its mesh and curvature)."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="curvhist-early")
+        run = self._pool.submit
+        if self.curvature_file:
+            path = self.out_dir / "curvature.npz"
+            job = run(self.timer.run, "curvature", lambda: write_curvature(path, result) or path)
+            self._jobs["curvature"] = job
+        if self.html:
+            faces = self.max_faces
+            job = run(self.timer.run, "decimate", lambda: display_geometry(result.mesh, faces))
+            self._jobs["decimate"] = job
+
+    def done(self, kind: str, out_dir: Path):
+        """The result of job ``kind`` once it has finished ("curvature": the path written,
+        "decimate": the geometry), its error raised here; None when it was not queued for
+        ``out_dir``."""
+        job = self._jobs.get(kind)
+        if job is None or Path(out_dir) != self.out_dir:
+            return None
+        return job.result()
 
 
 class WrittenFiles(dict):
@@ -94,6 +151,7 @@ def write_analysis(
     max_display_faces: int | None = None,
     progress=None,
     units: str | None = None,
+    early: EarlyWrites | None = None,
 ) -> WrittenFiles:
     """Write a :class:`~curvhist.pipeline.PipelineResult` into ``out_dir``; return the paths
     by kind (:class:`WrittenFiles`, which also holds the timings).
@@ -105,7 +163,8 @@ def write_analysis(
     ``labels.npy`` and ``segments.ply`` when the result has a segmentation. The time of each
     write goes into the report's timings as ``write_<kind>`` (``report.json``'s own excepted).
     ``result`` is not changed. ``units``: the length unit when the file does not say one
-    (default mm; see :mod:`curvhist.report.units`).
+    (default mm; see :mod:`curvhist.report.units`). ``early``: the :class:`EarlyWrites`
+    started during the analysis, whose files and decimation are taken instead of made again.
 
     ``out_dir`` (a path or a held :class:`~curvhist.output_folder.OutputFolder`) ends up
     holding this run's files and nothing else: they are written into a staging folder beside
@@ -114,14 +173,15 @@ def write_analysis(
     """
     with held(out_dir) as folder:
         options = (html, png, curvature_file, max_display_faces, units)
-        written = _write_files(result, folder.staging, options, progress)
+        written = _write_files(result, folder.staging, options, progress, early)
         folder.commit()
     return written.moved_to(folder.path)
 
 
-def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFiles:
+def _write_files(result, out_dir: Path, options: tuple, progress, early) -> WrittenFiles:
     """Every file of :func:`write_analysis` into the (staging) folder ``out_dir``."""
     html, png, curvature_file, max_display_faces, units = options
+    early = early or EarlyWrites(out_dir, html=False, curvature_file=False)
     began = time.perf_counter()
     timer = _Timer(progress)
     written: dict[str, Path] = {}
@@ -133,10 +193,17 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     # written by a second thread while this one draws the figure and builds the pages.
     arrays_timer = _Timer()  # the progress display shows one stage at a time: told below
     with ThreadPoolExecutor(1, thread_name_prefix="curvhist-write") as pool:
-        arrays = pool.submit(_write_arrays, result, regions, out_dir, curvature_file, arrays_timer)
-        report = _write_pages(result, regions, out_dir, options, timer, written)
+        arrays = pool.submit(
+            _write_arrays, result, regions, out_dir, curvature_file, arrays_timer, early
+        )
+        report = _write_pages(result, regions, out_dir, options, timer, written, early)
         written.update(arrays.result())
     timer.add(arrays_timer.timings)
+    for key, seconds in early.timer.timings.items():
+        if key in timer.timings:  # the early part of a write done here too
+            timer.timings[key] += seconds
+        else:
+            timer.add({key: seconds})
     # the whole report but its own JSON encoding and write (a few ms)
     timer.timings["report"] = time.perf_counter() - began
     report["timings"].update(timer.timings)
@@ -144,18 +211,22 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     return WrittenFiles(written, {**result.timings, **timer.timings})
 
 
-def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer) -> dict:
-    """``labels.npy``, ``segments.ply`` and ``curvature.npz``; their paths by kind."""
+def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer, early) -> dict:
+    """``labels.npy``, ``segments.ply`` and ``curvature.npz`` (unless ``early`` wrote it);
+    their paths by kind."""
     written: dict[str, Path] = {}
     if regions is not None:
         written.update(timer.run("labels", lambda: write_labels(result, regions, out_dir)))
     if curvature_file:
         written["curvature"] = out_dir / "curvature.npz"
-        timer.run("curvature", lambda: write_curvature(written["curvature"], result))
+        if early.done("curvature", out_dir) is None:
+            timer.run("curvature", lambda: write_curvature(written["curvature"], result))
     return written
 
 
-def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written: dict) -> dict:
+def _write_pages(
+    result, regions, out_dir: Path, options: tuple, timer, written: dict, early
+) -> dict:
     """``histograms.png`` and ``report.html`` (paths added to ``written``); returns the report
     document (not yet written)."""
     html, png, curvature_file, max_display_faces, units = options
@@ -174,7 +245,8 @@ def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written:
     if html:
         written["html"] = out_dir / "report.html"
         limit = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
-        view = timer.run("decimate", lambda: decimate_for_display(result, regions, limit))
+        geometry = early.done("decimate", out_dir) if early.max_faces == limit else None
+        view = timer.run("decimate", lambda: decimate_for_display(result, regions, limit, geometry))
         display = view.info
     files = {kind: path.name for kind, path in written.items()}
     result = replace(result, timings={**result.timings, **timer.timings})
