@@ -62,6 +62,12 @@ impl Mesh {
         &self.faces
     }
 
+    /// The faces to change in place, for the repair's orientation (which only swaps corners
+    /// of a face: every index stays valid).
+    pub(crate) fn faces_mut(&mut self) -> &mut [[u32; 3]] {
+        &mut self.faces
+    }
+
     pub fn vertex_count(&self) -> usize {
         self.vertices.len()
     }

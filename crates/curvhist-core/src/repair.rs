@@ -19,14 +19,19 @@
 //! 5. **orientation** (optional): see [`RepairOptions::orient`].
 //!
 //! A mesh that needs no repair comes back unchanged: same vertices in the same order, same faces.
-//! All steps are sequential or use order-independent parallel sorts, so the result does not
-//! depend on the number of threads.
+//! All steps are sequential or use order-independent parallel sorts and per-face parallel
+//! passes, so the result does not depend on the number of threads.
+//!
+//! Orientation needs the faces across every edge, which the mesh's [`Topology`] holds: it is
+//! built once here and handed on with the repaired mesh ([`Repaired::topology`]), since
+//! flipping a face (swapping two corners) changes none of its tables.
 
-use rayon::slice::ParallelSliceMut;
+use rayon::prelude::*;
 
 use crate::cancel;
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
+use crate::topology::Topology;
 use crate::union_find::UnionFind;
 use crate::vec3;
 use crate::weld;
@@ -91,6 +96,9 @@ pub struct Repaired {
     pub vertex_map: Vec<u32>,
     /// For each repaired face, the index of the input face it came from.
     pub face_origin: Vec<u32>,
+    /// The repaired mesh's topology, built for the orientation (`None` without
+    /// [`RepairOptions::orient`]): the same as `Topology::build(&repaired.mesh)`.
+    pub topology: Option<Topology>,
 }
 
 /// Marks "no index" in index arrays.
@@ -109,15 +117,19 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     let (input_vertices, mut faces) = mesh.into_parts();
     let input_vertex_count = input_vertices.len();
 
-    let (welded_vertices, weld_map) = if options.weld {
-        let (exact, exact_map) = weld::exact(input_vertices)?;
-        let exact_count = exact.len();
-        let (near, near_map) = weld::within(exact, options.weld_tolerance)?;
-        report.near_welded_vertices = exact_count - near.len();
-        (near, exact_map.iter().map(|&v| near_map[v as usize]).collect())
-    } else {
-        (input_vertices, (0..input_vertex_count as u32).collect::<Vec<u32>>())
-    };
+    let (welded_vertices, weld_map) =
+        if options.weld && weld::proved_apart(&input_vertices, &faces, options.weld_tolerance)? {
+            let identity = (0..input_vertex_count as u32).collect();
+            (input_vertices, identity)
+        } else if options.weld {
+            let (exact, exact_map) = weld::exact(input_vertices)?;
+            let exact_count = exact.len();
+            let (near, near_map) = weld::within(exact, options.weld_tolerance)?;
+            report.near_welded_vertices = exact_count - near.len();
+            (near, exact_map.iter().map(|&v| near_map[v as usize]).collect())
+        } else {
+            (input_vertices, (0..input_vertex_count as u32).collect::<Vec<u32>>())
+        };
     report.welded_vertices = input_vertex_count - welded_vertices.len();
 
     for face in &mut faces {
@@ -138,10 +150,9 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     report.unreferenced_vertices = welded_vertex_count - vertices.len();
     let vertex_map = weld_map.iter().map(|&welded| compaction_map[welded as usize]).collect();
 
-    if options.orient {
-        orient(&vertices, &mut faces, &mut report)?;
-    }
-    Ok(Repaired { mesh: Mesh::new(vertices, faces)?, report, vertex_map, face_origin })
+    let mut mesh = Mesh::new(vertices, faces)?;
+    let topology = if options.orient { Some(orient(&mut mesh, &mut report)?) } else { None };
+    Ok(Repaired { mesh, report, vertex_map, face_origin, topology })
 }
 
 /// The maps are `u32` with `u32::MAX` reserved for "dropped".
@@ -270,22 +281,18 @@ struct Neighbour {
 
 /// Edge adjacency of the faces, as far as orientation needs it.
 struct FaceAdjacency {
-    /// Across side `i` of face `f` (from corner `i` to corner `i + 1`), if manifold.
+    /// Across side `i` of face `f` (from corner `i` to corner `i + 1`), if manifold; `None`
+    /// on a boundary or non-manifold edge.
     neighbours: Vec<[Option<Neighbour>; 3]>,
-    /// The face lies on a boundary or a non-manifold edge.
-    touches_open_edge: Vec<bool>,
     /// Pairs of faces sharing a non-manifold edge: connected, but orientation does not pass.
     bridges: Vec<(u32, u32)>,
-    boundary_edges: usize,
-    non_manifold_edges: usize,
 }
 
-/// One side of one face, filed under its lower vertex.
-#[derive(Debug, Clone, Copy)]
-struct EdgeUse {
-    higher_vertex: u32,
-    face: u32,
-    side: u8,
+impl FaceAdjacency {
+    /// The face lies on a boundary or a non-manifold edge.
+    fn touches_open_edge(&self, face: usize) -> bool {
+        self.neighbours[face].iter().any(Option::is_none)
+    }
 }
 
 /// Side `side` of `face` as (from, to) vertex indices.
@@ -294,79 +301,64 @@ fn side_vertices(face: [u32; 3], side: usize) -> (u32, u32) {
     (face[side], face[(side + 1) % 3])
 }
 
-/// Build the adjacency by a counting sort of all face sides on their lower vertex, then a sort
-/// of each (short) bucket on the higher vertex: equal edges end up next to each other.
-fn face_adjacency(faces: &[[u32; 3]], vertex_count: usize) -> Result<FaceAdjacency> {
-    let mut offsets = vec![0usize; vertex_count + 1];
-    for face in faces {
-        for side in 0..3 {
-            let (from, to) = side_vertices(*face, side);
-            offsets[from.min(to) as usize + 1] += 1;
-        }
-    }
-    for v in 0..vertex_count {
-        offsets[v + 1] += offsets[v];
-    }
-    let mut next = offsets.clone();
-    let mut uses = vec![EdgeUse { higher_vertex: 0, face: 0, side: 0 }; 3 * faces.len()];
-    for (f, face) in faces.iter().enumerate() {
-        for side in 0..3 {
-            let (from, to) = side_vertices(*face, side);
-            let bucket = &mut next[from.min(to) as usize];
-            uses[*bucket] =
-                EdgeUse { higher_vertex: from.max(to), face: f as u32, side: side as u8 };
-            *bucket += 1;
-        }
-    }
-
-    let mut adjacency = FaceAdjacency {
-        neighbours: vec![[None; 3]; faces.len()],
-        touches_open_edge: vec![false; faces.len()],
-        bridges: Vec::new(),
-        boundary_edges: 0,
-        non_manifold_edges: 0,
-    };
-    for v in 0..vertex_count {
-        cancel::check_every(v)?;
-        let bucket = &mut uses[offsets[v]..offsets[v + 1]];
-        bucket.sort_unstable_by_key(|edge_use| (edge_use.higher_vertex, edge_use.face));
-        for same_edge in bucket.chunk_by(|a, b| a.higher_vertex == b.higher_vertex) {
-            adjacency.record_edge(faces, same_edge);
-        }
-    }
-    Ok(adjacency)
+/// Whether `face` has the side `from` -> `to` (rather than `to` -> `from`).
+#[inline]
+fn traverses(face: [u32; 3], from: u32, to: u32) -> bool {
+    (0..3).any(|side| side_vertices(face, side) == (from, to))
 }
 
-impl FaceAdjacency {
-    /// Record one edge from all its uses (sorted by face).
-    fn record_edge(&mut self, faces: &[[u32; 3]], uses: &[EdgeUse]) {
-        match uses {
-            [only] => {
-                self.boundary_edges += 1;
-                self.touches_open_edge[only.face as usize] = true;
+/// The side of `face` that `other` shares (both ends among its corners). After the clean-up
+/// two faces share at most one side: sharing two would make them duplicates.
+#[inline]
+fn shared_side(face: [u32; 3], other: [u32; 3]) -> Option<usize> {
+    (0..3).find(|&side| {
+        let (from, to) = side_vertices(face, side);
+        other.contains(&from) && other.contains(&to)
+    })
+}
+
+/// The manifold neighbours of every face and the non-manifold bridges, from the topology's
+/// face adjacency: a side shared with exactly one other face is manifold. One face per task
+/// (each non-manifold edge's bridges recorded by its lowest face), so the result is the same
+/// whatever the thread count.
+fn face_adjacency(faces: &[[u32; 3]], topology: &Topology) -> Result<FaceAdjacency> {
+    let per_face = |f: usize| {
+        let (face, across) = (faces[f], topology.face_neighbors.row(f));
+        let mut counts = [0usize; 3];
+        let mut lowest = [0u32; 3]; // rows are sorted: the first face met on a side
+        for &other in across {
+            if let Some(side) = shared_side(face, faces[other as usize]) {
+                lowest[side] = if counts[side] == 0 { other } else { lowest[side] };
+                counts[side] += 1;
             }
-            [first, second] => {
-                let forward = |u: &EdgeUse| {
-                    let (from, to) = side_vertices(faces[u.face as usize], u.side as usize);
-                    from < to
-                };
-                let same_direction = forward(first) == forward(second);
-                self.neighbours[first.face as usize][first.side as usize] =
-                    Some(Neighbour { face: second.face, same_direction });
-                self.neighbours[second.face as usize][second.side as usize] =
-                    Some(Neighbour { face: first.face, same_direction });
-            }
-            _ => {
-                self.non_manifold_edges += 1;
-                for pair in uses.windows(2) {
-                    self.bridges.push((pair[0].face, pair[1].face));
-                }
-                for edge_use in uses {
-                    self.touches_open_edge[edge_use.face as usize] = true;
+        }
+        let mut neighbours = [None; 3];
+        let mut bridges = Vec::new();
+        for side in 0..3 {
+            let (from, to) = side_vertices(face, side);
+            if counts[side] == 1 {
+                let same_direction = traverses(faces[lowest[side] as usize], from, to);
+                neighbours[side] = Some(Neighbour { face: lowest[side], same_direction });
+            } else if counts[side] > 1 && (f as u32) < lowest[side] {
+                // the edge's faces in order: this one, then the others on the side
+                let mut previous = f as u32;
+                for &other in across {
+                    if shared_side(face, faces[other as usize]) == Some(side) {
+                        bridges.push((previous, other));
+                        previous = other;
+                    }
                 }
             }
         }
-    }
+        (neighbours, bridges)
+    };
+    let (neighbours, bridges): (Vec<_>, Vec<_>) = (0..faces.len())
+        .into_par_iter()
+        .with_min_len(cancel::CHECK_INTERVAL)
+        .map(|f| if cancel::is_requested() { ([None; 3], Vec::new()) } else { per_face(f) })
+        .unzip();
+    cancel::check()?;
+    Ok(FaceAdjacency { neighbours, bridges: bridges.into_iter().flatten().collect() })
 }
 
 /// Faces reached from one start face through manifold edges, with a consistent orientation
@@ -467,13 +459,15 @@ fn signed_volumes(vertices: &[Vec3], faces: &[[u32; 3]], patches: &Patches) -> V
 }
 
 /// Make orientation consistent and closed components outward; fill the topology counts.
-fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) -> Result<()> {
-    let adjacency = face_adjacency(faces, vertices.len())?;
+/// Returns the mesh's topology (flips change none of it).
+fn orient(mesh: &mut Mesh, report: &mut RepairReport) -> Result<Topology> {
+    let topology = Topology::try_build(mesh)?;
+    let adjacency = face_adjacency(mesh.faces(), &topology)?;
     let patches = propagate_orientation(&adjacency)?;
     let closed = closed_patches(&patches, &adjacency);
-    let invert = patch_inversions(vertices, faces, &patches, &closed);
+    let invert = patch_inversions(mesh.vertices(), mesh.faces(), &patches, &closed);
     let mut flipped_faces = 0;
-    for (f, face) in faces.iter_mut().enumerate() {
+    for (f, face) in mesh.faces_mut().iter_mut().enumerate() {
         if patches.flip[f] != invert[patches.patch_of[f] as usize] {
             face.swap(1, 2);
             flipped_faces += 1;
@@ -481,15 +475,17 @@ fn orient(vertices: &[Vec3], faces: &mut [[u32; 3]], report: &mut RepairReport) 
     }
     report.flipped_faces = flipped_faces;
     count_topology(&patches, &closed, &adjacency, report);
-    Ok(())
+    report.boundary_edges = topology.boundary_edge_count;
+    report.non_manifold_edges = topology.non_manifold_edge_count;
+    Ok(topology)
 }
 
 /// Per patch: none of its faces lies on a boundary or non-manifold edge. Such a patch is a
 /// whole closed component, since only non-manifold edges join patches.
 fn closed_patches(patches: &Patches, adjacency: &FaceAdjacency) -> Vec<bool> {
     let mut closed = vec![true; patches.count()];
-    for (&patch, &open) in patches.patch_of.iter().zip(&adjacency.touches_open_edge) {
-        closed[patch as usize] &= !open;
+    for (face, &patch) in patches.patch_of.iter().enumerate() {
+        closed[patch as usize] &= !adjacency.touches_open_edge(face);
     }
     closed
 }
@@ -521,7 +517,7 @@ fn patch_inversions(
         .collect()
 }
 
-/// Fill the component and edge counts of the report.
+/// Fill the component counts of the report.
 fn count_topology(
     patches: &Patches,
     closed: &[bool],
@@ -538,6 +534,4 @@ fn count_topology(
     report.closed_components = closed.iter().filter(|&&c| c).count();
     report.non_orientable_components =
         (0..patches.count()).filter(|p| is_root(p) && component_conflicted[*p]).count();
-    report.boundary_edges = adjacency.boundary_edges;
-    report.non_manifold_edges = adjacency.non_manifold_edges;
 }

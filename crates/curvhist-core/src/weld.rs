@@ -39,6 +39,27 @@ pub(crate) fn exact(vertices: Vec<Vec3>) -> Result<(Vec<Vec3>, Vec<u32>)> {
     number_in_input_order(vertices, first)
 }
 
+/// Whether no two vertices lie within `relative_tolerance` of the bounding-box diagonal (0:
+/// none is bit-identical to another), proved by one sweep ([`has_close_pair`]): both welds
+/// would then keep every vertex where it is, so they can be skipped. Tried only when the faces
+/// share their corners (fewer vertices than faces, as in a PLY or OBJ file): in a triangle
+/// soup every corner has copies and the sweep's sort would be spent for nothing. `false`
+/// means "not proved", never "some are close".
+pub(crate) fn proved_apart(
+    vertices: &[Vec3],
+    faces: &[[u32; 3]],
+    relative_tolerance: f64,
+) -> Result<bool> {
+    if vertices.len() >= faces.len() {
+        return Ok(false);
+    }
+    let tolerance = relative_tolerance * vec3::bounding_box_diagonal(vertices);
+    if !tolerance.is_finite() {
+        return Ok(false);
+    }
+    Ok(!has_close_pair(vertices, tolerance)?)
+}
+
 /// Turn `representative[i]` (the earliest vertex `i` merges into, `i` itself when kept) into
 /// the kept vertices in input order and each vertex's index among them.
 fn number_in_input_order(

@@ -5,6 +5,7 @@ mod common;
 use common::repair::*;
 use common::rng::Rng;
 use curvhist_core::repair::{repair, RepairOptions, Repaired};
+use curvhist_core::topology::Topology;
 use curvhist_core::Mesh;
 
 fn repair_default(mesh: Mesh) -> Repaired {
@@ -158,4 +159,29 @@ fn orientation_can_be_switched_off() {
 
     assert_eq!(repaired.mesh.faces(), inside_out.as_slice());
     assert_eq!(repaired.report, Default::default());
+}
+
+#[test]
+fn the_topology_handed_back_is_that_of_the_repaired_mesh() {
+    // A torus with scattered flips and a non-manifold book beside it: faces flipped after the
+    // topology was built must leave every table as a fresh build finds it.
+    let (mut vertices, mut faces) = torus_parts(24, 16);
+    let mut rng = Rng::new(11);
+    faces.iter_mut().filter(|_| rng.below(3) == 0).for_each(|face| *face = flip(*face));
+    let base = vertices.len() as u32;
+    vertices.extend([[5.0, 0.0, 0.0], [5.0, 0.0, 1.0], [6.0, 0.0, 0.5], [4.0, 0.0, 0.5]]);
+    vertices.push([5.0, 1.0, 0.5]);
+    faces.extend([[0, 1, 2], [0, 1, 3], [1, 0, 4]].map(|face| face.map(|v| v + base)));
+    let repaired = repair_default(Mesh::new(vertices, faces).unwrap());
+    assert!(repaired.report.flipped_faces > 0);
+    assert_eq!(repaired.report.non_manifold_edges, 1);
+
+    let kept = repaired.topology.expect("built for the orientation");
+    let fresh = Topology::build(&repaired.mesh);
+    assert_eq!(kept.vertex_neighbors, fresh.vertex_neighbors);
+    assert_eq!(kept.vertex_faces, fresh.vertex_faces);
+    assert_eq!(kept.face_neighbors, fresh.face_neighbors);
+    assert_eq!(kept.boundary_vertex, fresh.boundary_vertex);
+    assert_eq!(kept.mean_edge_length.to_bits(), fresh.mean_edge_length.to_bits());
+    assert_eq!(kept.boundary_edge_count, repaired.report.boundary_edges);
 }

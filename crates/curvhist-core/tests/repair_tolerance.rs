@@ -133,3 +133,23 @@ fn a_close_pair_among_many_vertices_of_equal_x_is_welded() {
     assert_eq!(repaired.report.near_welded_vertices, 1);
     assert_eq!(repaired.vertex_map[400], repaired.vertex_map[210]);
 }
+
+#[test]
+fn copies_in_an_indexed_mesh_are_welded() {
+    // Fewer vertices than faces, as a PLY file holds them: the weld first tries to prove all
+    // vertices apart; one exact and one near copy must make it weld as usual.
+    let (vertices, faces) = torus_parts(24, 16);
+    let (count, near) = (vertices.len() as u32, vertices[9].map(|c| c + 1e-12));
+    let mut with_copies = vertices.clone();
+    with_copies.extend([vertices[5], near]);
+    let mut copied_faces = faces.clone();
+    for (original, copy) in [(5, count), (9, count + 1)] {
+        let face = copied_faces.iter_mut().find(|face| face.contains(&original)).unwrap();
+        face.iter_mut().filter(|v| **v == original).for_each(|v| *v = copy);
+    }
+    let repaired = repair(Mesh::new(with_copies, copied_faces).unwrap(), tolerant(1e-9)).unwrap();
+    assert_eq!(repaired.report.welded_vertices, 2);
+    assert_eq!(repaired.report.near_welded_vertices, 1);
+    assert_eq!(repaired.vertex_map[count as usize..], [5, 9]);
+    assert_eq!(repaired.mesh.faces(), faces.as_slice());
+}

@@ -71,6 +71,15 @@ impl CoreMesh {
         CoreMesh { mesh, topology: OnceLock::new(), shared: Mutex::new(None) }
     }
 
+    /// A mesh whose topology is known already (the repair's).
+    fn with_topology(mesh: Mesh, topology: Option<Topology>) -> Self {
+        let core = CoreMesh::with_mesh(mesh);
+        if let Some(topology) = topology {
+            let _ = core.topology.set(topology);
+        }
+        core
+    }
+
     /// The curvature with `options`: the shared one when sharing is on and it was computed
     /// already, else computed (and kept when sharing is on). Call without the GIL.
     pub(crate) fn shared_curvature(
@@ -314,7 +323,7 @@ fn repair_mesh<'py>(
     };
     let repaired = without_gil(py, || repair::repair(mesh, options)).or_raise()?;
     let report = report_dict(py, &repaired.report)?;
-    let core = Bound::new(py, CoreMesh::with_mesh(repaired.mesh))?;
+    let core = Bound::new(py, CoreMesh::with_topology(repaired.mesh, repaired.topology))?;
     let vertices_out = vertices_view(&core)?;
     let faces_out = faces_view(&core)?;
     Ok((
