@@ -111,10 +111,7 @@ def run_analyze(args) -> int:
     with (
         OutputFolder(args.output, ends_command=True) as folder,
         Progress(_planned_stages(args), enabled=False if args.quiet else None) as progress,
-        # curvature.npz and the 3D view's decimation, made while the regions are computed
-        EarlyWrites(
-            folder, html=not args.no_html, max_display_faces=args.max_display_faces
-        ) as early,
+        EarlyWrites(folder) as early,  # curvature.npz, written while the regions are computed
     ):
         # the writers' libraries import during the Rust stages (which release the GIL),
         # once the segmentation's memory peak is over

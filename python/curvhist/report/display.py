@@ -125,22 +125,12 @@ def _region_positions(labels: np.ndarray, regions: list[dict]) -> np.ndarray:
     return index[np.where(labels >= 0, labels, size + 1)]
 
 
-def display_geometry(mesh, max_faces: int) -> tuple:
-    """:func:`decimate` of ``mesh`` to ``max_faces`` (its surface area from the core, not
-    kept: this may run while the regions are computed, whose memory peak it must not raise)."""
-    area = float(mesh._core.face_areas().sum())  # the bits of mesh.face_areas()
-    return decimate(mesh.vertices, mesh.faces, max_faces, area=area)
-
-
-def decimate_for_display(
-    result, regions: list[dict] | None, max_faces: int, geometry: tuple | None = None
-) -> DisplayMesh:
-    """The 3D view's mesh: :func:`decimate` of the analysed mesh (``geometry``: that of
-    :func:`display_geometry`, when computed already) and per drawn face its region,
-    primitive type and normalized mean curvature (taken from the source face)."""
-    if geometry is None:
-        geometry = display_geometry(result.mesh, max_faces)
-    vertices, faces, face_index, cell = geometry
+def decimate_for_display(result, regions: list[dict] | None, max_faces: int) -> DisplayMesh:
+    """The 3D view's mesh: :func:`decimate` of the analysed mesh and per drawn face its
+    region, primitive type and normalized mean curvature (taken from the source face)."""
+    mesh = result.mesh
+    area = float(mesh.face_areas().sum())
+    vertices, faces, face_index, cell = decimate(mesh.vertices, mesh.faces, max_faces, area=area)
     region = type_code = None
     if regions is not None and result.segmentation is not None:
         labels = np.asarray(field_of(result.segmentation, "labels"))[face_index]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..output_folder import held
 from ..pipeline import with_driver_histogram
-from .display import MAX_DISPLAY_FACES, decimate_for_display, display_geometry
+from .display import MAX_DISPLAY_FACES, decimate_for_display
 from .document import build_report, region_table, segmentation_driver
 from .files import write_curvature, write_histogram_png, write_json, write_labels
 from .html import write_html
@@ -43,22 +43,24 @@ def preload() -> threading.Thread:
 
 
 class EarlyWrites:
-    """The writers' work that needs only the mesh and its curvature, done by a background
-    thread as soon as the pipeline has them (:meth:`start`, the ``on_curvature_ready`` hook of
-    :func:`~curvhist.pipeline.analyze`): ``curvature.npz`` into ``out_dir`` (a folder, or a
-    held :class:`~curvhist.output_folder.OutputFolder`: its staging folder) and the 3D view's
-    decimation, while the segmentation runs in Rust (which releases the GIL and leaves part
-    of the second core idle) instead of after the analysis. Hand it to :func:`write_analysis`
-    (``early=``), which then writes only what is left.
+    """The file that needs only the mesh and its curvature, ``curvature.npz``, written by a
+    background thread into ``out_dir`` (a folder, or a held
+    :class:`~curvhist.output_folder.OutputFolder`: its staging folder) as soon as the
+    pipeline has them (:meth:`start`, the ``on_curvature_ready`` hook of
+    :func:`~curvhist.pipeline.analyze`), while the segmentation runs in Rust (which releases
+    the GIL and leaves part of the second core idle) instead of after the analysis. Hand it
+    to :func:`write_analysis` (``early=``), which then writes only what is left.
+
+    The 3D view's decimation was tried here too and left out: its result, held through the
+    segmentation, raised the 1M-triangle peak by about 9 bytes per triangle.
 
     A context manager: leaving it waits for the job running (a fraction of a second) and drops
     the others, so that nothing is written into a folder being removed after an error or a
     Ctrl-C."""
 
-    def __init__(self, out_dir, *, html=True, curvature_file=True, max_display_faces=None):
+    def __init__(self, out_dir, *, curvature_file=True):
         self._target = out_dir  # an OutputFolder makes its staging folder on first use
-        self.html, self.curvature_file = html, curvature_file
-        self.max_faces = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
+        self.curvature_file = curvature_file
         self.timer = _Timer()
         self._pool = None
         self._jobs: dict = {}
@@ -84,15 +86,10 @@ class EarlyWrites:
             path = self.out_dir / "curvature.npz"
             job = run(self.timer.run, "curvature", lambda: write_curvature(path, result) or path)
             self._jobs["curvature"] = job
-        if self.html:
-            faces = self.max_faces
-            job = run(self.timer.run, "decimate", lambda: display_geometry(result.mesh, faces))
-            self._jobs["decimate"] = job
 
     def done(self, kind: str, out_dir: Path):
-        """The result of job ``kind`` once it has finished ("curvature": the path written,
-        "decimate": the geometry), its error raised here; None when it was not queued for
-        ``out_dir``."""
+        """The result of job ``kind`` once it has finished ("curvature": the path written),
+        its error raised here; None when it was not queued for ``out_dir``."""
         job = self._jobs.get(kind)
         if job is None or Path(out_dir) != self.out_dir:
             return None
@@ -164,7 +161,7 @@ def write_analysis(
     write goes into the report's timings as ``write_<kind>`` (``report.json``'s own excepted).
     ``result`` is not changed. ``units``: the length unit when the file does not say one
     (default mm; see :mod:`curvhist.report.units`). ``early``: the :class:`EarlyWrites`
-    started during the analysis, whose files and decimation are taken instead of made again.
+    started during the analysis, whose files are not written again.
 
     ``out_dir`` (a path or a held :class:`~curvhist.output_folder.OutputFolder`) ends up
     holding this run's files and nothing else: they are written into a staging folder beside
@@ -181,7 +178,7 @@ def write_analysis(
 def _write_files(result, out_dir: Path, options: tuple, progress, early) -> WrittenFiles:
     """Every file of :func:`write_analysis` into the (staging) folder ``out_dir``."""
     html, png, curvature_file, max_display_faces, units = options
-    early = early or EarlyWrites(out_dir, html=False, curvature_file=False)
+    early = early or EarlyWrites(out_dir, curvature_file=False)
     began = time.perf_counter()
     timer = _Timer(progress)
     written: dict[str, Path] = {}
@@ -196,14 +193,10 @@ def _write_files(result, out_dir: Path, options: tuple, progress, early) -> Writ
         arrays = pool.submit(
             _write_arrays, result, regions, out_dir, curvature_file, arrays_timer, early
         )
-        report = _write_pages(result, regions, out_dir, options, timer, written, early)
+        report = _write_pages(result, regions, out_dir, options, timer, written)
         written.update(arrays.result())
     timer.add(arrays_timer.timings)
-    for key, seconds in early.timer.timings.items():
-        if key in timer.timings:  # the early part of a write done here too
-            timer.timings[key] += seconds
-        else:
-            timer.add({key: seconds})
+    timer.add(early.timer.timings)  # told to the progress display now
     # the whole report but its own JSON encoding and write (a few ms)
     timer.timings["report"] = time.perf_counter() - began
     report["timings"].update(timer.timings)
@@ -224,9 +217,7 @@ def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer, e
     return written
 
 
-def _write_pages(
-    result, regions, out_dir: Path, options: tuple, timer, written: dict, early
-) -> dict:
+def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written: dict) -> dict:
     """``histograms.png`` and ``report.html`` (paths added to ``written``); returns the report
     document (not yet written)."""
     html, png, curvature_file, max_display_faces, units = options
@@ -245,8 +236,7 @@ def _write_pages(
     if html:
         written["html"] = out_dir / "report.html"
         limit = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
-        geometry = early.done("decimate", out_dir) if early.max_faces == limit else None
-        view = timer.run("decimate", lambda: decimate_for_display(result, regions, limit, geometry))
+        view = timer.run("decimate", lambda: decimate_for_display(result, regions, limit))
         display = view.info
     files = {kind: path.name for kind, path in written.items()}
     result = replace(result, timings={**result.timings, **timer.timings})
