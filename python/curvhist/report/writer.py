@@ -42,6 +42,60 @@ def preload() -> threading.Thread:
     return thread
 
 
+class EarlyWrites:
+    """The file that needs only the mesh and its curvature, ``curvature.npz``, written by a
+    background thread into ``out_dir`` (a folder, or a held
+    :class:`~curvhist.output_folder.OutputFolder`: its staging folder) as soon as the
+    pipeline has them (:meth:`start`, the ``on_curvature_ready`` hook of
+    :func:`~curvhist.pipeline.analyze`), while the segmentation runs in Rust (which releases
+    the GIL and leaves part of the second core idle) instead of after the analysis. Hand it
+    to :func:`write_analysis` (``early=``), which then writes only what is left.
+
+    The 3D view's decimation was tried here too and left out: its result, held through the
+    segmentation, raised the 1M-triangle peak by about 9 bytes per triangle.
+
+    A context manager: leaving it waits for the job running (a fraction of a second) and drops
+    the others, so that nothing is written into a folder being removed after an error or a
+    Ctrl-C."""
+
+    def __init__(self, out_dir, *, curvature_file=True):
+        self._target = out_dir  # an OutputFolder makes its staging folder on first use
+        self.curvature_file = curvature_file
+        self.timer = _Timer()
+        self._pool = None
+        self._jobs: dict = {}
+
+    @property
+    def out_dir(self) -> Path:
+        return Path(getattr(self._target, "staging", self._target))
+
+    def __enter__(self) -> EarlyWrites:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+
+    def start(self, result) -> None:
+        """Queue the work on ``result`` (a pipeline result with its mesh and curvature)."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="curvhist-early")
+        run = self._pool.submit
+        if self.curvature_file:
+            path = self.out_dir / "curvature.npz"
+            job = run(self.timer.run, "curvature", lambda: write_curvature(path, result) or path)
+            self._jobs["curvature"] = job
+
+    def done(self, kind: str, out_dir: Path):
+        """The result of job ``kind`` once it has finished ("curvature": the path written),
+        its error raised here; None when it was not queued for ``out_dir``."""
+        job = self._jobs.get(kind)
+        if job is None or Path(out_dir) != self.out_dir:
+            return None
+        return job.result()
+
+
 class WrittenFiles(dict):
     """The paths written, by kind (a dict: ``report``, ``curvature``, ``histograms``, ``html``,
     ``labels``, ``segments``), and ``timings``: the stage timings of the result followed by
@@ -94,6 +148,7 @@ def write_analysis(
     max_display_faces: int | None = None,
     progress=None,
     units: str | None = None,
+    early: EarlyWrites | None = None,
 ) -> WrittenFiles:
     """Write a :class:`~curvhist.pipeline.PipelineResult` into ``out_dir``; return the paths
     by kind (:class:`WrittenFiles`, which also holds the timings).
@@ -105,7 +160,8 @@ def write_analysis(
     ``labels.npy`` and ``segments.ply`` when the result has a segmentation. The time of each
     write goes into the report's timings as ``write_<kind>`` (``report.json``'s own excepted).
     ``result`` is not changed. ``units``: the length unit when the file does not say one
-    (default mm; see :mod:`curvhist.report.units`).
+    (default mm; see :mod:`curvhist.report.units`). ``early``: the :class:`EarlyWrites`
+    started during the analysis, whose files are not written again.
 
     ``out_dir`` (a path or a held :class:`~curvhist.output_folder.OutputFolder`) ends up
     holding this run's files and nothing else: they are written into a staging folder beside
@@ -114,14 +170,15 @@ def write_analysis(
     """
     with held(out_dir) as folder:
         options = (html, png, curvature_file, max_display_faces, units)
-        written = _write_files(result, folder.staging, options, progress)
+        written = _write_files(result, folder.staging, options, progress, early)
         folder.commit()
     return written.moved_to(folder.path)
 
 
-def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFiles:
+def _write_files(result, out_dir: Path, options: tuple, progress, early) -> WrittenFiles:
     """Every file of :func:`write_analysis` into the (staging) folder ``out_dir``."""
     html, png, curvature_file, max_display_faces, units = options
+    early = early or EarlyWrites(out_dir, curvature_file=False)
     began = time.perf_counter()
     timer = _Timer(progress)
     written: dict[str, Path] = {}
@@ -133,10 +190,13 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     # written by a second thread while this one draws the figure and builds the pages.
     arrays_timer = _Timer()  # the progress display shows one stage at a time: told below
     with ThreadPoolExecutor(1, thread_name_prefix="curvhist-write") as pool:
-        arrays = pool.submit(_write_arrays, result, regions, out_dir, curvature_file, arrays_timer)
+        arrays = pool.submit(
+            _write_arrays, result, regions, out_dir, curvature_file, arrays_timer, early
+        )
         report = _write_pages(result, regions, out_dir, options, timer, written)
         written.update(arrays.result())
     timer.add(arrays_timer.timings)
+    timer.add(early.timer.timings)  # told to the progress display now
     # the whole report but its own JSON encoding and write (a few ms)
     timer.timings["report"] = time.perf_counter() - began
     report["timings"].update(timer.timings)
@@ -144,14 +204,16 @@ def _write_files(result, out_dir: Path, options: tuple, progress) -> WrittenFile
     return WrittenFiles(written, {**result.timings, **timer.timings})
 
 
-def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer) -> dict:
-    """``labels.npy``, ``segments.ply`` and ``curvature.npz``; their paths by kind."""
+def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer, early) -> dict:
+    """``labels.npy``, ``segments.ply`` and ``curvature.npz`` (unless ``early`` wrote it);
+    their paths by kind."""
     written: dict[str, Path] = {}
     if regions is not None:
         written.update(timer.run("labels", lambda: write_labels(result, regions, out_dir)))
     if curvature_file:
         written["curvature"] = out_dir / "curvature.npz"
-        timer.run("curvature", lambda: write_curvature(written["curvature"], result))
+        if early.done("curvature", out_dir) is None:
+            timer.run("curvature", lambda: write_curvature(written["curvature"], result))
     return written
 
 
