@@ -248,8 +248,13 @@ pub fn refine_labels(
     } else {
         0
     };
+    let dissolved = if options.split {
+        split::dissolve::dissolve_explained(&ctx, &noise, &mut regions, &mut face_label)
+    } else {
+        0
+    };
     lap(&mut seconds.split);
-    if options.boundary && splits > 0 {
+    if options.boundary && splits + dissolved > 0 {
         moved_faces += ctx.boundary_step(&noise, &mut regions, &mut face_label);
     }
     crate::cancel::check()?;
@@ -291,7 +296,8 @@ fn fit_shapes(
     Ok(shapes)
 }
 
-/// Split the regions that fail both fit tests ([`split::split_region`]); the parts of a split
+/// Split the regions that are not one primitive ([`split::split_region`], which keeps a region
+/// whole when one primitive explains it without structured residuals); the parts of a split
 /// get new labels (the first keeps the region's), are fitted and tested. Returns the number of
 /// regions split.
 fn split_failing(
@@ -313,7 +319,9 @@ fn split_failing(
     let parts: Vec<Vec<Vec<u32>>> = regions
         .par_iter()
         .map(|r| {
-            if r.movable() || r.faces.is_empty() || crate::cancel::is_requested() {
+            // Passing regions too: a torus or a large cylinder passes over two primitives
+            // within the noise; the split's own verdict (lack of fit) tells.
+            if r.faces.is_empty() || crate::cancel::is_requested() {
                 Vec::new() // after Ctrl-C: the check below returns Cancelled
             } else {
                 split::split_region(&split_ctx, &r.faces)

@@ -32,6 +32,7 @@
 
 mod assignment;
 mod cleanup;
+pub mod dissolve;
 mod fit;
 mod growth;
 mod noise;
