@@ -324,7 +324,8 @@ fn split_failing(
             if r.faces.is_empty() || crate::cancel::is_requested() {
                 Vec::new() // after Ctrl-C: the check below returns Cancelled
             } else {
-                split::split_region(&split_ctx, &r.faces)
+                let own = if r.movable() { r.shape.as_ref() } else { None };
+                split::split_region_with(&split_ctx, &r.faces, own)
             }
         })
         .collect();

@@ -118,6 +118,30 @@ const ONE_PRIMITIVE_LACK_OF_FIT: f64 = 3.0;
 /// empty vector when the region is not made of primitives (free-form: keep it whole, type it
 /// "other") or cannot be analysed (too small, invalid face indices).
 pub fn split_region(ctx: &SplitContext<'_>, faces: &[u32]) -> Vec<Vec<u32>> {
+    split_region_with(ctx, faces, None)
+}
+
+/// [`split_region`] of a region that already has a primitive, `own`: when `own` explains the
+/// region as one primitive by the split's own test (area within the noise, lack of fit), the
+/// region is kept whole without the fits of the five types (most regions of a part, so the
+/// split of every region costs about one residual pass each).
+pub fn split_region_with(
+    ctx: &SplitContext<'_>,
+    faces: &[u32],
+    own: Option<&crate::fitting::Shape>,
+) -> Vec<Vec<u32>> {
+    if let Some(shape) = own {
+        let noise = Noise::new(ctx.noise_sigma, ctx.mean_edge);
+        match Region::build(ctx, faces) {
+            Some(region) => {
+                let all: Vec<u32> = (0..region.len() as u32).collect();
+                if fits_as_one(&region, &all, shape, &noise) {
+                    return vec![region.faces];
+                }
+            }
+            None => return Vec::new(),
+        }
+    }
     let Some(mut out) = split_parts(ctx, faces, RESPLIT_DEPTH) else {
         return Vec::new();
     };
