@@ -22,6 +22,7 @@
 use rayon::prelude::*;
 
 use super::verify::{weighted_median, NoiseModel, CLIP_SIGMAS};
+use super::max_flow::FlowGraph;
 use super::{Context, FittedRegion};
 use crate::fitting::Prepared;
 use crate::vec3::{dot, normalized};
@@ -38,6 +39,13 @@ struct Faces {
     centroids: Vec<Vec3>,
 }
 
+/// Faces one expansion move can reach from the expanding region's border, in face rows.
+/// Narrow fillets and chamfers are 2-5 faces wide, so a bleed is a row or two deep; three rows
+/// let one move undo it, and further cycles move a border further when the energy keeps falling.
+/// The limit also keeps far faces, whose truncated data costs are alike under every label, from
+/// being swept up by a region they do not touch.
+pub const REACH_ROWS: usize = 3;
+
 /// Relabel border faces in place; returns the number of faces whose final label differs.
 pub fn relabel(
     ctx: &Context<'_>,
@@ -51,60 +59,149 @@ pub fn relabel(
         .collect();
     let faces = Faces { centroids: centroids(ctx) };
     let scales = face_scales(ctx, noise, regions, &shapes, &faces);
+    let energy = Energy { ctx, shapes: &shapes, faces: &faces, scales: &scales };
     let before = face_label.to_vec();
-    let lambda = ctx.options.smoothness;
-    let data = |f: usize, l: u32| -> f64 {
-        let shape = shapes[l as usize].as_ref().expect("candidate labels have a shape");
-        data_cost(ctx, shape, faces.centroids[f], ctx.face_normals[f], &scales[l as usize])
-    };
-    let mut active: Vec<u32> = (0..face_label.len() as u32)
-        .into_par_iter()
-        .filter(|&f| on_border(ctx, face_label, f as usize))
-        .collect();
-    for _sweep in 0..ctx.options.sweeps {
-        let mut changed: Vec<u32> = Vec::new();
-        for &f in &active {
-            let f = f as usize;
-            let own = face_label[f];
-            if shapes[own as usize].is_none() {
-                continue;
-            }
-            let row = ctx.topology.face_neighbors.row(f);
-            let mut candidates: Vec<u32> = row.iter().map(|&g| face_label[g as usize]).collect();
-            candidates.retain(|&l| l != own && shapes[l as usize].is_some());
-            if candidates.is_empty() {
-                continue;
-            }
-            candidates.sort_unstable();
-            candidates.dedup();
-            let potts = |l: u32| row.iter().filter(|&&g| face_label[g as usize] != l).count();
-            let energy = |l: u32| data(f, l) + lambda * potts(l) as f64;
-            let mut best = (energy(own), own);
-            for l in candidates {
-                let e = energy(l);
-                if e < best.0 - 1e-12 {
-                    best = (e, l);
-                }
-            }
-            if best.1 != own {
-                face_label[f] = best.1;
-                changed.push(f as u32);
+    let mut node_of = vec![u32::MAX; face_label.len()];
+    for _cycle in 0..ctx.options.sweeps {
+        let borders = border_faces_by_label(ctx, face_label, regions.len());
+        let mut moved = 0;
+        for (alpha, seeds) in borders.iter().enumerate() {
+            if shapes[alpha].is_some() && !seeds.is_empty() {
+                moved += energy.expand(alpha as u32, seeds, face_label, &mut node_of);
             }
         }
-        if changed.is_empty() {
+        if moved == 0 {
             break;
         }
-        active = changed
-            .iter()
-            .flat_map(|&f| {
-                std::iter::once(f)
-                    .chain(ctx.topology.face_neighbors.row(f as usize).iter().copied())
-            })
-            .collect();
-        active.sort_unstable();
-        active.dedup();
     }
     before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
+}
+
+/// The boundary energy: data costs of faces under labels, and the Potts weight.
+struct Energy<'a> {
+    ctx: &'a Context<'a>,
+    shapes: &'a [Option<Prepared>],
+    faces: &'a Faces,
+    scales: &'a [FaceScales],
+}
+
+/// One alpha-expansion move's graph: band faces, their two costs, and the pair edges.
+struct Move {
+    band: Vec<u32>,
+    keep: Vec<f64>,
+    take: Vec<f64>,
+    pairs: Vec<(usize, usize, f64)>,
+}
+
+impl Energy<'_> {
+    fn data(&self, f: usize, l: u32) -> f64 {
+        let shape = self.shapes[l as usize].as_ref().expect("candidate labels have a shape");
+        let (ctx, c, n) = (self.ctx, self.faces.centroids[f], self.ctx.face_normals[f]);
+        data_cost(ctx, shape, c, n, &self.scales[l as usize])
+    }
+
+    /// One alpha-expansion move (Boykov, Veksler and Zabih 2001; PEARL's step): every band
+    /// face either keeps its label or takes `alpha`, whichever assignment of the whole band
+    /// has the lowest energy, found as a minimum cut. A whole row of bleeding faces can move
+    /// at once, which single-face moves (ICM) cannot do when each face alone is ambiguous.
+    /// Returns the number of faces that took `alpha`.
+    fn expand(&self, alpha: u32, seeds: &[u32], face_label: &mut [u32], node_of: &mut [u32]) -> usize {
+        let band = self.band(alpha, seeds, face_label, node_of);
+        if band.is_empty() {
+            return 0;
+        }
+        let graph = self.move_graph(alpha, band, face_label, node_of);
+        let mut flow = FlowGraph::new(graph.band.len());
+        for (p, (&k, &t)) in graph.keep.iter().zip(&graph.take).enumerate() {
+            let low = k.min(t);
+            flow.add_terminal(p, k - low, t - low);
+        }
+        for &(p, q, w) in &graph.pairs {
+            flow.add_pair(p, q, w);
+        }
+        let take = flow.min_cut_sink_side();
+        let mut moved = 0;
+        for (&f, &t) in graph.band.iter().zip(&take) {
+            node_of[f as usize] = u32::MAX;
+            if t {
+                face_label[f as usize] = alpha;
+                moved += 1;
+            }
+        }
+        moved
+    }
+
+    /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
+    /// of other movable labels), numbered in `node_of` in the order found.
+    fn band(&self, alpha: u32, seeds: &[u32], face_label: &[u32], node_of: &mut [u32]) -> Vec<u32> {
+        let neighbors = &self.ctx.topology.face_neighbors;
+        let mut band: Vec<u32> = Vec::new();
+        let mut frontier: Vec<u32> =
+            seeds.iter().copied().filter(|&f| face_label[f as usize] == alpha).collect();
+        for _row in 0..REACH_ROWS {
+            let mut next = Vec::new();
+            for &f in &frontier {
+                for &g in neighbors.row(f as usize) {
+                    let l = face_label[g as usize];
+                    let open = l != alpha && self.shapes[l as usize].is_some();
+                    if open && node_of[g as usize] == u32::MAX {
+                        node_of[g as usize] = band.len() as u32;
+                        band.push(g);
+                        next.push(g);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        band
+    }
+
+    /// Costs of keeping / taking alpha per band face, with the Potts terms: a pair of band
+    /// faces p < q (labels lp, lq) costs A = lambda [lp != lq] when both keep, lambda when one
+    /// takes alpha, 0 when both do. Written as unary parts plus `(2 lambda - A)` paid when p
+    /// keeps and q takes (Kolmogorov and Zabih 2004); a neighbour outside the band is fixed.
+    fn move_graph(&self, alpha: u32, band: Vec<u32>, face_label: &[u32], node_of: &[u32]) -> Move {
+        let lambda = self.ctx.options.smoothness;
+        let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
+        let mut keep: Vec<f64> = Vec::with_capacity(band.len());
+        let mut take: Vec<f64> = Vec::with_capacity(band.len());
+        for &f in &band {
+            keep.push(self.data(f as usize, face_label[f as usize]));
+            take.push(self.data(f as usize, alpha));
+        }
+        let mut pairs = Vec::new();
+        for (p, &f) in band.iter().enumerate() {
+            let lp = face_label[f as usize];
+            for &g in self.ctx.topology.face_neighbors.row(f as usize) {
+                let lq = face_label[g as usize];
+                match node_of[g as usize] {
+                    u32::MAX => {
+                        keep[p] += potts(lp, lq);
+                        take[p] += potts(alpha, lq);
+                    }
+                    q if (q as usize) > p => {
+                        let a = potts(lp, lq);
+                        take[p] += lambda - a;
+                        take[q as usize] -= lambda;
+                        pairs.push((p, q as usize, 2.0 * lambda - a));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Move { band, keep, take, pairs }
+    }
+}
+
+/// Faces with a neighbour of another label, grouped by their label (ascending within each).
+fn border_faces_by_label(ctx: &Context<'_>, face_label: &[u32], count: usize) -> Vec<Vec<u32>> {
+    let mut groups = vec![Vec::new(); count];
+    for f in 0..face_label.len() {
+        if on_border(ctx, face_label, f) {
+            groups[face_label[f] as usize].push(f as u32);
+        }
+    }
+    groups
 }
 
 fn on_border(ctx: &Context<'_>, face_label: &[u32], f: usize) -> bool {

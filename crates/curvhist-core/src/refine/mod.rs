@@ -16,6 +16,7 @@
 //! greedy merge and the ICM sweeps run in a fixed order with total-order tie breaks.
 
 pub mod boundary;
+pub mod max_flow;
 pub mod merge;
 pub mod split;
 pub mod union;
