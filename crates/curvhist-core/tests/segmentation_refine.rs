@@ -146,8 +146,7 @@ fn bleeding_tangent_blend_keeps_its_three_primitives() {
     assert_eq!(region_count(&refined.labels), 3);
     // At noise 0.05 the first face column off a tangent line lies within about one sigma of
     // both primitives: the refinement keeps the three primitives and their types and does not
-    // make the borders worse by more than 1% (measured: 0.905 -> 0.904; moving them back is not
-    // reached).
+    // make the borders worse by more than 1% (moving them back: tests/refine_boundary.rs).
     let purity = worst_purity(&refined.labels, &truth);
     assert!(purity >= before - 0.01, "worst purity {before} -> {purity}");
     let mut kinds = refined.kinds.clone();

@@ -4,25 +4,35 @@
 //! Energy of face f taking label l (PEARL's data + smoothness, Isack and Boykov 2012, without
 //! label costs since the labels are fixed here):
 //!
-//! `E(f, l) = min((d / s_d)^2, C) + min((a / s_a)^2, C) + lambda x #{g ~ f : label(g) != l}`
+//! `E(f, l) = min((d / s_d)^2, C) + min((a / s_a)^2, C) + 2 ln(s_d / m_d) + 2 ln(s_a / m_a)
+//!           + lambda x #{g ~ f : label(g) != l}`
 //!
 //! d = distance of the face centroid to l's primitive, a = angle between the face normal and
 //! the primitive's normal there; s_d and s_a are their measured scales for label l: the RMS
-//! of d and a over l's own faces, at least the mesh's (count-weighted median of those RMS over
-//! the regions, floored by the tessellation: `floor` for d, `4 floor / e` for a, half the
-//! median facet angle); C =
-//! `CLIP_SIGMAS^2` truncates both terms (outliers cost alike under every label).
+//! of d and a over l's own faces, at least the mesh's m_d, m_a (count-weighted median of those
+//! RMS over the movable regions, floored by the tessellation: `floor` for d, `4 floor / e` for
+//! a, half the median facet angle); C = `CLIP_SIGMAS^2` truncates both terms (outliers cost
+//! alike under every label). The log terms are the Gaussian likelihood's normalisation
+//! (twice the negative log-likelihood): without them a loosely fitted region, whose own
+//! scales are wide, explains any face cheaply and grows over its neighbours.
 //!
-//! Minimised by iterated conditional modes: sweeps in ascending face order over the faces with
-//! a neighbour of another label, each face taking its lowest-energy label among its own and
-//! its neighbours' (ties keep the current label, then the smaller label). Sequential, so the
-//! result does not depend on the thread count. Faces of failing ("other") regions never move
-//! and no face moves into one: a free form cannot be eaten by the primitives around it.
+//! Minimised by alpha-expansion (Boykov, Veksler and Zabih 2001, PEARL's minimiser): for each
+//! movable label in turn, the faces within [`REACH_ROWS`] rows of its border either keep their
+//! label or take it, whichever assignment of all of them has the lowest energy (a minimum cut,
+//! [`super::max_flow`]); cycles over the labels until no face moves (at most `sweeps`). Unlike
+//! single-face moves (iterated conditional modes, used until session 6), a whole row of
+//! bleeding faces moves at once, where each face alone is within the noise of both primitives.
+//! Sequential in label and face order, so the result does not depend on the thread count.
+//!
+//! Faces of failing ("other") regions never move and no face moves into one: a free form
+//! cannot be eaten by the primitives around it (letting a failing region's faces go to a
+//! neighbour that explains them within 3 scales was measured and not kept:
+//! `docs/segmentation.md`).
 
 use rayon::prelude::*;
 
-use super::verify::{weighted_median, NoiseModel, CLIP_SIGMAS};
 use super::max_flow::FlowGraph;
+use super::verify::{weighted_median, NoiseModel, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
 use crate::fitting::Prepared;
 use crate::vec3::{dot, normalized};
@@ -35,14 +45,10 @@ pub struct FaceScales {
     pub angle: f64,
 }
 
-struct Faces {
-    centroids: Vec<Vec3>,
-}
-
 /// Faces one expansion move can reach from the expanding region's border, in face rows.
 /// Narrow fillets and chamfers are 2-5 faces wide, so a bleed is a row or two deep; three rows
-/// let one move undo it, and further cycles move a border further when the energy keeps falling.
-/// The limit also keeps far faces, whose truncated data costs are alike under every label, from
+/// let one move undo it, and further cycles move a border further while the energy falls. The
+/// limit also keeps far faces, whose truncated data costs are alike under every label, from
 /// being swept up by a region they do not touch.
 pub const REACH_ROWS: usize = 3;
 
@@ -53,20 +59,14 @@ pub fn relabel(
     regions: &[FittedRegion],
     face_label: &mut [u32],
 ) -> usize {
-    let shapes: Vec<Option<Prepared>> = regions
-        .iter()
-        .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
-        .collect();
-    let faces = Faces { centroids: centroids(ctx) };
-    let scales = face_scales(ctx, noise, regions, &shapes, &faces);
-    let energy = Energy { ctx, shapes: &shapes, faces: &faces, scales: &scales };
+    let energy = Energy::new(ctx, noise, regions);
     let before = face_label.to_vec();
     let mut node_of = vec![u32::MAX; face_label.len()];
     for _cycle in 0..ctx.options.sweeps {
         let borders = border_faces_by_label(ctx, face_label, regions.len());
         let mut moved = 0;
         for (alpha, seeds) in borders.iter().enumerate() {
-            if shapes[alpha].is_some() && !seeds.is_empty() {
+            if energy.shapes[alpha].is_some() && !seeds.is_empty() {
                 moved += energy.expand(alpha as u32, seeds, face_label, &mut node_of);
             }
         }
@@ -77,12 +77,14 @@ pub fn relabel(
     before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
 }
 
-/// The boundary energy: data costs of faces under labels, and the Potts weight.
+/// The boundary energy: the regions' primitives and scales, and the Potts weight.
 struct Energy<'a> {
     ctx: &'a Context<'a>,
-    shapes: &'a [Option<Prepared>],
-    faces: &'a Faces,
-    scales: &'a [FaceScales],
+    /// The primitive of every movable region ([`FittedRegion::movable`]), else `None`.
+    shapes: Vec<Option<Prepared>>,
+    centroids: Vec<Vec3>,
+    scales: Vec<FaceScales>,
+    mesh: FaceScales,
 }
 
 /// One alpha-expansion move's graph: band faces, their two costs, and the pair edges.
@@ -93,11 +95,24 @@ struct Move {
     pairs: Vec<(usize, usize, f64)>,
 }
 
-impl Energy<'_> {
+impl<'a> Energy<'a> {
+    fn new(ctx: &'a Context<'a>, noise: &NoiseModel, regions: &[FittedRegion]) -> Self {
+        let shapes: Vec<Option<Prepared>> = regions
+            .iter()
+            .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
+            .collect();
+        let centroids = centroids(ctx);
+        let (scales, mesh) = face_scales(ctx, noise, regions, &shapes, &centroids);
+        Energy { ctx, shapes, centroids, scales, mesh }
+    }
+
+    /// Data cost of face f under label l (module doc): truncated squared deviations over l's
+    /// scales plus the scales' log normalisation.
     fn data(&self, f: usize, l: u32) -> f64 {
-        let shape = self.shapes[l as usize].as_ref().expect("candidate labels have a shape");
-        let (ctx, c, n) = (self.ctx, self.faces.centroids[f], self.ctx.face_normals[f]);
-        data_cost(ctx, shape, c, n, &self.scales[l as usize])
+        let shape = self.shapes[l as usize].as_ref().expect("band labels have a shape");
+        let s = self.scales[l as usize];
+        let cost = data_cost(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f], &s);
+        cost + 2.0 * (s.distance / self.mesh.distance).ln() + 2.0 * (s.angle / self.mesh.angle).ln()
     }
 
     /// One alpha-expansion move (Boykov, Veksler and Zabih 2001; PEARL's step): every band
@@ -105,7 +120,13 @@ impl Energy<'_> {
     /// has the lowest energy, found as a minimum cut. A whole row of bleeding faces can move
     /// at once, which single-face moves (ICM) cannot do when each face alone is ambiguous.
     /// Returns the number of faces that took `alpha`.
-    fn expand(&self, alpha: u32, seeds: &[u32], face_label: &mut [u32], node_of: &mut [u32]) -> usize {
+    fn expand(
+        &self,
+        alpha: u32,
+        seeds: &[u32],
+        face_label: &mut [u32],
+        node_of: &mut [u32],
+    ) -> usize {
         let band = self.band(alpha, seeds, face_label, node_of);
         if band.is_empty() {
             return 0;
@@ -264,8 +285,8 @@ fn face_scales(
     noise: &NoiseModel,
     regions: &[FittedRegion],
     shapes: &[Option<Prepared>],
-    faces: &Faces,
-) -> Vec<FaceScales> {
+    centroids: &[Vec3],
+) -> (Vec<FaceScales>, FaceScales) {
     let per_region: Vec<Option<(f64, f64, f64)>> = regions
         .par_iter()
         .zip(shapes.par_iter())
@@ -275,7 +296,7 @@ fn face_scales(
             let (mut dd, mut aa, mut n) = (0.0, 0.0, 0.0);
             for &f in r.faces.iter().step_by(stride) {
                 let f = f as usize;
-                let (d, a) = data_terms(ctx, shape, faces.centroids[f], ctx.face_normals[f]);
+                let (d, a) = data_terms(ctx, shape, centroids[f], ctx.face_normals[f]);
                 dd += d * d;
                 aa += a * a;
                 n += 1.0;
@@ -283,15 +304,16 @@ fn face_scales(
             (n >= 1.0).then(|| ((dd / n).sqrt(), (aa / n).sqrt(), r.faces.len() as f64))
         })
         .collect();
-    let mut d: Vec<(f64, f64)> = per_region.iter().flatten().map(|x| (x.0, x.2)).collect();
-    let mut a: Vec<(f64, f64)> = per_region.iter().flatten().map(|x| (x.1, x.2)).collect();
+    let counted = || per_region.iter().flatten();
+    let mut d: Vec<(f64, f64)> = counted().map(|x| (x.0, x.2)).collect();
+    let mut a: Vec<(f64, f64)> = counted().map(|x| (x.1, x.2)).collect();
     let e = ctx.topology.mean_edge_length;
     let angle_floor = 4.0 * noise.floor / e;
     let mesh = FaceScales {
         distance: weighted_median(&mut d).unwrap_or(0.0).max(noise.floor),
         angle: weighted_median(&mut a).unwrap_or(0.0).max(angle_floor),
     };
-    per_region
+    let out: Vec<FaceScales> = per_region
         .iter()
         .map(|x| match x {
             Some((dr, ar, _)) => {
@@ -299,5 +321,6 @@ fn face_scales(
             }
             None => mesh,
         })
-        .collect()
+        .collect();
+    (out, mesh)
 }

@@ -24,12 +24,7 @@ pub struct FlowGraph {
 impl FlowGraph {
     /// `n` inner nodes; the source is node `n`, the sink `n + 1`.
     pub fn new(n: usize) -> Self {
-        FlowGraph {
-            edges: Vec::new(),
-            adjacency: vec![Vec::new(); n + 2],
-            source: n,
-            sink: n + 1,
-        }
+        FlowGraph { edges: Vec::new(), adjacency: vec![Vec::new(); n + 2], source: n, sink: n + 1 }
     }
 
     fn add_edge(&mut self, from: usize, to: usize, cap: f64, back_cap: f64) {

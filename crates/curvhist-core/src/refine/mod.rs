@@ -9,11 +9,11 @@
 //!    cost, with union-find (B-rep half cylinders, plane patchworks of sliver triangles).
 //! 4. **Boundaries** ([`boundary`]): faces along region borders go to the neighbouring
 //!    primitive that explains them best (distance and normal agreement over their measured
-//!    scales) with a Potts smoothness term, by iterated conditional modes (a cheap stand-in
-//!    for PEARL's alpha-expansion, Isack and Boykov 2012).
+//!    scales) with a Potts smoothness term, by alpha-expansion moves solved as minimum cuts
+//!    ([`max_flow`]), PEARL's minimiser (Isack and Boykov 2012).
 //!
 //! Everything is deterministic: per-region work runs in parallel into per-region slots, the
-//! greedy merge and the ICM sweeps run in a fixed order with total-order tie breaks.
+//! greedy merge and the expansion moves run in a fixed order with total-order tie breaks.
 
 pub mod boundary;
 pub mod max_flow;
@@ -78,9 +78,11 @@ pub struct RefineOptions {
     /// Move border faces to the primitive that explains them best (ICM). Default true.
     pub boundary: bool,
     /// Potts weight per face neighbour with another label, in units of the data term (one
-    /// unit = a face one measured sigma off the primitive). Default 2.
+    /// unit = a face one measured sigma off the primitive). Default [`default_smoothness`]
+    /// of the default test level: -ln(0.001) = 6.91.
     pub smoothness: f64,
-    /// Most ICM sweeps. Default 8 (the sweeps stop earlier once no face moves).
+    /// Most cycles of expansion moves over the labels. Default 8 (they stop earlier once no
+    /// face moves).
     pub sweeps: usize,
     /// Vertices each fit uses (strided subsample). Default 300.
     pub fit_points: usize,
@@ -95,12 +97,23 @@ impl Default for RefineOptions {
             split: true,
             merge: true,
             boundary: true,
-            smoothness: 2.0,
+            smoothness: default_smoothness(0.001),
             sweeps: 8,
             fit_points: 300,
             test_level: 0.001,
         }
     }
+}
+
+/// Potts weight from the test level alpha: `-ln(alpha)`, half the `1 - alpha` quantile of
+/// chi-square with 2 degrees of freedom (`-2 ln(alpha)`, the data term's two squared
+/// deviations). A lone face crossing a straight border adds two border edges, so it moves
+/// only when its data improve by that quantile: by more than the noise of two measured terms
+/// explains at the tests' level. (The weight 2 of the single-face moves used before made the
+/// expansion moves follow the noise at 0.15 edge: leave-one-part-out one-primitive share
+/// 0.718 -> 0.692 instead of 0.750, `docs/segmentation.md`.)
+pub fn default_smoothness(test_level: f64) -> f64 {
+    -test_level.ln()
 }
 
 /// Result of [`refine_labels`].
