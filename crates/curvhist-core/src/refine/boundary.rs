@@ -62,17 +62,19 @@ pub fn relabel(
     let energy = Energy::new(ctx, noise, regions);
     let before = face_label.to_vec();
     let mut node_of = vec![u32::MAX; face_label.len()];
+    let mut dirty = vec![true; regions.len()];
     for _cycle in 0..ctx.options.sweeps {
         let borders = border_faces_by_label(ctx, face_label, regions.len());
-        let mut moved = 0;
+        let mut changed: Vec<(u32, u32)> = Vec::new();
         for (alpha, seeds) in borders.iter().enumerate() {
-            if energy.shapes[alpha].is_some() && !seeds.is_empty() {
-                moved += energy.expand(alpha as u32, seeds, face_label, &mut node_of);
+            if dirty[alpha] && energy.shapes[alpha].is_some() && !seeds.is_empty() {
+                energy.expand(alpha as u32, seeds, face_label, &mut node_of, &mut changed);
             }
         }
-        if moved == 0 {
+        if changed.is_empty() {
             break;
         }
+        dirty = labels_near(ctx, face_label, &changed, regions.len());
     }
     before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
 }
@@ -119,17 +121,18 @@ impl<'a> Energy<'a> {
     /// face either keeps its label or takes `alpha`, whichever assignment of the whole band
     /// has the lowest energy, found as a minimum cut. A whole row of bleeding faces can move
     /// at once, which single-face moves (ICM) cannot do when each face alone is ambiguous.
-    /// Returns the number of faces that took `alpha`.
+    /// Appends the faces that took `alpha` (with their old label) to `changed`.
     fn expand(
         &self,
         alpha: u32,
         seeds: &[u32],
         face_label: &mut [u32],
         node_of: &mut [u32],
-    ) -> usize {
+        changed: &mut Vec<(u32, u32)>,
+    ) {
         let band = self.band(alpha, seeds, face_label, node_of);
         if band.is_empty() {
-            return 0;
+            return;
         }
         let graph = self.move_graph(alpha, band, face_label, node_of);
         let mut flow = FlowGraph::new(graph.band.len());
@@ -141,15 +144,13 @@ impl<'a> Energy<'a> {
             flow.add_pair(p, q, w);
         }
         let take = flow.min_cut_sink_side();
-        let mut moved = 0;
         for (&f, &t) in graph.band.iter().zip(&take) {
             node_of[f as usize] = u32::MAX;
             if t {
+                changed.push((f, face_label[f as usize]));
                 face_label[f as usize] = alpha;
-                moved += 1;
             }
         }
-        moved
     }
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
@@ -212,6 +213,26 @@ impl<'a> Energy<'a> {
         }
         Move { band, keep, take, pairs }
     }
+}
+
+/// Labels whose expansion may find a move after the `changed` faces (face, old label) moved:
+/// the old and new labels of those faces and of their neighbours. Any other label's move
+/// graph is unchanged, and its last move left it optimal, so its expansion is skipped.
+fn labels_near(
+    ctx: &Context<'_>,
+    face_label: &[u32],
+    changed: &[(u32, u32)],
+    count: usize,
+) -> Vec<bool> {
+    let mut dirty = vec![false; count];
+    for &(f, old) in changed {
+        dirty[old as usize] = true;
+        dirty[face_label[f as usize] as usize] = true;
+        for &g in ctx.topology.face_neighbors.row(f as usize) {
+            dirty[face_label[g as usize] as usize] = true;
+        }
+    }
+    dirty
 }
 
 /// Faces with a neighbour of another label, grouped by their label (ascending within each).
