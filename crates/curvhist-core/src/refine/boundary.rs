@@ -4,23 +4,34 @@
 //! Energy of face f taking label l (PEARL's data + smoothness, Isack and Boykov 2012, without
 //! label costs since the labels are fixed here):
 //!
-//! `E(f, l) = min((d / s_d)^2, C) + min((a / s_a)^2, C) + lambda x #{g ~ f : label(g) != l}`
+//! `E(f, l) = min((d / s_d)^2, C) + min((a / s_a)^2, C) + 2 ln(s_d / m_d) + 2 ln(s_a / m_a)
+//!           + lambda x #{g ~ f : label(g) != l}`
 //!
 //! d = distance of the face centroid to l's primitive, a = angle between the face normal and
 //! the primitive's normal there; s_d and s_a are their measured scales for label l: the RMS
-//! of d and a over l's own faces, at least the mesh's (count-weighted median of those RMS over
-//! the regions, floored by the tessellation: `floor` for d, `4 floor / e` for a, half the
-//! median facet angle); C =
-//! `CLIP_SIGMAS^2` truncates both terms (outliers cost alike under every label).
+//! of d and a over l's own faces, at least the mesh's m_d, m_a (count-weighted median of those
+//! RMS over the movable regions, floored by the tessellation: `floor` for d, `4 floor / e` for
+//! a, half the median facet angle); C = `CLIP_SIGMAS^2` truncates both terms (outliers cost
+//! alike under every label). The log terms are the Gaussian likelihood's normalisation
+//! (twice the negative log-likelihood): without them a loosely fitted region, whose own
+//! scales are wide, explains any face cheaply and grows over its neighbours.
 //!
-//! Minimised by iterated conditional modes: sweeps in ascending face order over the faces with
-//! a neighbour of another label, each face taking its lowest-energy label among its own and
-//! its neighbours' (ties keep the current label, then the smaller label). Sequential, so the
-//! result does not depend on the thread count. Faces of failing ("other") regions never move
-//! and no face moves into one: a free form cannot be eaten by the primitives around it.
+//! Minimised by alpha-expansion (Boykov, Veksler and Zabih 2001, PEARL's minimiser): for each
+//! movable label in turn, the faces within [`REACH_ROWS`] rows of its border either keep their
+//! label or take it, whichever assignment of all of them has the lowest energy (a minimum cut,
+//! [`super::max_flow`]); cycles over the labels until no face moves (at most `sweeps`). Unlike
+//! single-face moves (iterated conditional modes, used until session 6), a whole row of
+//! bleeding faces moves at once, where each face alone is within the noise of both primitives.
+//! Sequential in label and face order, so the result does not depend on the thread count.
+//!
+//! Faces of failing ("other") regions never move and no face moves into one: a free form
+//! cannot be eaten by the primitives around it (letting a failing region's faces go to a
+//! neighbour that explains them within 3 scales was measured and not kept:
+//! `docs/segmentation.md`).
 
 use rayon::prelude::*;
 
+use super::max_flow::FlowGraph;
 use super::verify::{weighted_median, NoiseModel, CLIP_SIGMAS};
 use super::{Context, FittedRegion};
 use crate::fitting::Prepared;
@@ -34,9 +45,12 @@ pub struct FaceScales {
     pub angle: f64,
 }
 
-struct Faces {
-    centroids: Vec<Vec3>,
-}
+/// Faces one expansion move can reach from the expanding region's border, in face rows.
+/// Narrow fillets and chamfers are 2-5 faces wide, so a bleed is a row or two deep; three rows
+/// let one move undo it, and further cycles move a border further while the energy falls. The
+/// limit also keeps far faces, whose truncated data costs are alike under every label, from
+/// being swept up by a region they do not touch.
+pub const REACH_ROWS: usize = 3;
 
 /// Relabel border faces in place; returns the number of faces whose final label differs.
 pub fn relabel(
@@ -45,66 +59,191 @@ pub fn relabel(
     regions: &[FittedRegion],
     face_label: &mut [u32],
 ) -> usize {
-    let shapes: Vec<Option<Prepared>> = regions
-        .iter()
-        .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
-        .collect();
-    let faces = Faces { centroids: centroids(ctx) };
-    let scales = face_scales(ctx, noise, regions, &shapes, &faces);
+    let energy = Energy::new(ctx, noise, regions);
     let before = face_label.to_vec();
-    let lambda = ctx.options.smoothness;
-    let data = |f: usize, l: u32| -> f64 {
-        let shape = shapes[l as usize].as_ref().expect("candidate labels have a shape");
-        data_cost(ctx, shape, faces.centroids[f], ctx.face_normals[f], &scales[l as usize])
-    };
-    let mut active: Vec<u32> = (0..face_label.len() as u32)
-        .into_par_iter()
-        .filter(|&f| on_border(ctx, face_label, f as usize))
-        .collect();
-    for _sweep in 0..ctx.options.sweeps {
-        let mut changed: Vec<u32> = Vec::new();
-        for &f in &active {
-            let f = f as usize;
-            let own = face_label[f];
-            if shapes[own as usize].is_none() {
-                continue;
-            }
-            let row = ctx.topology.face_neighbors.row(f);
-            let mut candidates: Vec<u32> = row.iter().map(|&g| face_label[g as usize]).collect();
-            candidates.retain(|&l| l != own && shapes[l as usize].is_some());
-            if candidates.is_empty() {
-                continue;
-            }
-            candidates.sort_unstable();
-            candidates.dedup();
-            let potts = |l: u32| row.iter().filter(|&&g| face_label[g as usize] != l).count();
-            let energy = |l: u32| data(f, l) + lambda * potts(l) as f64;
-            let mut best = (energy(own), own);
-            for l in candidates {
-                let e = energy(l);
-                if e < best.0 - 1e-12 {
-                    best = (e, l);
-                }
-            }
-            if best.1 != own {
-                face_label[f] = best.1;
-                changed.push(f as u32);
+    let mut node_of = vec![u32::MAX; face_label.len()];
+    let mut dirty = vec![true; regions.len()];
+    for _cycle in 0..ctx.options.sweeps {
+        let borders = border_faces_by_label(ctx, face_label, regions.len());
+        let mut changed: Vec<(u32, u32)> = Vec::new();
+        for (alpha, seeds) in borders.iter().enumerate() {
+            if dirty[alpha] && energy.shapes[alpha].is_some() && !seeds.is_empty() {
+                energy.expand(alpha as u32, seeds, face_label, &mut node_of, &mut changed);
             }
         }
         if changed.is_empty() {
             break;
         }
-        active = changed
-            .iter()
-            .flat_map(|&f| {
-                std::iter::once(f)
-                    .chain(ctx.topology.face_neighbors.row(f as usize).iter().copied())
-            })
-            .collect();
-        active.sort_unstable();
-        active.dedup();
+        dirty = labels_near(ctx, face_label, &changed, regions.len());
     }
     before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
+}
+
+/// The boundary energy: the regions' primitives and scales, and the Potts weight.
+struct Energy<'a> {
+    ctx: &'a Context<'a>,
+    /// The primitive of every movable region ([`FittedRegion::movable`]), else `None`.
+    shapes: Vec<Option<Prepared>>,
+    centroids: Vec<Vec3>,
+    scales: Vec<FaceScales>,
+    mesh: FaceScales,
+}
+
+/// One alpha-expansion move's graph: band faces, their two costs, and the pair edges.
+struct Move {
+    band: Vec<u32>,
+    keep: Vec<f64>,
+    take: Vec<f64>,
+    pairs: Vec<(usize, usize, f64)>,
+}
+
+impl<'a> Energy<'a> {
+    fn new(ctx: &'a Context<'a>, noise: &NoiseModel, regions: &[FittedRegion]) -> Self {
+        let shapes: Vec<Option<Prepared>> = regions
+            .iter()
+            .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
+            .collect();
+        let centroids = centroids(ctx);
+        let (scales, mesh) = face_scales(ctx, noise, regions, &shapes, &centroids);
+        Energy { ctx, shapes, centroids, scales, mesh }
+    }
+
+    /// Data cost of face f under label l (module doc): truncated squared deviations over l's
+    /// scales plus the scales' log normalisation.
+    fn data(&self, f: usize, l: u32) -> f64 {
+        let shape = self.shapes[l as usize].as_ref().expect("band labels have a shape");
+        let s = self.scales[l as usize];
+        let cost = data_cost(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f], &s);
+        cost + 2.0 * (s.distance / self.mesh.distance).ln() + 2.0 * (s.angle / self.mesh.angle).ln()
+    }
+
+    /// One alpha-expansion move (Boykov, Veksler and Zabih 2001; PEARL's step): every band
+    /// face either keeps its label or takes `alpha`, whichever assignment of the whole band
+    /// has the lowest energy, found as a minimum cut. A whole row of bleeding faces can move
+    /// at once, which single-face moves (ICM) cannot do when each face alone is ambiguous.
+    /// Appends the faces that took `alpha` (with their old label) to `changed`.
+    fn expand(
+        &self,
+        alpha: u32,
+        seeds: &[u32],
+        face_label: &mut [u32],
+        node_of: &mut [u32],
+        changed: &mut Vec<(u32, u32)>,
+    ) {
+        let band = self.band(alpha, seeds, face_label, node_of);
+        if band.is_empty() {
+            return;
+        }
+        let graph = self.move_graph(alpha, band, face_label, node_of);
+        let mut flow = FlowGraph::new(graph.band.len());
+        for (p, (&k, &t)) in graph.keep.iter().zip(&graph.take).enumerate() {
+            let low = k.min(t);
+            flow.add_terminal(p, k - low, t - low);
+        }
+        for &(p, q, w) in &graph.pairs {
+            flow.add_pair(p, q, w);
+        }
+        let take = flow.min_cut_sink_side();
+        for (&f, &t) in graph.band.iter().zip(&take) {
+            node_of[f as usize] = u32::MAX;
+            if t {
+                changed.push((f, face_label[f as usize]));
+                face_label[f as usize] = alpha;
+            }
+        }
+    }
+
+    /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
+    /// of other movable labels), numbered in `node_of` in the order found.
+    fn band(&self, alpha: u32, seeds: &[u32], face_label: &[u32], node_of: &mut [u32]) -> Vec<u32> {
+        let neighbors = &self.ctx.topology.face_neighbors;
+        let mut band: Vec<u32> = Vec::new();
+        let mut frontier: Vec<u32> =
+            seeds.iter().copied().filter(|&f| face_label[f as usize] == alpha).collect();
+        for _row in 0..REACH_ROWS {
+            let mut next = Vec::new();
+            for &f in &frontier {
+                for &g in neighbors.row(f as usize) {
+                    let l = face_label[g as usize];
+                    let open = l != alpha && self.shapes[l as usize].is_some();
+                    if open && node_of[g as usize] == u32::MAX {
+                        node_of[g as usize] = band.len() as u32;
+                        band.push(g);
+                        next.push(g);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        band
+    }
+
+    /// Costs of keeping / taking alpha per band face, with the Potts terms: a pair of band
+    /// faces p < q (labels lp, lq) costs A = lambda [lp != lq] when both keep, lambda when one
+    /// takes alpha, 0 when both do. Written as unary parts plus `(2 lambda - A)` paid when p
+    /// keeps and q takes (Kolmogorov and Zabih 2004); a neighbour outside the band is fixed.
+    fn move_graph(&self, alpha: u32, band: Vec<u32>, face_label: &[u32], node_of: &[u32]) -> Move {
+        let lambda = self.ctx.options.smoothness;
+        let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
+        let mut keep: Vec<f64> = Vec::with_capacity(band.len());
+        let mut take: Vec<f64> = Vec::with_capacity(band.len());
+        for &f in &band {
+            keep.push(self.data(f as usize, face_label[f as usize]));
+            take.push(self.data(f as usize, alpha));
+        }
+        let mut pairs = Vec::new();
+        for (p, &f) in band.iter().enumerate() {
+            let lp = face_label[f as usize];
+            for &g in self.ctx.topology.face_neighbors.row(f as usize) {
+                let lq = face_label[g as usize];
+                match node_of[g as usize] {
+                    u32::MAX => {
+                        keep[p] += potts(lp, lq);
+                        take[p] += potts(alpha, lq);
+                    }
+                    q if (q as usize) > p => {
+                        let a = potts(lp, lq);
+                        take[p] += lambda - a;
+                        take[q as usize] -= lambda;
+                        pairs.push((p, q as usize, 2.0 * lambda - a));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Move { band, keep, take, pairs }
+    }
+}
+
+/// Labels whose expansion may find a move after the `changed` faces (face, old label) moved:
+/// the old and new labels of those faces and of their neighbours. Any other label's move
+/// graph is unchanged, and its last move left it optimal, so its expansion is skipped.
+fn labels_near(
+    ctx: &Context<'_>,
+    face_label: &[u32],
+    changed: &[(u32, u32)],
+    count: usize,
+) -> Vec<bool> {
+    let mut dirty = vec![false; count];
+    for &(f, old) in changed {
+        dirty[old as usize] = true;
+        dirty[face_label[f as usize] as usize] = true;
+        for &g in ctx.topology.face_neighbors.row(f as usize) {
+            dirty[face_label[g as usize] as usize] = true;
+        }
+    }
+    dirty
+}
+
+/// Faces with a neighbour of another label, grouped by their label (ascending within each).
+fn border_faces_by_label(ctx: &Context<'_>, face_label: &[u32], count: usize) -> Vec<Vec<u32>> {
+    let mut groups = vec![Vec::new(); count];
+    for f in 0..face_label.len() {
+        if on_border(ctx, face_label, f) {
+            groups[face_label[f] as usize].push(f as u32);
+        }
+    }
+    groups
 }
 
 fn on_border(ctx: &Context<'_>, face_label: &[u32], f: usize) -> bool {
@@ -167,8 +306,8 @@ fn face_scales(
     noise: &NoiseModel,
     regions: &[FittedRegion],
     shapes: &[Option<Prepared>],
-    faces: &Faces,
-) -> Vec<FaceScales> {
+    centroids: &[Vec3],
+) -> (Vec<FaceScales>, FaceScales) {
     let per_region: Vec<Option<(f64, f64, f64)>> = regions
         .par_iter()
         .zip(shapes.par_iter())
@@ -178,7 +317,7 @@ fn face_scales(
             let (mut dd, mut aa, mut n) = (0.0, 0.0, 0.0);
             for &f in r.faces.iter().step_by(stride) {
                 let f = f as usize;
-                let (d, a) = data_terms(ctx, shape, faces.centroids[f], ctx.face_normals[f]);
+                let (d, a) = data_terms(ctx, shape, centroids[f], ctx.face_normals[f]);
                 dd += d * d;
                 aa += a * a;
                 n += 1.0;
@@ -186,15 +325,16 @@ fn face_scales(
             (n >= 1.0).then(|| ((dd / n).sqrt(), (aa / n).sqrt(), r.faces.len() as f64))
         })
         .collect();
-    let mut d: Vec<(f64, f64)> = per_region.iter().flatten().map(|x| (x.0, x.2)).collect();
-    let mut a: Vec<(f64, f64)> = per_region.iter().flatten().map(|x| (x.1, x.2)).collect();
+    let counted = || per_region.iter().flatten();
+    let mut d: Vec<(f64, f64)> = counted().map(|x| (x.0, x.2)).collect();
+    let mut a: Vec<(f64, f64)> = counted().map(|x| (x.1, x.2)).collect();
     let e = ctx.topology.mean_edge_length;
     let angle_floor = 4.0 * noise.floor / e;
     let mesh = FaceScales {
         distance: weighted_median(&mut d).unwrap_or(0.0).max(noise.floor),
         angle: weighted_median(&mut a).unwrap_or(0.0).max(angle_floor),
     };
-    per_region
+    let out: Vec<FaceScales> = per_region
         .iter()
         .map(|x| match x {
             Some((dr, ar, _)) => {
@@ -202,5 +342,6 @@ fn face_scales(
             }
             None => mesh,
         })
-        .collect()
+        .collect();
+    (out, mesh)
 }
