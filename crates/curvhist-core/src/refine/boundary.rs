@@ -61,14 +61,14 @@ pub fn relabel(
 ) -> usize {
     let energy = Energy::new(ctx, noise, regions);
     let before = face_label.to_vec();
-    let mut node_of = vec![u32::MAX; face_label.len()];
+    let mut work = Workspace::new(face_label.len());
     let mut dirty = vec![true; regions.len()];
     for _cycle in 0..ctx.options.sweeps {
         let borders = border_faces_by_label(ctx, face_label, regions.len());
         let mut changed: Vec<(u32, u32)> = Vec::new();
         for (alpha, seeds) in borders.iter().enumerate() {
             if dirty[alpha] && energy.shapes[alpha].is_some() && !seeds.is_empty() {
-                energy.expand(alpha as u32, seeds, face_label, &mut node_of, &mut changed);
+                energy.expand(alpha as u32, seeds, face_label, &mut work, &mut changed);
             }
         }
         if changed.is_empty() {
@@ -95,6 +95,36 @@ struct Move {
     keep: Vec<f64>,
     take: Vec<f64>,
     pairs: Vec<(usize, usize, f64)>,
+}
+
+/// State kept across the moves of one [`relabel`] call: the band numbering, the data costs
+/// already evaluated and the flow graph's buffers. The regions' primitives and scales do not
+/// change within the call (they are refitted after it), so a face's cost under a label is
+/// computed once, whichever moves need it again.
+struct Workspace {
+    /// Band node of each face in the current move, `u32::MAX` outside it.
+    node_of: Vec<u32>,
+    /// [`Energy::data`] of (face, label), keyed `face << 32 | label`.
+    costs: std::collections::HashMap<u64, f64>,
+    flow: FlowGraph,
+}
+
+impl Workspace {
+    fn new(faces: usize) -> Self {
+        Workspace {
+            node_of: vec![u32::MAX; faces],
+            costs: std::collections::HashMap::new(),
+            flow: FlowGraph::new(0),
+        }
+    }
+
+    fn cost(&self, f: u32, l: u32) -> f64 {
+        self.costs[&cost_key(f, l)]
+    }
+}
+
+fn cost_key(f: u32, l: u32) -> u64 {
+    (f as u64) << 32 | l as u64
 }
 
 impl<'a> Energy<'a> {
@@ -127,15 +157,17 @@ impl<'a> Energy<'a> {
         alpha: u32,
         seeds: &[u32],
         face_label: &mut [u32],
-        node_of: &mut [u32],
+        work: &mut Workspace,
         changed: &mut Vec<(u32, u32)>,
     ) {
-        let band = self.band(alpha, seeds, face_label, node_of);
+        let band = self.band(alpha, seeds, face_label, &mut work.node_of);
         if band.is_empty() {
             return;
         }
-        let graph = self.move_graph(alpha, band, face_label, node_of);
-        let mut flow = FlowGraph::new(graph.band.len());
+        self.evaluate_costs(alpha, &band, face_label, &mut work.costs);
+        let graph = self.move_graph(alpha, band, face_label, work);
+        let flow = &mut work.flow;
+        flow.reset(graph.band.len());
         for (p, (&k, &t)) in graph.keep.iter().zip(&graph.take).enumerate() {
             let low = k.min(t);
             flow.add_terminal(p, k - low, t - low);
@@ -145,12 +177,33 @@ impl<'a> Energy<'a> {
         }
         let take = flow.min_cut_sink_side();
         for (&f, &t) in graph.band.iter().zip(&take) {
-            node_of[f as usize] = u32::MAX;
+            work.node_of[f as usize] = u32::MAX;
             if t {
                 changed.push((f, face_label[f as usize]));
                 face_label[f as usize] = alpha;
             }
         }
+    }
+
+    /// Evaluate, in parallel, the data costs the move of `alpha` over `band` needs and that
+    /// no earlier move evaluated: each band face under its own label and under `alpha`. Each
+    /// cost is a function of (face, label) alone, so the values do not depend on which move
+    /// or thread computed them.
+    fn evaluate_costs(
+        &self,
+        alpha: u32,
+        band: &[u32],
+        face_label: &[u32],
+        costs: &mut std::collections::HashMap<u64, f64>,
+    ) {
+        let missing: Vec<(u32, u32)> = band
+            .iter()
+            .flat_map(|&f| [(f, face_label[f as usize]), (f, alpha)])
+            .filter(|&(f, l)| !costs.contains_key(&cost_key(f, l)))
+            .collect();
+        let values: Vec<f64> =
+            missing.par_iter().map(|&(f, l)| self.data(f as usize, l)).collect();
+        costs.extend(missing.iter().zip(values).map(|(&(f, l), v)| (cost_key(f, l), v)));
     }
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
@@ -182,15 +235,12 @@ impl<'a> Energy<'a> {
     /// faces p < q (labels lp, lq) costs A = lambda [lp != lq] when both keep, lambda when one
     /// takes alpha, 0 when both do. Written as unary parts plus `(2 lambda - A)` paid when p
     /// keeps and q takes (Kolmogorov and Zabih 2004); a neighbour outside the band is fixed.
-    fn move_graph(&self, alpha: u32, band: Vec<u32>, face_label: &[u32], node_of: &[u32]) -> Move {
+    fn move_graph(&self, alpha: u32, band: Vec<u32>, face_label: &[u32], work: &Workspace) -> Move {
         let lambda = self.ctx.options.smoothness;
         let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
-        let mut keep: Vec<f64> = Vec::with_capacity(band.len());
-        let mut take: Vec<f64> = Vec::with_capacity(band.len());
-        for &f in &band {
-            keep.push(self.data(f as usize, face_label[f as usize]));
-            take.push(self.data(f as usize, alpha));
-        }
+        let node_of = &work.node_of;
+        let mut keep: Vec<f64> = band.iter().map(|&f| work.cost(f, face_label[f as usize])).collect();
+        let mut take: Vec<f64> = band.iter().map(|&f| work.cost(f, alpha)).collect();
         let mut pairs = Vec::new();
         for (p, &f) in band.iter().enumerate() {
             let lp = face_label[f as usize];

@@ -13,18 +13,46 @@ struct Edge {
     cap: f64,
 }
 
-/// A flow network over nodes `0..n` plus a source and a sink.
+/// A flow network over nodes `0..n` plus a source and a sink. [`FlowGraph::reset`] reuses
+/// its buffers for the next graph (one alpha-expansion move after another).
 pub struct FlowGraph {
     edges: Vec<Edge>,
     adjacency: Vec<Vec<usize>>,
     source: usize,
     sink: usize,
+    /// Scratch of the searches, kept to reuse their allocations.
+    level: Vec<usize>,
+    next: Vec<usize>,
+    queue: std::collections::VecDeque<usize>,
+    path: Vec<usize>,
 }
 
 impl FlowGraph {
     /// `n` inner nodes; the source is node `n`, the sink `n + 1`.
     pub fn new(n: usize) -> Self {
-        FlowGraph { edges: Vec::new(), adjacency: vec![Vec::new(); n + 2], source: n, sink: n + 1 }
+        let mut g = FlowGraph {
+            edges: Vec::new(),
+            adjacency: Vec::new(),
+            source: n,
+            sink: n + 1,
+            level: Vec::new(),
+            next: Vec::new(),
+            queue: std::collections::VecDeque::new(),
+            path: Vec::new(),
+        };
+        g.reset(n);
+        g
+    }
+
+    /// Empty the graph to `n` inner nodes and no edges, keeping the allocations.
+    pub fn reset(&mut self, n: usize) {
+        self.edges.clear();
+        for a in self.adjacency.iter_mut().take(n + 2) {
+            a.clear();
+        }
+        self.adjacency.resize_with(n + 2, Vec::new);
+        self.source = n;
+        self.sink = n + 1;
     }
 
     fn add_edge(&mut self, from: usize, to: usize, cap: f64, back_cap: f64) {
@@ -55,78 +83,85 @@ impl FlowGraph {
     /// Maximum flow, then the minimum cut's sink side: `true` for the inner nodes that can
     /// still reach the sink in the residual graph (the smallest sink side, so ties leave a
     /// node on the source side).
-    pub fn min_cut_sink_side(mut self) -> Vec<bool> {
-        while let Some(level) = self.levels() {
-            let mut next = vec![0usize; self.adjacency.len()];
-            while self.augment(&level, &mut next) > EPS {}
+    pub fn min_cut_sink_side(&mut self) -> Vec<bool> {
+        while self.levels() {
+            self.next.clear();
+            self.next.resize(self.adjacency.len(), 0);
+            while self.augment() > EPS {}
         }
         let reach = self.reaching_sink();
         reach[..self.source].to_vec()
     }
 
-    /// BFS levels from the source over residual edges; `None` once the sink is unreachable.
-    fn levels(&self) -> Option<Vec<usize>> {
-        let mut level = vec![usize::MAX; self.adjacency.len()];
-        let mut queue = std::collections::VecDeque::from([self.source]);
-        level[self.source] = 0;
-        while let Some(u) = queue.pop_front() {
+    /// BFS levels from the source over residual edges into `self.level`; false once the sink
+    /// is unreachable.
+    fn levels(&mut self) -> bool {
+        self.level.clear();
+        self.level.resize(self.adjacency.len(), usize::MAX);
+        self.queue.clear();
+        self.queue.push_back(self.source);
+        self.level[self.source] = 0;
+        while let Some(u) = self.queue.pop_front() {
             for &e in &self.adjacency[u] {
                 let v = self.edges[e].to;
-                if self.edges[e].cap > EPS && level[v] == usize::MAX {
-                    level[v] = level[u] + 1;
-                    queue.push_back(v);
+                if self.edges[e].cap > EPS && self.level[v] == usize::MAX {
+                    self.level[v] = self.level[u] + 1;
+                    self.queue.push_back(v);
                 }
             }
         }
-        (level[self.sink] != usize::MAX).then_some(level)
+        self.level[self.sink] != usize::MAX
     }
 
     /// One blocking-flow path search (iterative DFS along increasing levels); returns the
     /// flow pushed (0 when no path is left in this phase).
-    fn augment(&mut self, level: &[usize], next: &mut [usize]) -> f64 {
-        let mut path: Vec<usize> = Vec::new(); // edge ids from the source
+    fn augment(&mut self) -> f64 {
+        self.path.clear(); // edge ids from the source
         let mut u = self.source;
         loop {
             if u == self.sink {
-                let pushed = path.iter().map(|&e| self.edges[e].cap).fold(f64::INFINITY, f64::min);
-                for &e in &path {
-                    self.edges[e].cap -= pushed;
-                    self.edges[e ^ 1].cap += pushed;
+                let edges = &mut self.edges;
+                let pushed = self.path.iter().map(|&e| edges[e].cap).fold(f64::INFINITY, f64::min);
+                for &e in &self.path {
+                    edges[e].cap -= pushed;
+                    edges[e ^ 1].cap += pushed;
                 }
                 return pushed;
             }
-            match self.advance(u, level, next) {
+            match self.advance(u) {
                 Some(e) => {
-                    path.push(e);
+                    self.path.push(e);
                     u = self.edges[e].to;
                 }
                 None => {
                     // Dead end: retreat one edge and skip it in this phase.
-                    let Some(e) = path.pop() else { return 0.0 };
+                    let Some(e) = self.path.pop() else { return 0.0 };
                     u = self.edges[e ^ 1].to;
-                    next[u] += 1;
+                    self.next[u] += 1;
                 }
             }
         }
     }
 
     /// The next admissible residual edge out of `u` in this phase, if any.
-    fn advance(&self, u: usize, level: &[usize], next: &mut [usize]) -> Option<usize> {
-        while next[u] < self.adjacency[u].len() {
-            let e = self.adjacency[u][next[u]];
+    fn advance(&mut self, u: usize) -> Option<usize> {
+        while self.next[u] < self.adjacency[u].len() {
+            let e = self.adjacency[u][self.next[u]];
             let v = self.edges[e].to;
-            if self.edges[e].cap > EPS && level[v] == level[u] + 1 {
+            if self.edges[e].cap > EPS && self.level[v] == self.level[u] + 1 {
                 return Some(e);
             }
-            next[u] += 1;
+            self.next[u] += 1;
         }
         None
     }
 
     /// Nodes from which the sink is reachable over residual edges.
-    fn reaching_sink(&self) -> Vec<bool> {
+    fn reaching_sink(&mut self) -> Vec<bool> {
         let mut reach = vec![false; self.adjacency.len()];
-        let mut queue = std::collections::VecDeque::from([self.sink]);
+        let queue = &mut self.queue;
+        queue.clear();
+        queue.push_back(self.sink);
         reach[self.sink] = true;
         while let Some(v) = queue.pop_front() {
             for &e in &self.adjacency[v] {
