@@ -201,8 +201,7 @@ impl<'a> Energy<'a> {
             .flat_map(|&f| [(f, face_label[f as usize]), (f, alpha)])
             .filter(|&(f, l)| !costs.contains_key(&cost_key(f, l)))
             .collect();
-        let values: Vec<f64> =
-            missing.par_iter().map(|&(f, l)| self.data(f as usize, l)).collect();
+        let values: Vec<f64> = missing.par_iter().map(|&(f, l)| self.data(f as usize, l)).collect();
         costs.extend(missing.iter().zip(values).map(|(&(f, l), v)| (cost_key(f, l), v)));
     }
 
@@ -239,7 +238,8 @@ impl<'a> Energy<'a> {
         let lambda = self.ctx.options.smoothness;
         let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
         let node_of = &work.node_of;
-        let mut keep: Vec<f64> = band.iter().map(|&f| work.cost(f, face_label[f as usize])).collect();
+        let mut keep: Vec<f64> =
+            band.iter().map(|&f| work.cost(f, face_label[f as usize])).collect();
         let mut take: Vec<f64> = band.iter().map(|&f| work.cost(f, alpha)).collect();
         let mut pairs = Vec::new();
         for (p, &f) in band.iter().enumerate() {

@@ -17,7 +17,11 @@ struct Edge {
 /// its buffers for the next graph (one alpha-expansion move after another).
 pub struct FlowGraph {
     edges: Vec<Edge>,
-    adjacency: Vec<Vec<usize>>,
+    /// Edges out of each node in insertion order, compressed: node u's edge ids are
+    /// `incident[first[u]..first[u + 1]]` (built by [`FlowGraph::index_edges`]).
+    first: Vec<usize>,
+    incident: Vec<usize>,
+    nodes: usize,
     source: usize,
     sink: usize,
     /// Scratch of the searches, kept to reuse their allocations.
@@ -32,7 +36,9 @@ impl FlowGraph {
     pub fn new(n: usize) -> Self {
         let mut g = FlowGraph {
             edges: Vec::new(),
-            adjacency: Vec::new(),
+            first: Vec::new(),
+            incident: Vec::new(),
+            nodes: 0,
             source: n,
             sink: n + 1,
             level: Vec::new(),
@@ -47,18 +53,13 @@ impl FlowGraph {
     /// Empty the graph to `n` inner nodes and no edges, keeping the allocations.
     pub fn reset(&mut self, n: usize) {
         self.edges.clear();
-        for a in self.adjacency.iter_mut().take(n + 2) {
-            a.clear();
-        }
-        self.adjacency.resize_with(n + 2, Vec::new);
+        self.nodes = n + 2;
         self.source = n;
         self.sink = n + 1;
     }
 
     fn add_edge(&mut self, from: usize, to: usize, cap: f64, back_cap: f64) {
-        self.adjacency[from].push(self.edges.len());
         self.edges.push(Edge { to, cap });
-        self.adjacency[to].push(self.edges.len());
         self.edges.push(Edge { to: from, cap: back_cap });
     }
 
@@ -84,9 +85,11 @@ impl FlowGraph {
     /// still reach the sink in the residual graph (the smallest sink side, so ties leave a
     /// node on the source side).
     pub fn min_cut_sink_side(&mut self) -> Vec<bool> {
+        self.index_edges();
         while self.levels() {
             self.next.clear();
-            self.next.resize(self.adjacency.len(), 0);
+            self.next.extend_from_slice(&self.first[..self.nodes]);
+            self.path.clear();
             while self.augment() > EPS {}
         }
         let reach = self.reaching_sink();
@@ -97,12 +100,12 @@ impl FlowGraph {
     /// is unreachable.
     fn levels(&mut self) -> bool {
         self.level.clear();
-        self.level.resize(self.adjacency.len(), usize::MAX);
+        self.level.resize(self.nodes, usize::MAX);
         self.queue.clear();
         self.queue.push_back(self.source);
         self.level[self.source] = 0;
         while let Some(u) = self.queue.pop_front() {
-            for &e in &self.adjacency[u] {
+            for &e in &self.incident[self.first[u]..self.first[u + 1]] {
                 let v = self.edges[e].to;
                 if self.edges[e].cap > EPS && self.level[v] == usize::MAX {
                     self.level[v] = self.level[u] + 1;
@@ -114,10 +117,11 @@ impl FlowGraph {
     }
 
     /// One blocking-flow path search (iterative DFS along increasing levels); returns the
-    /// flow pushed (0 when no path is left in this phase).
+    /// flow pushed (0 when no path is left in this phase). The search resumes at the tail of
+    /// the last path's first saturated edge: a restart from the source would walk the same
+    /// unsaturated prefix again, since each node's `next` edge is unchanged along it.
     fn augment(&mut self) -> f64 {
-        self.path.clear(); // edge ids from the source
-        let mut u = self.source;
+        let mut u = self.path.last().map_or(self.source, |&e| self.edges[e].to);
         loop {
             if u == self.sink {
                 let edges = &mut self.edges;
@@ -126,6 +130,8 @@ impl FlowGraph {
                     edges[e].cap -= pushed;
                     edges[e ^ 1].cap += pushed;
                 }
+                let saturated = self.path.iter().position(|&e| edges[e].cap <= EPS);
+                self.path.truncate(saturated.unwrap_or(self.path.len()));
                 return pushed;
             }
             match self.advance(u) {
@@ -143,10 +149,31 @@ impl FlowGraph {
         }
     }
 
+    /// Build `first` / `incident` from the edge list: each node's edges in the order added.
+    fn index_edges(&mut self) {
+        self.first.clear();
+        self.first.resize(self.nodes + 1, 0);
+        for e in 0..self.edges.len() {
+            self.first[self.edges[e ^ 1].to + 1] += 1;
+        }
+        for u in 0..self.nodes {
+            self.first[u + 1] += self.first[u];
+        }
+        self.incident.clear();
+        self.incident.resize(self.edges.len(), 0);
+        self.next.clear();
+        self.next.extend_from_slice(&self.first[..self.nodes]);
+        for e in 0..self.edges.len() {
+            let u = self.edges[e ^ 1].to;
+            self.incident[self.next[u]] = e;
+            self.next[u] += 1;
+        }
+    }
+
     /// The next admissible residual edge out of `u` in this phase, if any.
     fn advance(&mut self, u: usize) -> Option<usize> {
-        while self.next[u] < self.adjacency[u].len() {
-            let e = self.adjacency[u][self.next[u]];
+        while self.next[u] < self.first[u + 1] {
+            let e = self.incident[self.next[u]];
             let v = self.edges[e].to;
             if self.edges[e].cap > EPS && self.level[v] == self.level[u] + 1 {
                 return Some(e);
@@ -158,13 +185,13 @@ impl FlowGraph {
 
     /// Nodes from which the sink is reachable over residual edges.
     fn reaching_sink(&mut self) -> Vec<bool> {
-        let mut reach = vec![false; self.adjacency.len()];
+        let mut reach = vec![false; self.nodes];
         let queue = &mut self.queue;
         queue.clear();
         queue.push_back(self.sink);
         reach[self.sink] = true;
         while let Some(v) = queue.pop_front() {
-            for &e in &self.adjacency[v] {
+            for &e in &self.incident[self.first[v]..self.first[v + 1]] {
                 // e runs v -> u; the residual edge u -> v is its pair e ^ 1.
                 let u = self.edges[e].to;
                 if !reach[u] && self.edges[e ^ 1].cap > EPS {
