@@ -92,20 +92,23 @@ struct Energy<'a> {
 /// One alpha-expansion move's graph: band faces, their two costs, and the pair edges.
 struct Move {
     band: Vec<u32>,
+    /// Data cost of each band face under alpha (without the Potts terms).
+    alpha_cost: Vec<f64>,
     keep: Vec<f64>,
     take: Vec<f64>,
     pairs: Vec<(usize, usize, f64)>,
 }
 
-/// State kept across the moves of one [`relabel`] call: the band numbering, the data costs
-/// already evaluated and the flow graph's buffers. The regions' primitives and scales do not
-/// change within the call (they are refitted after it), so a face's cost under a label is
-/// computed once, whichever moves need it again.
+/// State kept across the moves of one [`relabel`] call: the band numbering, each face's data
+/// cost under its current label and the flow graph's buffers. The regions' primitives and
+/// scales do not change within the call (they are refitted after it), so a face's cost under
+/// its own label is computed once, however many bands it falls in, and a face that takes
+/// alpha keeps the cost it was moved with.
 struct Workspace {
     /// Band node of each face in the current move, `u32::MAX` outside it.
     node_of: Vec<u32>,
-    /// [`Energy::data`] of (face, label), keyed `face << 32 | label`.
-    costs: std::collections::HashMap<u64, f64>,
+    /// (label, [`Energy::data`] of the face under it); label `u32::MAX` before evaluation.
+    keep: Vec<(u32, f64)>,
     flow: FlowGraph,
 }
 
@@ -113,19 +116,14 @@ impl Workspace {
     fn new(faces: usize) -> Self {
         Workspace {
             node_of: vec![u32::MAX; faces],
-            costs: std::collections::HashMap::new(),
+            keep: vec![(u32::MAX, 0.0); faces],
             flow: FlowGraph::new(0),
         }
     }
-
-    fn cost(&self, f: u32, l: u32) -> f64 {
-        self.costs[&cost_key(f, l)]
-    }
 }
 
-fn cost_key(f: u32, l: u32) -> u64 {
-    (f as u64) << 32 | l as u64
-}
+/// Band faces per parallel task of the cost evaluation (a few microseconds of work each).
+const COST_CHUNK: usize = 256;
 
 impl<'a> Energy<'a> {
     fn new(ctx: &'a Context<'a>, noise: &NoiseModel, regions: &[FittedRegion]) -> Self {
@@ -164,8 +162,13 @@ impl<'a> Energy<'a> {
         if band.is_empty() {
             return;
         }
-        self.evaluate_costs(alpha, &band, face_label, &mut work.costs);
-        let graph = self.move_graph(alpha, band, face_label, work);
+        self.evaluate_keep_costs(&band, face_label, &mut work.keep);
+        let take: Vec<f64> = band
+            .par_iter()
+            .with_min_len(COST_CHUNK)
+            .map(|&f| self.data(f as usize, alpha))
+            .collect();
+        let graph = self.move_graph(alpha, band, take, face_label, work);
         let flow = &mut work.flow;
         flow.reset(graph.band.len());
         for (p, (&k, &t)) in graph.keep.iter().zip(&graph.take).enumerate() {
@@ -175,34 +178,34 @@ impl<'a> Energy<'a> {
         for &(p, q, w) in &graph.pairs {
             flow.add_pair(p, q, w);
         }
-        let take = flow.min_cut_sink_side();
-        for (&f, &t) in graph.band.iter().zip(&take) {
+        let cut = flow.min_cut_sink_side();
+        for ((&f, &t), &cost) in graph.band.iter().zip(&cut).zip(&graph.alpha_cost) {
             work.node_of[f as usize] = u32::MAX;
             if t {
+                work.keep[f as usize] = (alpha, cost);
                 changed.push((f, face_label[f as usize]));
                 face_label[f as usize] = alpha;
             }
         }
     }
 
-    /// Evaluate, in parallel, the data costs the move of `alpha` over `band` needs and that
-    /// no earlier move evaluated: each band face under its own label and under `alpha`. Each
-    /// cost is a function of (face, label) alone, so the values do not depend on which move
-    /// or thread computed them.
-    fn evaluate_costs(
-        &self,
-        alpha: u32,
-        band: &[u32],
-        face_label: &[u32],
-        costs: &mut std::collections::HashMap<u64, f64>,
-    ) {
-        let missing: Vec<(u32, u32)> = band
+    /// Evaluate, in parallel, each band face's data cost under its own label where no earlier
+    /// move did. A cost is a function of (face, label) alone, so the values do not depend on
+    /// which move or thread computed them.
+    fn evaluate_keep_costs(&self, band: &[u32], face_label: &[u32], keep: &mut [(u32, f64)]) {
+        let missing: Vec<u32> = band
             .iter()
-            .flat_map(|&f| [(f, face_label[f as usize]), (f, alpha)])
-            .filter(|&(f, l)| !costs.contains_key(&cost_key(f, l)))
+            .copied()
+            .filter(|&f| keep[f as usize].0 != face_label[f as usize])
             .collect();
-        let values: Vec<f64> = missing.par_iter().map(|&(f, l)| self.data(f as usize, l)).collect();
-        costs.extend(missing.iter().zip(values).map(|(&(f, l), v)| (cost_key(f, l), v)));
+        let values: Vec<f64> = missing
+            .par_iter()
+            .with_min_len(COST_CHUNK)
+            .map(|&f| self.data(f as usize, face_label[f as usize]))
+            .collect();
+        for (&f, v) in missing.iter().zip(values) {
+            keep[f as usize] = (face_label[f as usize], v);
+        }
     }
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
@@ -234,13 +237,19 @@ impl<'a> Energy<'a> {
     /// faces p < q (labels lp, lq) costs A = lambda [lp != lq] when both keep, lambda when one
     /// takes alpha, 0 when both do. Written as unary parts plus `(2 lambda - A)` paid when p
     /// keeps and q takes (Kolmogorov and Zabih 2004); a neighbour outside the band is fixed.
-    fn move_graph(&self, alpha: u32, band: Vec<u32>, face_label: &[u32], work: &Workspace) -> Move {
+    fn move_graph(
+        &self,
+        alpha: u32,
+        band: Vec<u32>,
+        alpha_cost: Vec<f64>,
+        face_label: &[u32],
+        work: &Workspace,
+    ) -> Move {
         let lambda = self.ctx.options.smoothness;
         let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
         let node_of = &work.node_of;
-        let mut keep: Vec<f64> =
-            band.iter().map(|&f| work.cost(f, face_label[f as usize])).collect();
-        let mut take: Vec<f64> = band.iter().map(|&f| work.cost(f, alpha)).collect();
+        let mut keep: Vec<f64> = band.iter().map(|&f| work.keep[f as usize].1).collect();
+        let mut take = alpha_cost.clone();
         let mut pairs = Vec::new();
         for (p, &f) in band.iter().enumerate() {
             let lp = face_label[f as usize];
@@ -261,7 +270,7 @@ impl<'a> Energy<'a> {
                 }
             }
         }
-        Move { band, keep, take, pairs }
+        Move { band, alpha_cost, keep, take, pairs }
     }
 }
 
