@@ -125,6 +125,10 @@ impl Workspace {
 /// Band faces per parallel task of the cost evaluation (a few microseconds of work each).
 const COST_CHUNK: usize = 256;
 
+/// Cost of a face taking a label whose primitive does not explain it: finite (the flow's
+/// capacities stay finite) but above any energy the moves can reach, so the face keeps its label.
+const UNEXPLAINED: f64 = 1e12;
+
 impl<'a> Energy<'a> {
     fn new(ctx: &'a Context<'a>, noise: &NoiseModel, regions: &[FittedRegion]) -> Self {
         let shapes: Vec<Option<Prepared>> = regions
@@ -143,6 +147,23 @@ impl<'a> Energy<'a> {
         let s = self.scales[l as usize];
         let cost = data_cost(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f], &s);
         cost + 2.0 * (s.distance / self.mesh.distance).ln() + 2.0 * (s.angle / self.mesh.angle).ln()
+    }
+
+    /// Data cost of face f taking alpha: [`Self::data`] when alpha's primitive explains the
+    /// face (distance and angle both within `CLIP_SIGMAS` of its scales), else [`UNEXPLAINED`].
+    /// A face no primitive explains costs the clipped maximum under every label, so without
+    /// this only the Potts term would decide where it goes: on abc_FlatTargetv3 the narrow
+    /// B-rep strips beside the fillets then moved from the planes into the fillets as whole
+    /// rows (fillets 0.86-0.92 pure, 22 -> 28 regions), which no data supported.
+    fn take_cost(&self, f: usize, alpha: u32) -> f64 {
+        let shape = self.shapes[alpha as usize].as_ref().expect("band labels have a shape");
+        let s = self.scales[alpha as usize];
+        let (d, a) = data_terms(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f]);
+        if d.abs() < CLIP_SIGMAS * s.distance && a < CLIP_SIGMAS * s.angle {
+            self.data(f, alpha)
+        } else {
+            UNEXPLAINED
+        }
     }
 
     /// One alpha-expansion move (Boykov, Veksler and Zabih 2001; PEARL's step): every band
@@ -166,7 +187,7 @@ impl<'a> Energy<'a> {
         let take: Vec<f64> = band
             .par_iter()
             .with_min_len(COST_CHUNK)
-            .map(|&f| self.data(f as usize, alpha))
+            .map(|&f| self.take_cost(f as usize, alpha))
             .collect();
         let graph = self.move_graph(alpha, band, take, face_label, work);
         let flow = &mut work.flow;
