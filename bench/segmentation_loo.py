@@ -70,11 +70,12 @@ TODAY: dict[str, Setting] = {
     "multiple_thresholds=off": {"multiple_thresholds": False},
 }
 #: The fit-verified refinement's constants, one step either side of each default (issue 9):
-#: the Potts weight (data-term units), the fit tests' level, the points per fit.
+#: the Potts weight (data-term units; the default is the rule -ln(level) = 6.91, halved and
+#: doubled here), the fit tests' level, the points per fit.
 REFINE: dict[str, Setting] = {
     "default": {},
-    "refine_smoothness=1": {"refine_smoothness": 1.0},
-    "refine_smoothness=4": {"refine_smoothness": 4.0},
+    "refine_smoothness=3.45": {"refine_smoothness": 3.45},
+    "refine_smoothness=13.8": {"refine_smoothness": 13.8},
     "refine_level=0.01": {"refine_level": 0.01},
     "refine_level=0.0001": {"refine_level": 0.0001},
     "refine_fit_points=150": {"refine_fit_points": 150},
