@@ -145,3 +145,33 @@ fn boundary_labels_do_not_depend_on_the_thread_count() {
         .collect();
     assert_eq!(runs[0], runs[1]);
 }
+
+#[test]
+fn faces_no_primitive_explains_keep_their_label() {
+    let radius = 3.0;
+    let (mut mesh, _) = blend(radius, 0.02);
+    let (run, arc) = ((FLAT / H) as usize, arc_columns(radius));
+    let cols = 2 * run + arc;
+    let raised = [15 * (cols + 1) + run + 1];
+    let mut points: Vec<[f64; 3]> = mesh.vertices().to_vec();
+    for &v in &raised {
+        points[v][2] += H;
+    }
+    mesh = grid(ROWS, cols, |i, j| points[i * (cols + 1) + j]);
+    // A bump on the fillet next to plane 0 (the faces around one vertex lifted by a face
+    // size): neither the plane nor the fillet explains its faces. The proposal gives it to
+    // plane 0, though the fillet borders it on more edges: only the Potts term favours the
+    // fillet, no data does. (Without the explained-move rule one of its faces moves.)
+    let mut proposed = bleeding_proposal(&mesh, radius, 0);
+    let bump: Vec<usize> = (0..mesh.face_count())
+        .filter(|&f| mesh.faces()[f].iter().any(|v| raised.contains(&(*v as usize))))
+        .collect();
+    for &f in &bump {
+        proposed[f] = 0;
+    }
+    let refined = refine(&mesh, &proposed);
+    let moved = bump.iter().filter(|&&f| refined[f] != refined[bump[0]]).count();
+    assert_eq!(moved, 0, "the bump was split");
+    let plane = refined[(10 * cols) * 2];
+    assert_eq!(refined[bump[0]], plane, "the bump left the plane's region");
+}
