@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::segmentation::grid;
+use common::segmentation::{grid, worst_purity};
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::normals::NormalWeighting;
 use curvhist_core::refine::{refine_labels, RefineOptions};
@@ -85,20 +85,6 @@ fn refine(mesh: &Mesh, labels: &[i32]) -> Vec<i32> {
     let curvature = curvature::compute(mesh, &topology, &options).expect("curvature");
     let refine = RefineOptions { split: false, merge: false, ..RefineOptions::default() };
     refine_labels(mesh, &topology, &curvature, 2, labels, &refine).expect("refinement").labels
-}
-
-/// Share of the faces of each region in its main true part (lowest over the regions).
-fn worst_purity(labels: &[i32], truth: &[i32]) -> f64 {
-    let regions = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
-    let mut counts = vec![[0usize; 3]; regions];
-    for (&l, &t) in labels.iter().zip(truth) {
-        counts[l as usize][t as usize] += 1;
-    }
-    counts
-        .iter()
-        .filter(|c| c.iter().sum::<usize>() > 0)
-        .map(|c| *c.iter().max().unwrap() as f64 / c.iter().sum::<usize>() as f64)
-        .fold(1.0, f64::min)
 }
 
 fn purity_after(radius: f64, noise: f64, bleed: usize) -> (f64, f64) {

@@ -7,7 +7,7 @@
 mod common;
 
 use common::rng::Rng;
-use common::segmentation::grid;
+use common::segmentation::{grid, worst_purity};
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::normals::NormalWeighting;
 use curvhist_core::refine::{refine_labels, RefineOptions, Refinement};
@@ -80,20 +80,6 @@ fn band_labels(mesh: &Mesh, cols: usize, half_width: usize) -> Vec<i32> {
             }
         })
         .collect()
-}
-
-/// Per refined region, the share of its faces on its main facet; the smallest.
-fn worst_purity(labels: &[i32], truth: &[i32]) -> f64 {
-    let regions = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
-    let mut counts = vec![[0usize; 3]; regions];
-    for (&l, &t) in labels.iter().zip(truth) {
-        counts[l as usize][t as usize] += 1;
-    }
-    counts
-        .iter()
-        .filter(|c| c.iter().sum::<usize>() > 0)
-        .map(|c| *c.iter().max().unwrap() as f64 / c.iter().sum::<usize>() as f64)
-        .fold(1.0, f64::min)
 }
 
 fn region_count(labels: &[i32]) -> usize {

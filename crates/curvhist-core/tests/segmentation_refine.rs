@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::segmentation::grid;
+use common::segmentation::{grid, worst_purity};
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::fitting::PrimitiveType;
 use curvhist_core::normals::NormalWeighting;
@@ -105,20 +105,6 @@ fn blend(noise: f64) -> (Mesh, Vec<i32>) {
     };
     let truth = (0..mesh.face_count()).map(|f| part((f / 2) % cols)).collect();
     (mesh, truth)
-}
-
-/// Share of the faces of each region in its main true part (lowest over the regions).
-fn worst_purity(labels: &[i32], truth: &[i32]) -> f64 {
-    let regions = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
-    let mut counts = vec![[0usize; 3]; regions];
-    for (&l, &t) in labels.iter().zip(truth) {
-        counts[l as usize][t as usize] += 1;
-    }
-    counts
-        .iter()
-        .filter(|c| c.iter().sum::<usize>() > 0)
-        .map(|c| *c.iter().max().unwrap() as f64 / c.iter().sum::<usize>() as f64)
-        .fold(1.0, f64::min)
 }
 
 #[test]

@@ -140,13 +140,26 @@ impl<'a> Energy<'a> {
         Energy { ctx, shapes, centroids, scales, mesh }
     }
 
-    /// Data cost of face f under label l (module doc): truncated squared deviations over l's
-    /// scales plus the scales' log normalisation.
+    /// Data cost of face f under label l (module doc).
     fn data(&self, f: usize, l: u32) -> f64 {
+        let (d, a) = self.deviations(f, l);
+        self.cost(l, d, a)
+    }
+
+    /// Distance and angle of face f to label l's primitive.
+    fn deviations(&self, f: usize, l: u32) -> (f64, f64) {
         let shape = self.shapes[l as usize].as_ref().expect("band labels have a shape");
+        data_terms(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f])
+    }
+
+    /// Truncated squared deviations over l's scales plus the scales' log normalisation.
+    fn cost(&self, l: u32, d: f64, a: f64) -> f64 {
         let s = self.scales[l as usize];
-        let cost = data_cost(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f], &s);
-        cost + 2.0 * (s.distance / self.mesh.distance).ln() + 2.0 * (s.angle / self.mesh.angle).ln()
+        let cap = CLIP_SIGMAS * CLIP_SIGMAS;
+        let clipped = (d / s.distance).powi(2).min(cap) + (a / s.angle).powi(2).min(cap);
+        clipped
+            + 2.0 * (s.distance / self.mesh.distance).ln()
+            + 2.0 * (s.angle / self.mesh.angle).ln()
     }
 
     /// Data cost of face f taking alpha: [`Self::data`] when alpha's primitive explains the
@@ -156,11 +169,10 @@ impl<'a> Energy<'a> {
     /// B-rep strips beside the fillets then moved from the planes into the fillets as whole
     /// rows (fillets 0.86-0.92 pure, 22 -> 28 regions), which no data supported.
     fn take_cost(&self, f: usize, alpha: u32) -> f64 {
-        let shape = self.shapes[alpha as usize].as_ref().expect("band labels have a shape");
         let s = self.scales[alpha as usize];
-        let (d, a) = data_terms(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f]);
+        let (d, a) = self.deviations(f, alpha);
         if d.abs() < CLIP_SIGMAS * s.distance && a < CLIP_SIGMAS * s.angle {
-            self.data(f, alpha)
+            self.cost(alpha, d, a)
         } else {
             UNEXPLAINED
         }
@@ -363,18 +375,6 @@ fn data_terms(ctx: &Context<'_>, shape: &Prepared, centroid: Vec3, normal: Vec3)
         None => std::f64::consts::FRAC_PI_2,
     };
     (d, if a.is_finite() { a } else { std::f64::consts::FRAC_PI_2 })
-}
-
-fn data_cost(
-    ctx: &Context<'_>,
-    shape: &Prepared,
-    centroid: Vec3,
-    normal: Vec3,
-    s: &FaceScales,
-) -> f64 {
-    let (d, a) = data_terms(ctx, shape, centroid, normal);
-    let cap = CLIP_SIGMAS * CLIP_SIGMAS;
-    (d / s.distance).powi(2).min(cap) + (a / s.angle).powi(2).min(cap)
 }
 
 /// Scales of the data term per region: the RMS distance and angle of the region's own faces

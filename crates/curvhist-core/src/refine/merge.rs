@@ -218,7 +218,11 @@ impl Merger<'_, '_> {
 }
 
 /// Labels sharing an edge with each label.
-fn region_neighbours(topology: &Topology, face_label: &[u32], count: usize) -> Vec<BTreeSet<u32>> {
+pub(super) fn region_neighbours(
+    topology: &Topology,
+    face_label: &[u32],
+    count: usize,
+) -> Vec<BTreeSet<u32>> {
     let mut sets = vec![BTreeSet::new(); count];
     for (f, &l) in face_label.iter().enumerate() {
         for &g in topology.face_neighbors.row(f) {

@@ -62,3 +62,18 @@ pub fn grid_box(n: [usize; 3], step: f64) -> (Mesh, Vec<u32>) {
     }
     (Mesh::new(vertices, faces).expect("valid box"), sides)
 }
+
+/// Share of the faces of each region in its main true part (lowest over the regions; parts
+/// 0, 1 and 2).
+pub fn worst_purity(labels: &[i32], truth: &[i32]) -> f64 {
+    let regions = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
+    let mut counts = vec![[0usize; 3]; regions];
+    for (&l, &t) in labels.iter().zip(truth) {
+        counts[l as usize][t as usize] += 1;
+    }
+    counts
+        .iter()
+        .filter(|c| c.iter().sum::<usize>() > 0)
+        .map(|c| *c.iter().max().unwrap() as f64 / c.iter().sum::<usize>() as f64)
+        .fold(1.0, f64::min)
+}

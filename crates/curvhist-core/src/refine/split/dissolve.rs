@@ -27,6 +27,7 @@ use std::collections::BTreeSet;
 use rayon::prelude::*;
 
 use crate::fitting::Prepared;
+use crate::refine::merge::region_neighbours;
 use crate::refine::verify::{part_ratio, tilted_area_ratio, NoiseModel, RegionResiduals};
 use crate::refine::{Context, FittedRegion};
 
@@ -60,7 +61,7 @@ fn dissolve_round(
     regions: &mut [FittedRegion],
     face_label: &mut [u32],
 ) -> usize {
-    let neighbours = region_neighbours(ctx, face_label, regions.len());
+    let neighbours = region_neighbours(ctx.topology, face_label, regions.len());
     let verdicts: Vec<Option<Vec<(u32, u32)>>> = (0..regions.len())
         .into_par_iter()
         .map(|r| explained_by_neighbours(ctx, noise, regions, &neighbours[r], r))
@@ -86,20 +87,6 @@ fn dissolve_round(
         ctx.refit_changed(noise, regions, face_label);
     }
     count
-}
-
-/// Labels adjacent to each label.
-fn region_neighbours(ctx: &Context<'_>, face_label: &[u32], count: usize) -> Vec<BTreeSet<u32>> {
-    let mut sets = vec![BTreeSet::new(); count];
-    for (f, &l) in face_label.iter().enumerate() {
-        for &g in ctx.topology.face_neighbors.row(f) {
-            let m = face_label[g as usize];
-            if m != l {
-                sets[l as usize].insert(m);
-            }
-        }
-    }
-    sets
 }
 
 /// The moves (face, neighbour label) that dissolve region `r`, when its neighbours' passing
