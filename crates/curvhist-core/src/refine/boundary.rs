@@ -109,6 +109,9 @@ struct Workspace {
     node_of: Vec<u32>,
     /// (label, [`Energy::data`] of the face under it); label `u32::MAX` before evaluation.
     keep: Vec<(u32, f64)>,
+    /// (alpha, [`Energy::take_cost`] of the face for it) of the face's last band; label
+    /// `u32::MAX` before evaluation.
+    take: Vec<(u32, f64)>,
     flow: FlowGraph,
 }
 
@@ -117,6 +120,7 @@ impl Workspace {
         Workspace {
             node_of: vec![u32::MAX; faces],
             keep: vec![(u32::MAX, 0.0); faces],
+            take: vec![(u32::MAX, 0.0); faces],
             flow: FlowGraph::new(0),
         }
     }
@@ -196,11 +200,7 @@ impl<'a> Energy<'a> {
             return;
         }
         self.evaluate_keep_costs(&band, face_label, &mut work.keep);
-        let take: Vec<f64> = band
-            .par_iter()
-            .with_min_len(COST_CHUNK)
-            .map(|&f| self.take_cost(f as usize, alpha))
-            .collect();
+        let take = self.take_costs(alpha, &band, &mut work.take);
         let graph = self.move_graph(alpha, band, take, face_label, work);
         let flow = &mut work.flow;
         flow.reset(graph.band.len());
@@ -239,6 +239,23 @@ impl<'a> Energy<'a> {
         for (&f, v) in missing.iter().zip(values) {
             keep[f as usize] = (face_label[f as usize], v);
         }
+    }
+
+    /// Each band face's [`Self::take_cost`] for alpha, evaluated in parallel where the face's
+    /// last band was not alpha's: a face's cost for a label is fixed within the call, and a
+    /// later cycle's move of alpha reaches mostly the faces its earlier move did.
+    fn take_costs(&self, alpha: u32, band: &[u32], cache: &mut [(u32, f64)]) -> Vec<f64> {
+        let missing: Vec<u32> =
+            band.iter().copied().filter(|&f| cache[f as usize].0 != alpha).collect();
+        let values: Vec<f64> = missing
+            .par_iter()
+            .with_min_len(COST_CHUNK)
+            .map(|&f| self.take_cost(f as usize, alpha))
+            .collect();
+        for (&f, v) in missing.iter().zip(values) {
+            cache[f as usize] = (alpha, v);
+        }
+        band.iter().map(|&f| cache[f as usize].1).collect()
     }
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
