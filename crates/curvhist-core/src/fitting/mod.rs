@@ -264,6 +264,32 @@ impl Prepared {
             Prepared::Torus(s) => s.distance(p),
         }
     }
+
+    /// Central differences of the distance at `p`: component k is
+    /// `distance(p + step e_k) - distance(p - step e_k)`, twice `step` times the gradient.
+    /// The type is matched once for the six evaluations.
+    pub fn distance_differences(&self, p: Vec3, step: f64) -> Vec3 {
+        match self {
+            Prepared::Plane(s) => central_differences(s, p, step),
+            Prepared::Sphere(s) => central_differences(s, p, step),
+            Prepared::Cylinder(s) => central_differences(s, p, step),
+            Prepared::Cone(s) => central_differences(s, p, step),
+            Prepared::Torus(s) => central_differences(s, p, step),
+        }
+    }
+}
+
+/// [`Prepared::distance_differences`] of one type.
+#[inline(always)]
+fn central_differences<D: SurfaceDistance>(shape: &D, p: Vec3, step: f64) -> Vec3 {
+    let mut g = [0.0; 3];
+    for (k, gk) in g.iter_mut().enumerate() {
+        let (mut a, mut b) = (p, p);
+        a[k] += step;
+        b[k] -= step;
+        *gk = shape.distance(a) - shape.distance(b);
+    }
+    g
 }
 
 /// The signed distance of one primitive type, prepared from a [`Shape`] of that type. Loops
@@ -425,4 +451,43 @@ impl SurfaceDistance for TorusDistance {
 
 fn turn(axis: Vec3, e1: Vec3, e2: Vec3, u: f64, v: f64) -> Vec3 {
     normalized(add(axis, add(scale(e1, u), scale(e2, v)))).unwrap_or(axis)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_differences_are_the_six_distances_bit_for_bit() {
+        // The boundary step's angles use these differences: the type-matched-once loop must
+        // give exactly the values of six separate distance calls.
+        let shapes = [
+            Shape::Plane { normal: [0.6, 0.0, 0.8], offset: 0.3 },
+            Shape::Sphere { center: [0.1, -0.2, 0.3], radius: 1.7 },
+            Shape::Cylinder { axis: [0.0, 0.6, 0.8], point: [0.5, 0.0, 0.0], radius: 0.9 },
+            Shape::Cone { apex: [0.0, 0.0, -1.0], axis: [0.0, 0.0, 1.0], half_angle: 0.4 },
+            Shape::Torus {
+                center: [0.2, 0.1, 0.0],
+                axis: [0.0, 0.0, 1.0],
+                major_radius: 2.0,
+                minor_radius: 0.5,
+            },
+        ];
+        for shape in shapes {
+            let prepared = shape.prepared();
+            for (i, p) in [[0.3, 0.7, -0.2], [1.9, -0.4, 0.35], [0.0, 2.4, 0.1]].iter().enumerate()
+            {
+                let step = 1e-3 * (i + 1) as f64;
+                let mut expected = [0.0; 3];
+                for k in 0..3 {
+                    let (mut a, mut b) = (*p, *p);
+                    a[k] += step;
+                    b[k] -= step;
+                    expected[k] = prepared.distance(a) - prepared.distance(b);
+                }
+                let found = prepared.distance_differences(*p, step);
+                assert_eq!(found.map(f64::to_bits), expected.map(f64::to_bits), "{shape:?}");
+            }
+        }
+    }
 }
