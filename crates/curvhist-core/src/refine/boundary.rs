@@ -373,14 +373,7 @@ fn centroids(ctx: &Context<'_>) -> Vec<Vec3> {
 
 /// Unit normal of the primitive at `p` (central differences of the distance), or `None`.
 pub(super) fn shape_normal(shape: &Prepared, p: Vec3, step: f64) -> Option<Vec3> {
-    let mut g = [0.0; 3];
-    for k in 0..3 {
-        let (mut a, mut b) = (p, p);
-        a[k] += step;
-        b[k] -= step;
-        g[k] = shape.distance(a) - shape.distance(b);
-    }
-    normalized(g)
+    normalized(shape.distance_differences(p, step))
 }
 
 /// Squared distance and angle over their scales, both truncated.
