@@ -345,12 +345,15 @@ fn labels_near(
 }
 
 /// Faces with a neighbour of another label, grouped by their label (ascending within each).
+/// The scan of every face is parallel; rayon's collect keeps the faces in order.
 fn border_faces_by_label(ctx: &Context<'_>, face_label: &[u32], count: usize) -> Vec<Vec<u32>> {
+    let border: Vec<u32> = (0..face_label.len() as u32)
+        .into_par_iter()
+        .filter(|&f| on_border(ctx, face_label, f as usize))
+        .collect();
     let mut groups = vec![Vec::new(); count];
-    for f in 0..face_label.len() {
-        if on_border(ctx, face_label, f) {
-            groups[face_label[f] as usize].push(f as u32);
-        }
+    for f in border {
+        groups[face_label[f as usize] as usize].push(f);
     }
     groups
 }
