@@ -65,3 +65,46 @@ def test_segmentation_with_shared_curvature_is_unchanged(noisy_torus):
     np.testing.assert_array_equal(alone.labels, shared.labels)
     np.testing.assert_array_equal(alone.values, shared.values)
     assert alone.rings == shared.rings
+
+
+def test_the_segmentation_takes_the_one_ring_out_of_the_shared_curvatures(noisy_torus):
+    # The one ring only chooses the scale: once the segmentation has it, sharing forgets it,
+    # so that it is not held beside the wider rings (a later request computes it again).
+    noisy_torus._core.share_curvature(True)
+    try:
+        before = curvhist.curvature(noisy_torus, rings=1)
+        wider = curvhist.curvature(noisy_torus, rings=3)
+        segment(noisy_torus, refine="none")
+        after = curvhist.curvature(noisy_torus, rings=1)
+        wider_after = curvhist.curvature(noisy_torus, rings=3)
+    finally:
+        noisy_torus._core.share_curvature(False)
+    assert not np.shares_memory(before.kmin, after.kmin)
+    np.testing.assert_array_equal(before.kmin, after.kmin)
+    assert np.shares_memory(wider.kmin, wider_after.kmin)  # other scales stay shared
+
+
+def test_mean_only_keeps_a_copy_of_the_mean_curvature_and_drops_the_rest(noisy_torus):
+    full = curvhist.curvature(noisy_torus)
+    lean = full.mean_only()
+    np.testing.assert_array_equal(lean.normalized("mean"), full.normalized("mean"))
+    assert not np.shares_memory(lean.mean, full.mean)
+    assert not lean.mean.flags.writeable
+    assert all(getattr(lean, name) is None for name in ("kmin", "kmax", "dmin", "normals"))
+    assert (lean.rings, lean.undefined_count) == (full.rings, full.undefined_count)
+
+
+def test_the_pipeline_without_keep_curvature_gives_the_same_results(noisy_torus):
+    kept = curvhist.analyze(noisy_torus, fit_primitives=False)
+    seen = []
+    lean = curvhist.analyze(
+        noisy_torus,
+        fit_primitives=False,
+        keep_curvature=False,
+        on_curvature_ready=lambda result: seen.append(result.curvature),
+    )
+    np.testing.assert_array_equal(lean.segmentation.labels, kept.segmentation.labels)
+    np.testing.assert_array_equal(lean.curvature.mean, kept.curvature.mean)
+    assert lean.curvature.dmin is None
+    # the hook saw the full curvature (before the result let go of it)
+    np.testing.assert_array_equal(seen[0].dmin, kept.curvature.dmin)

@@ -8,7 +8,7 @@ directions. Conventions: outward normals, convex is positive (a sphere of radius
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -65,6 +65,15 @@ class Curvature:
             raise ValueError(f"unknown curvature {name!r}: expected one of {CURVATURE_NAMES}")
         power = 2 if name == "gauss" else 1
         return getattr(self, name) * self.mean_edge_length**power
+
+    def mean_only(self) -> Curvature:
+        """A copy that keeps of the per-vertex fields only ``mean`` (copied, so that it views
+        none of the core's memory) and sets the others to None: what a report needs once the
+        full fields are written (``curvature.npz``), 8 of the 56 bytes per vertex."""
+        mean = np.array(self.mean)
+        mean.flags.writeable = False
+        gone = dict.fromkeys(("kmin", "kmax", "gauss", "dmin", "dmax", "normals"))
+        return replace(self, mean=mean, **gone)
 
 
 def curvature(

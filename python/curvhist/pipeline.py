@@ -102,6 +102,7 @@ def analyze(
     fit_primitives: bool = True,
     progress=None,
     on_curvature_ready=None,
+    keep_curvature: bool = True,
 ) -> PipelineResult:
     """Run the pipeline on a mesh or a mesh file; see :class:`PipelineResult`.
 
@@ -115,7 +116,12 @@ def analyze(
     ``progress``: optional stage listener (:class:`curvhist.progress.Progress`).
     ``on_curvature_ready``: optional function called with the result so far (mesh, curvature,
     histograms) before the regions are computed, e.g. to start writing files meanwhile
-    (:class:`curvhist.report.writer.EarlyWrites`).
+    (:class:`curvhist.report.writer.EarlyWrites`). ``keep_curvature`` False: once
+    ``on_curvature_ready`` has returned, ``result.curvature`` keeps only its mean curvature
+    (:meth:`~curvhist.curvature.Curvature.mean_only`), so that the one-ring curvature is freed
+    before the segmentation computes its wider scale instead of being held beside it (for a
+    caller that wrote the rest already, as the ``analyze`` command's ``curvature.npz``: 47 of
+    the 335 bytes per triangle of its peak at 1M triangles).
     """
     from .primitives import DEFAULT_RINGS as FIT_RINGS
     from .primitives import primitives
@@ -144,6 +150,10 @@ def analyze(
         result = PipelineResult(mesh, curv, histograms, watch.timings)
         if on_curvature_ready is not None:
             on_curvature_ready(result)
+        if not keep_curvature:
+            # the segmentation takes the one ring out of the shared curvatures (see
+            # curvhist-py's segment): with this, nothing holds it once the scale is chosen
+            result.curvature = curv = curv.mean_only()
         if labels is not None:
             result.segmentation = watch.run("regions", label_regions, mesh, labels, labels_source)
         elif segment_regions:

@@ -103,6 +103,21 @@ impl CoreMesh {
         Ok(computed)
     }
 
+    /// The curvature with `options` as [`Self::shared_curvature`] gives it, no longer kept for
+    /// later requests: its last users are the caller and whoever holds it already, so that it
+    /// is freed as soon as they let go. Call without the GIL.
+    pub(crate) fn take_shared_curvature(
+        &self,
+        topology: &Topology,
+        options: &CurvatureOptions,
+    ) -> Result<Arc<Curvature>, Error> {
+        let taken = self.shared_curvature(topology, options)?;
+        if let Some(shared) = self.lock_shared().as_mut() {
+            shared.retain(|(kept, _)| kept != options);
+        }
+        Ok(taken)
+    }
+
     /// Whether curvature sharing is on.
     pub(crate) fn shares_curvature(&self) -> bool {
         self.lock_shared().is_some()

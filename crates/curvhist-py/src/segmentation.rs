@@ -189,13 +189,18 @@ fn segment<'py>(
         if !core.shares_curvature() {
             return segmentation::segment(&core.mesh, topology, &options);
         }
-        // the pipeline's curvatures (one ring, and any scale computed already) are reused
+        // The pipeline's curvatures (one ring, and any scale computed already) are reused.
+        // The one ring that only chooses the scale is taken out of the shared ones: the
+        // segmentation drops it before computing the wider rings, and nothing else needs it
+        // then (the pipeline's result holds it, or not: `keep_curvature`), so the two are not
+        // held at once.
         let shared = |rings: usize| {
-            let weighting = options.normal_weighting;
-            core.shared_curvature(
-                topology,
-                &CurvatureOptions { rings, normal_weighting: weighting },
-            )
+            let curvature = CurvatureOptions { rings, normal_weighting: options.normal_weighting };
+            if rings == 1 && options.rings.is_none() {
+                core.take_shared_curvature(topology, &curvature)
+            } else {
+                core.shared_curvature(topology, &curvature)
+            }
         };
         segmentation::segment_with_curvature(&core.mesh, topology, &options, &shared)
     })

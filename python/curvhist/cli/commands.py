@@ -128,6 +128,7 @@ def run_analyze(args) -> int:
             fit_primitives=not args.primitives,
             progress=_StageHooks(progress, {after_regions: preload}),
             on_curvature_ready=early.start,
+            keep_curvature=False,  # written to curvature.npz by `early`
         )
         if primitives is not None:
             result.primitives = primitives

@@ -84,7 +84,10 @@ class EarlyWrites:
         run = self._pool.submit
         if self.curvature_file:
             path = self.out_dir / "curvature.npz"
-            job = run(self.timer.run, "curvature", lambda: write_curvature(path, result) or path)
+            # a copy of the result that holds the curvature as it is now: the pipeline may
+            # replace its own by a leaner one meanwhile (``analyze(keep_curvature=False)``)
+            frozen = replace(result)
+            job = run(self.timer.run, "curvature", lambda: write_curvature(path, frozen) or path)
             self._jobs["curvature"] = job
 
     def done(self, kind: str, out_dir: Path):
