@@ -189,14 +189,16 @@ def _write_files(result, out_dir: Path, options: tuple, progress, early) -> Writ
     regions = region_table(result)
     from concurrent.futures import ThreadPoolExecutor
 
-    # The array files are mostly numpy and file writes, which release the GIL: they are
-    # written by a second thread while this one draws the figure and builds the pages.
+    # The array files and the 3D view's decimation are mostly numpy and file writes, which
+    # release the GIL: each is made by a thread of its own while this one draws the figure and
+    # builds the pages.
     arrays_timer = _Timer()  # the progress display shows one stage at a time: told below
-    with ThreadPoolExecutor(1, thread_name_prefix="curvhist-write") as pool:
+    with ThreadPoolExecutor(2, thread_name_prefix="curvhist-write") as pool:
         arrays = pool.submit(
             _write_arrays, result, regions, out_dir, curvature_file, arrays_timer, early
         )
-        report = _write_pages(result, regions, out_dir, options, timer, written)
+        view = _decimate_in(pool, result, regions, max_display_faces, timer) if html else None
+        report = _write_pages(result, regions, out_dir, options, timer, written, view)
         written.update(arrays.result())
     timer.add(arrays_timer.timings)
     timer.add(early.timer.timings)  # told to the progress display now
@@ -205,6 +207,23 @@ def _write_files(result, out_dir: Path, options: tuple, progress, early) -> Writ
     report["timings"].update(timer.timings)
     write_json(written["report"], report)
     return WrittenFiles(written, {**result.timings, **timer.timings})
+
+
+def _decimate_in(pool, result, regions, max_display_faces: int | None, timer):
+    """Start the 3D view's decimation in ``pool``; returns the function that waits for its
+    :class:`~curvhist.report.display.DisplayMesh` (its time then added to ``timer``)."""
+    limit = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
+    own_timer = _Timer()
+    job = pool.submit(
+        own_timer.run, "decimate", lambda: decimate_for_display(result, regions, limit)
+    )
+
+    def wait():
+        view = job.result()
+        timer.add(own_timer.timings)
+        return view
+
+    return wait
 
 
 def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer, early) -> dict:
@@ -220,9 +239,12 @@ def _write_arrays(result, regions, out_dir: Path, curvature_file: bool, timer, e
     return written
 
 
-def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written: dict) -> dict:
-    """``histograms.png`` and ``report.html`` (paths added to ``written``); returns the report
-    document (not yet written)."""
+def _write_pages(
+    result, regions, out_dir: Path, options: tuple, timer, written: dict, decimated
+) -> dict:
+    """``histograms.png`` and ``report.html`` (paths added to ``written``; ``decimated``:
+    waits for the 3D view's :class:`~curvhist.report.display.DisplayMesh`, None without the
+    page); returns the report document (not yet written)."""
     html, png, curvature_file, max_display_faces, units = options
     if regions is not None:  # their names, for the report's file list
         written.update({"labels": out_dir / "labels.npy", "segments": out_dir / "segments.ply"})
@@ -238,8 +260,7 @@ def _write_pages(result, regions, out_dir: Path, options: tuple, timer, written:
     display = view = None
     if html:
         written["html"] = out_dir / "report.html"
-        limit = MAX_DISPLAY_FACES if max_display_faces is None else max_display_faces
-        view = timer.run("decimate", lambda: decimate_for_display(result, regions, limit))
+        view = decimated()
         display = view.info
     files = {kind: path.name for kind, path in written.items()}
     result = replace(result, timings={**result.timings, **timer.timings})
