@@ -138,7 +138,8 @@ pub fn repair(mesh: Mesh, options: RepairOptions) -> Result<Repaired> {
     let mut face_origin: Vec<u32> = (0..faces.len() as u32).collect();
     report.degenerate_faces = drop_degenerate_faces(&welded_vertices, &mut faces, &mut face_origin);
     cancel::check()?;
-    report.duplicate_faces = drop_duplicate_faces(&mut faces, &mut face_origin);
+    report.duplicate_faces =
+        drop_duplicate_faces(&mut faces, &mut face_origin, welded_vertices.len());
     cancel::check()?;
     if faces.is_empty() {
         return Err(Error::EmptyMesh);
@@ -224,25 +225,74 @@ fn is_degenerate(vertices: &[Vec3], [a, b, c]: [u32; 3]) -> bool {
 }
 
 /// Drop faces whose vertex set equals that of an earlier face. Returns how many were dropped.
-fn drop_duplicate_faces(faces: &mut Vec<[u32; 3]>, face_origin: &mut Vec<u32>) -> usize {
-    // Sorting by (vertex set, position) puts the first face of each set at the head of its run.
-    let mut keyed: Vec<([u32; 3], u32)> = faces
-        .iter()
-        .enumerate()
-        .map(|(position, face)| {
-            let mut set = *face;
-            set.sort_unstable();
-            (set, position as u32)
-        })
-        .collect();
-    keyed.par_sort_unstable();
+///
+/// Only faces with the same smallest vertex can have the same set: the faces are bucketed by
+/// it (a counting sort, positions ascending within a bucket) and compared within their
+/// bucket, linear time where a sort of all the vertex sets took a sixth of the repair at 1M
+/// triangles. `vertex_count`: more than any index in `faces`.
+fn drop_duplicate_faces(
+    faces: &mut Vec<[u32; 3]>,
+    face_origin: &mut Vec<u32>,
+    vertex_count: usize,
+) -> usize {
+    let (offsets, members) = faces_by_smallest_vertex(faces, vertex_count);
     let mut is_duplicate = vec![false; faces.len()];
+    for bucket in offsets.windows(2) {
+        let bucket = &members[bucket[0] as usize..bucket[1] as usize];
+        mark_repeated_sets(faces, bucket, &mut is_duplicate);
+    }
+    retain_faces(faces, face_origin, |position, _| !is_duplicate[position])
+}
+
+/// The faces' positions grouped by their smallest vertex, as CSR `(offsets, members)`; each
+/// group in ascending position.
+fn faces_by_smallest_vertex(faces: &[[u32; 3]], vertex_count: usize) -> (Vec<u32>, Vec<u32>) {
+    let smallest = |face: &[u32; 3]| face[0].min(face[1]).min(face[2]) as usize;
+    let mut offsets = vec![0u32; vertex_count + 1];
+    for face in faces {
+        offsets[smallest(face) + 1] += 1;
+    }
+    for v in 0..vertex_count {
+        offsets[v + 1] += offsets[v];
+    }
+    let mut next = offsets.clone();
+    let mut members = vec![0u32; faces.len()];
+    for (position, face) in faces.iter().enumerate() {
+        let slot = &mut next[smallest(face)];
+        members[*slot as usize] = position as u32;
+        *slot += 1;
+    }
+    (offsets, members)
+}
+
+/// Buckets larger than this are sorted rather than compared pair by pair (a fan's centre
+/// can be the smallest vertex of thousands of faces).
+const PAIRWISE_BUCKET: usize = 32;
+
+/// Mark every face of `bucket` (positions, ascending) whose vertex set an earlier one has.
+fn mark_repeated_sets(faces: &[[u32; 3]], bucket: &[u32], is_duplicate: &mut [bool]) {
+    let set = |position: u32| {
+        let mut set = faces[position as usize];
+        set.sort_unstable();
+        set
+    };
+    if bucket.len() <= PAIRWISE_BUCKET {
+        for (j, &later) in bucket.iter().enumerate().skip(1) {
+            let later_set = set(later);
+            if bucket[..j].iter().any(|&earlier| set(earlier) == later_set) {
+                is_duplicate[later as usize] = true;
+            }
+        }
+        return;
+    }
+    // Sorting by (vertex set, position) puts the first face of each set at the head of its run.
+    let mut keyed: Vec<([u32; 3], u32)> = bucket.iter().map(|&p| (set(p), p)).collect();
+    keyed.sort_unstable();
     for pair in keyed.windows(2) {
         if pair[0].0 == pair[1].0 {
             is_duplicate[pair[1].1 as usize] = true;
         }
     }
-    retain_faces(faces, face_origin, |position, _| !is_duplicate[position])
 }
 
 /// Drop the vertices no face refers to, keeping the order of the others, and renumber the

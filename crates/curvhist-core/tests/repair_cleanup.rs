@@ -112,6 +112,29 @@ fn degenerate_and_duplicate_faces_are_dropped_and_counted() {
 }
 
 #[test]
+fn duplicates_around_a_vertex_of_many_faces_keep_the_first_of_each_set() {
+    // A fan of 60 triangles around vertex 0 (the smallest vertex of every face: more faces
+    // than are compared pair by pair), each third one repeated later in another rotation or
+    // orientation: the later copies are dropped, the first of each set kept in order.
+    let rim = 60u32;
+    let mut vertices = vec![[0.0, 0.0, 1.0]];
+    for i in 0..rim {
+        let angle = std::f64::consts::TAU * f64::from(i) / f64::from(rim);
+        vertices.push([angle.cos(), angle.sin(), 0.0]);
+    }
+    let fan: Vec<[u32; 3]> = (0..rim).map(|i| [0, 1 + i, 1 + (i + 1) % rim]).collect();
+    let mut faces = fan.clone();
+    for (i, &[a, b, c]) in fan.iter().enumerate().step_by(3) {
+        faces.push(if i % 2 == 0 { [b, c, a] } else { [a, c, b] });
+    }
+    let repaired = repair(Mesh::new(vertices, faces).unwrap(), RepairOptions::default()).unwrap();
+
+    assert_eq!(repaired.report.duplicate_faces, 20);
+    assert_eq!(repaired.face_origin, (0..rim).collect::<Vec<u32>>());
+    assert_eq!(repaired.mesh.face_count(), rim as usize);
+}
+
+#[test]
 fn faces_made_degenerate_by_welding_are_dropped() {
     // Vertex 3 coincides with vertex 1: face [1, 2, 3] collapses once welded.
     let vertices = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]];
