@@ -406,46 +406,67 @@ def write_ply(
     """Write a binary little-endian PLY with extra per-vertex and per-face scalar properties.
 
     Property arrays are written with their own dtype (float64 -> double, int32 -> int,
-    uint8 -> uchar); the file is readable by MeshLab, trimesh and this module.
+    uint8 -> uchar); the file is readable by MeshLab, trimesh and this module. The records
+    are built and written :data:`_RECORDS_PER_WRITE` rows at a time, so that the only
+    temporary is one block (a whole-file record of 1M faces was 21 MB, beside the faces'
+    int32 copy).
     """
-    vertex_properties = vertex_properties or {}
-    face_properties = face_properties or {}
-    vertex_record = _record(
-        {"x": vertices[:, 0], "y": vertices[:, 1], "z": vertices[:, 2], **vertex_properties}
-    )
-    face_fields = {"_count": np.full(len(faces), 3, np.uint8), "_indices": faces.astype("<i4")}
-    face_record = _record({**face_fields, **face_properties})
+    vertex_columns = {
+        "x": vertices[:, 0],
+        "y": vertices[:, 1],
+        "z": vertices[:, 2],
+        **(vertex_properties or {}),
+    }
+    face_columns = {
+        "_count": np.full(min(len(faces), _RECORDS_PER_WRITE), 3, np.uint8),
+        "_indices": faces,
+        **(face_properties or {}),
+    }
+    vertex_dtype = _record_dtype(vertex_columns)
+    face_dtype = _record_dtype({**face_columns, "_indices": faces.astype("<i4", copy=False)[:0]})
     header = ["ply", "format binary_little_endian 1.0", "comment written by curvhist"]
     header.append(f"element vertex {len(vertices)}")
-    header += [
-        f"property {_ply_name(vertex_record.dtype[n])} {n}" for n in vertex_record.dtype.names
-    ]
+    header += [f"property {_ply_name(vertex_dtype[n])} {n}" for n in vertex_dtype.names]
     header.append(f"element face {len(faces)}")
     header.append("property list uchar int vertex_indices")
     header += [
-        f"property {_ply_name(face_record.dtype[n])} {n}"
-        for n in face_record.dtype.names
+        f"property {_ply_name(face_dtype[n])} {n}"
+        for n in face_dtype.names
         if not n.startswith("_")
     ]
     header.append("end_header\n")
     with atomic_path(path) as temporary, open(temporary, "wb") as stream:
         stream.write("\n".join(header).encode("ascii"))
-        stream.write(vertex_record.data)  # the records' own memory, not a copy
-        stream.write(face_record.data)
+        _write_records(stream, vertex_columns, vertex_dtype, len(vertices))
+        _write_records(stream, face_columns, face_dtype, len(faces), constant=("_count",))
 
 
-def _record(columns: dict[str, np.ndarray]) -> np.ndarray:
-    first = next(iter(columns.values()))
-    dtype = np.dtype(
+#: Rows of a PLY element built and written at once by :func:`write_ply`.
+_RECORDS_PER_WRITE = 1 << 16
+
+
+def _record_dtype(columns: dict[str, np.ndarray]) -> np.dtype:
+    return np.dtype(
         [
             (name, values.dtype.newbyteorder("<"), values.shape[1:])
             for name, values in columns.items()
         ]
     )
-    record = np.empty(len(first), dtype)
-    for name, values in columns.items():
-        record[name] = values
-    return record
+
+
+def _write_records(stream, columns: dict, dtype: np.dtype, rows: int, constant=()) -> None:
+    """The rows of ``columns`` as records of ``dtype``, one block at a time; the columns named
+    in ``constant`` hold one block's worth of a repeated value."""
+    block = np.empty(min(rows, _RECORDS_PER_WRITE), dtype)
+    for name in constant:
+        block[name] = columns[name][: len(block)]
+    for start in range(0, rows, _RECORDS_PER_WRITE):
+        stop = min(start + _RECORDS_PER_WRITE, rows)
+        part = block[: stop - start]
+        for name, values in columns.items():
+            if name not in constant:
+                part[name] = values[start:stop]
+        stream.write(part.data)  # the block's own memory, not a copy
 
 
 _PLY_NAMES = {
