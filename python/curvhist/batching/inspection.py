@@ -57,7 +57,7 @@ def nominal_sheet(path: str, digest: str):
 
     sheet = _NOMINAL_SHEETS.get(digest)
     if sheet is None:
-        sheet = measure_part(load(path))
+        sheet = measure_part(load(path), nominal=True)
         _NOMINAL_SHEETS.clear()  # one nominal per batch: keep only the current one
         _NOMINAL_SHEETS[digest] = sheet
     return sheet
@@ -72,7 +72,7 @@ def inspect_into(analysis, folder: Path, options: dict) -> dict:
 
     began = time.perf_counter()
     nominal = nominal_sheet(options["nominal"], options["nominal_hash"])
-    scan = measure_part(analysis.mesh, analysis=analysis)
+    scan = measure_part(analysis.mesh, analysis=analysis, features=False)
     document = inspect_sheets(scan, nominal, Tolerances(options["tolerances"]), folder)
     return {
         "inspection_verdict": document["verdict"],

@@ -138,7 +138,9 @@ def inspect_part(
     used instead of segmenting again; ``nominal_cache``: a folder where the measured nominal
     mesh is kept and read back by later runs (:mod:`.cache`)."""
     tolerances = tolerances or Tolerances()
-    scan = measure_part(scan_mesh, scan_labels, analysis=scan_analysis)
+    scan = measure_part(
+        scan_mesh, scan_labels, analysis=scan_analysis, features=nominal_mesh is None
+    )
     if nominal_mesh is None:
         rows = sheet_rows(scan, tolerances)
         document = build_document(scan, rows, tolerances)

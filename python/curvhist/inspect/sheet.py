@@ -100,11 +100,15 @@ def face_adjacency_neighbours(mesh, labels: np.ndarray) -> dict[int, tuple]:
     return {k: tuple(sorted(v)) for k, v in neighbours.items()}
 
 
-def measure_part(mesh, labels=None, *, analysis=None, nominal=False) -> Sheet:
+def measure_part(mesh, labels=None, *, analysis=None, nominal=False, features=True) -> Sheet:
     """Segment (unless ``labels``; or take the regions and primitives of ``analysis``, the
     :class:`~curvhist.pipeline.PipelineResult` of ``mesh``), fit, refit and measure every
     region and related pair. ``nominal``: the part is a nominal, whose pair relations get
-    their uncertainty only when a scan matches them (:func:`~.measure.settle_uncertainty`)."""
+    their uncertainty only when a scan matches them (:func:`~.measure.settle_uncertainty`).
+    ``features=False``: the regions only, no feature list (a scan inspected against a
+    nominal is measured feature by feature on the nominal's list, :func:`~.compare.feature_rows`;
+    its own list of a rook scan's 1,700 pair relations, each with its Monte Carlo uncertainty,
+    was 4 % of a 1M/1M inspection and unused)."""
     timings: dict = {}
     labels, found, (neighbours, noise) = region_primitives(mesh, timings, labels, analysis)
     start = time.perf_counter()
@@ -115,14 +119,18 @@ def measure_part(mesh, labels=None, *, analysis=None, nominal=False) -> Sheet:
         if measured is not None:
             regions[measured.label] = measured
     timings["refit"] = time.perf_counter() - start
-    start = time.perf_counter()
+    listed = _timed(timings, "measure", _features, regions, neighbours, nominal) if features else []
+    return Sheet(mesh, labels, regions, neighbours, listed, noise, timings, index=index)
+
+
+def _features(regions: dict, neighbours: dict, deferred: bool) -> list[dict]:
+    """Size and form features of every region, then every related pair's relations."""
     features = []
     for label in sorted(regions):
         features += region_features(regions[label])
     for a, b, kinds in related_pairs(regions, neighbours):
-        features += [pair_feature(kind, a, b, deferred=nominal) for kind in kinds]
-    timings["measure"] = time.perf_counter() - start
-    return Sheet(mesh, labels, regions, neighbours, features, noise, timings, index=index)
+        features += [pair_feature(kind, a, b, deferred=deferred) for kind in kinds]
+    return features
 
 
 def feature_id(kind: str, labels, prefix: str = "R") -> str:
