@@ -23,12 +23,20 @@ Timed, interleaved in one process (every run on a fresh copy of the meshes):
   (``scan_analysis``: its regions and primitives reused), the nominal measured beforehand:
   what ``curvhist batch --nominal`` adds to each part's analysis.
 
+Interleaved against another build: ``--base PYTHON --runs N`` times ``inspect_part`` alone
+(``inspect_seconds`` and its stages, nothing else) of every case N times in fresh processes,
+this build's and the base's alternately (the base python runs this script on its own
+curvhist), and reports both, their medians and ``ratio_new_over_base`` with the load average
+(the machine is shared: only the ratios mean something).
+
 Acceptance: ``--acceptance`` (default the ABC FlatTargetv3 tessellation, 32K faces) against
 itself with noise 0.02 mm, a random rigid motion and a crop to about 70 % of its area:
 the verdict, the failed features and the alignment RMS against the noise.
 
     .venv/bin/python bench/bench_inspect.py [--cases occ_RookTargetv12:0 gmsh_RookTargetv12:1]
         [--skip-acceptance] [--json-out FILE]
+    .venv/bin/python bench/bench_inspect.py --cases gmsh_RookTargetv12:1 \
+        --base /work/main/.venv/bin/python --runs 3 [--json-out FILE]
 """
 
 from __future__ import annotations
@@ -138,6 +146,68 @@ def speed(path, times: int, noise: float, nominal_times: int) -> dict:
     }
 
 
+def inspect_only(path, times: int, noise: float, nominal_times: int) -> dict:
+    """``inspect_seconds`` and its stages alone (one run of :func:`speed`'s first timing)."""
+    base = load(path)
+    scan_mesh = scanned(subdivided(base, times), noise, seed=1)
+    nominal_mesh = subdivided(base, nominal_times)
+    with tempfile.TemporaryDirectory() as folder:
+        document, seconds = _timed(inspect_part, scan_mesh, nominal_mesh, _tolerances(), folder)
+    stages = {"scan " + k: v for k, v in document["timings"].items()}
+    stages |= {"nominal " + k: v for k, v in document["nominal"]["timings"].items()}
+    stages["write folder and rest"] = seconds - sum(stages.values())
+    return {"inspect_seconds": seconds, "inspect_stages": stages, "verdict": document["verdict"]}
+
+
+def interleaved(case: str, base_python: str, runs: int, noise: float) -> dict:
+    """:func:`inspect_only` of ``case`` by this build and ``base_python``, alternately."""
+    import statistics
+    import subprocess
+    import sys
+
+    pythons = {"new": sys.executable, "base": base_python}
+    found: dict[str, list] = {name: [] for name in pythons}
+    for run in range(runs):
+        for name in ("base", "new") if run % 2 == 0 else ("new", "base"):
+            command = [
+                pythons[name],
+                __file__,
+                "--cases",
+                case,
+                "--inspect-only",
+                "--skip-acceptance",
+            ]
+            command += ["--noise", str(noise)]
+            load_before = os.getloadavg()[0]
+            output = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+            result = json.loads(output.strip().splitlines()[-1])
+            result["load_average_1min"] = round(load_before, 2)
+            found[name].append(result)
+            print(json.dumps({"case": case, "build": name, "run": run} | result), flush=True)
+    medians = {
+        name: statistics.median(r["inspect_seconds"] for r in results)
+        for name, results in found.items()
+    }
+    stage_names = sorted({k for r in found["new"] + found["base"] for k in r["inspect_stages"]})
+    stage_medians = {
+        name: {
+            k: statistics.median(r["inspect_stages"].get(k, 0.0) for r in results)
+            for k in stage_names
+        }
+        for name, results in found.items()
+    }
+    return {
+        "case": case,
+        "runs": found,
+        "median_seconds": medians,
+        "median_stages": stage_medians,
+        "ratio_new_over_base": medians["new"] / medians["base"],
+        "run_ratios": [
+            n["inspect_seconds"] / b["inspect_seconds"] for n, b in zip(found["new"], found["base"])
+        ],
+    }
+
+
 def _tolerances():
     from curvhist.inspect import Tolerances
 
@@ -176,11 +246,28 @@ def main() -> None:
     parser.add_argument("--noise", type=float, default=0.02)
     parser.add_argument("--acceptance", default=str(REAL / "labelled_mesh/abc_FlatTargetv3.ply"))
     parser.add_argument("--skip-acceptance", action="store_true")
+    parser.add_argument("--base", help="python of another build: interleaved inspect timings")
+    parser.add_argument("--runs", type=int, default=3, help="runs per build with --base")
+    parser.add_argument("--inspect-only", action="store_true", help=argparse.SUPPRESS)
     add_json_out(parser)
     args = parser.parse_args()
     if not REAL.is_dir():
         raise SystemExit(f"real data not found: {REAL}")
+    if args.inspect_only:
+        name, *counts = args.cases[0].split(":")
+        times = int(counts[0]) if counts else 0
+        nominal_times = int(counts[1]) if len(counts) > 1 else times
+        path = REAL / "labelled_mesh" / f"{name}.ply"
+        print(json.dumps(inspect_only(path, times, args.noise, nominal_times)))
+        return
     result = {"machine": machine_info()}
+    if args.base:
+        result["interleaved"] = [
+            interleaved(case, args.base, args.runs, args.noise) for case in args.cases
+        ]
+        result["machine"]["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
+        emit(result, args.json_out)
+        return
     if not args.skip_acceptance:
         result["acceptance"] = acceptance(args.acceptance, args.noise)
         print(json.dumps(result["acceptance"]), flush=True)
