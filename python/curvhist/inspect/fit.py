@@ -71,6 +71,20 @@ def _radial_frame(points, origin, axis):
     return w, h, rho, unit
 
 
+def _turned_frame(points, origin, axis):
+    """(w = points - origin, height h, radial vector q, distance rho) about the axis."""
+    w = points - origin
+    h = w @ axis
+    q = w - np.outer(h, axis)
+    return w, h, q, np.sqrt(np.einsum("ij,ij->i", q, q))
+
+
+def _over(values, rho):
+    """``values / rho`` row by row, 0 where rho is 0 (a point on the axis)."""
+    inverse = np.divide(1.0, rho, out=np.zeros_like(rho), where=rho > 0)
+    return values * inverse[:, None]
+
+
 # ---- one chart per type: theta -> params, params -> theta0, signed distance, and the
 # Jacobian of the signed distances with respect to theta (analytic: the Levenberg-Marquardt
 # iterations then cost one distance and one Jacobian evaluation instead of size + 1 distance
@@ -139,6 +153,16 @@ class _Sphere:
             unit = np.where(length[:, None] > 0, w / length[:, None], 0.0)
         return np.hstack([-unit, -np.ones((len(points), 1))])
 
+    def evaluate(self, theta, points):
+        """(signed distances, their Jacobian) at ``theta`` in one pass (see
+        :meth:`_Cylinder.evaluate`)."""
+        w = points - theta[:3]
+        length = np.sqrt(np.einsum("ij,ij->i", w, w))
+        jacobian = np.empty((len(points), 4))
+        jacobian[:, :3] = -_over(w, length)
+        jacobian[:, 3] = -1.0
+        return length - theta[3], jacobian
+
 
 class _Cylinder:
     size = 5
@@ -171,6 +195,20 @@ class _Cylinder:
         _, h, _, unit = _radial_frame(points, self.origin + theta[2] * u + theta[3] * v, axis)
         columns = [-h * (unit @ da), -h * (unit @ db), -(unit @ u), -(unit @ v)]
         return np.stack(columns + [-np.ones(len(points))], axis=1)
+
+    def evaluate(self, theta, points):
+        """(signed distances, their Jacobian) at ``theta`` in one pass (what the
+        Levenberg-Marquardt iterations ask for; :meth:`distance` and :meth:`jacobian` give
+        the same to rounding)."""
+        _, u, v = self.frame
+        axis, da, db = _axis_derivatives(self.frame, theta[0], theta[1])
+        _, h, q, rho = _turned_frame(points, self.origin + theta[2] * u + theta[3] * v, axis)
+        along = _over(q @ np.stack([da, db, u, v], axis=1), rho)  # unit . (da, db, u, v)
+        jacobian = np.empty((len(points), 5))
+        jacobian[:, :2] = -h[:, None] * along[:, :2]
+        jacobian[:, 2:4] = -along[:, 2:]
+        jacobian[:, 4] = -1.0
+        return rho - theta[4], jacobian
 
 
 class _Cone:
@@ -205,6 +243,20 @@ class _Cone:
         apex = -cos * unit + sin * axis
         turn = [cos * (-h * (unit @ d)) - sin * (w @ d) for d in (da, db)]
         return np.column_stack([apex, *turn, -rho * sin - h * cos])
+
+    def evaluate(self, theta, points):
+        """(signed distances, their Jacobian) at ``theta`` in one pass (see
+        :meth:`_Cylinder.evaluate`)."""
+        axis, da, db = _axis_derivatives(self.frame, theta[3], theta[4])
+        w, h, q, rho = _turned_frame(points, theta[:3], axis)
+        cos, sin = np.cos(theta[5]), np.sin(theta[5])
+        unit = _over(q, rho)
+        turns = unit @ np.stack([da, db], axis=1)
+        jacobian = np.empty((len(points), 6))
+        jacobian[:, :3] = -cos * unit + sin * axis
+        jacobian[:, 3:5] = -cos * h[:, None] * turns - sin * (w @ np.stack([da, db], axis=1))
+        jacobian[:, 5] = -rho * sin - h * cos
+        return rho * cos - h * sin, jacobian
 
 
 class _Torus:
@@ -241,6 +293,24 @@ class _Torus:
         centre = -across[:, None] * unit - along[:, None] * axis
         turn = [across * (-h * (unit @ d)) + along * (w @ d) for d in (da, db)]
         return np.column_stack([centre, *turn, -across, -np.ones(len(points))])
+
+    def evaluate(self, theta, points):
+        """(signed distances, their Jacobian) at ``theta`` in one pass (see
+        :meth:`_Cylinder.evaluate`)."""
+        axis, da, db = _axis_derivatives(self.frame, theta[3], theta[4])
+        w, h, q, rho = _turned_frame(points, theta[:3], axis)
+        unit = _over(q, rho)
+        tube = np.hypot(rho - theta[5], h)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            across = np.where(tube > 0, (rho - theta[5]) / tube, 0.0)
+            along = np.where(tube > 0, h / tube, 0.0)
+        turn = np.stack([da, db], axis=1)
+        jacobian = np.empty((len(points), 7))
+        jacobian[:, :3] = -across[:, None] * unit - along[:, None] * axis
+        jacobian[:, 3:5] = (-across * h)[:, None] * (unit @ turn) + along[:, None] * (w @ turn)
+        jacobian[:, 5] = -across
+        jacobian[:, 6] = -1.0
+        return tube - theta[6], jacobian
 
 
 CHARTS = {
@@ -331,19 +401,29 @@ def _solve(chart, sample: np.ndarray, start: np.ndarray) -> np.ndarray:
     ``diag=None``, its gtol 1e-8, factor 100), so the iterates are the same, but
     ``least_squares`` wraps every evaluation in its ``VectorFunction`` bookkeeping and
     evaluates the Jacobian once more at the end (measured: 15 % of the fits' time on the
-    1,300 fits of a 1M/1M inspection)."""
+    1,300 fits of a 1M/1M inspection). Distances and Jacobian come from one pass
+    (``chart.evaluate``: the radial frame they share computed once, the Jacobian's columns
+    from one product), kept for lmder's Jacobian call at the same point."""
     import warnings
 
     from scipy.optimize import leastsq
 
     if isinstance(chart, _Plane):
         return chart.solve(sample)
+    last: dict = {}
+
+    def evaluated(theta):  # lmder asks for the Jacobian at the point it has just evaluated
+        key = theta.tobytes()
+        if last.get("key") != key:
+            last.update(key=key, value=chart.evaluate(theta, sample))
+        return last["value"]
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # lmder's info 5-8, handled below
         theta, info = leastsq(
-            lambda t: chart.distance(chart.params(t), sample),
+            lambda t: evaluated(t)[0],
             np.array(start, float),
-            Dfun=lambda t: chart.jacobian(t, sample),
+            Dfun=lambda t: evaluated(t)[1],
             ftol=1e-12,
             xtol=1e-12,
             gtol=1e-8,
