@@ -179,7 +179,11 @@ def interleaved(case: str, base_python: str, runs: int, noise: float) -> dict:
             ]
             command += ["--noise", str(noise)]
             load_before = os.getloadavg()[0]
-            output = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+            # the base imports its own curvhist (no PYTHONPATH of this build's)
+            env = dict(os.environ) | ({} if name == "new" else {"PYTHONPATH": ""})
+            output = subprocess.run(
+                command, capture_output=True, text=True, check=True, env=env
+            ).stdout
             result = json.loads(output.strip().splitlines()[-1])
             result["load_average_1min"] = round(load_before, 2)
             found[name].append(result)
