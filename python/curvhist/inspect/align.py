@@ -403,16 +403,26 @@ def _about_axis_hypotheses(scan, nominal) -> list[np.ndarray]:
 
 
 def _best_explained(rotations, scan, nominal) -> list[np.ndarray]:
-    """The TRIED_HYPOTHESES rotations under which the largest scan area has its direction
-    within PAIR_ANGLE_DEG of a nominal direction (planes signed, axes sign-free)."""
+    """The rotations ordered by the scan area they explain: each scan direction's area, up
+    to the area of the largest nominal direction of its kind within PAIR_ANGLE_DEG of it
+    (plane normals signed, onto plane normals; axes sign-free, onto axes). Capped, and by
+    kind, because a scan cannot hold more of a direction than its nominal: a plane normal
+    counted as explained by a parallel nominal axis, uncapped, a turned part upside down
+    (its base and top planes swapped, both along the axis) explained as much as the right
+    way up, and on the gmsh_RookTargetv12 tessellation the ties kept only flipped rotations
+    (alignment RMS 14 mm at 0.02 mm noise)."""
     cos_limit = math.cos(math.radians(PAIR_ANGLE_DEG))
 
     def explained(rotation):
         total = 0.0
         for direction, signed, area in scan:
             turned = rotation @ direction
-            dots = [turned @ n if signed else abs(turned @ n) for n, _, _ in nominal]
-            total += area * (max(dots, default=-1) >= cos_limit)
+            room = [
+                size
+                for n, kind, size in nominal
+                if kind == signed and (turned @ n if signed else abs(turned @ n)) >= cos_limit
+            ]
+            total += min(area, max(room, default=0.0))
         return total
 
     scores = [explained(r) for r in rotations]
