@@ -101,6 +101,20 @@ def test_alignment_of_a_moved_partial_scan_needs_no_initial_pose(box):
     assert alignment.rms == pytest.approx(0.03, rel=0.1)
 
 
+def test_a_turned_part_upside_down_explains_less_than_the_right_way_up():
+    """A turned part's directions: its axis (sign-free) and its base and top plane normals,
+    all parallel. Turned upside down, the base lands on the top: its area is explained only
+    up to the top's, and no plane normal is explained by the parallel nominal axis (both
+    rotations explained the same 1,400 before, and the flipped one, listed first, won)."""
+    from curvhist.inspect.align import _best_explained
+
+    z = np.array([0.0, 0.0, 1.0])
+    directions = [(z, False, 1000.0), (-z, True, 300.0), (z, True, 100.0)]
+    flipped = np.diag([1.0, -1.0, -1.0])  # half a turn about x: z onto -z
+    ranked = _best_explained([flipped, np.eye(3)], directions, directions)
+    assert ranked[0] is not flipped
+
+
 def cut_into_cells(vertices, faces, labels, cell: float) -> np.ndarray:
     """The labels with every region cut into ``cell`` mm cubes: an over-segmented nominal,
     as a subdivided tessellation's segmentation gives (594 regions against the scan's 105)."""
