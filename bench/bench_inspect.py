@@ -151,12 +151,20 @@ def inspect_only(path, times: int, noise: float, nominal_times: int) -> dict:
     base = load(path)
     scan_mesh = scanned(subdivided(base, times), noise, seed=1)
     nominal_mesh = subdivided(base, nominal_times)
+    cpu = time.process_time()
     with tempfile.TemporaryDirectory() as folder:
         document, seconds = _timed(inspect_part, scan_mesh, nominal_mesh, _tolerances(), folder)
+    cpu = time.process_time() - cpu
     stages = {"scan " + k: v for k, v in document["timings"].items()}
     stages |= {"nominal " + k: v for k, v in document["nominal"]["timings"].items()}
     stages["write folder and rest"] = seconds - sum(stages.values())
-    return {"inspect_seconds": seconds, "inspect_stages": stages, "verdict": document["verdict"]}
+    return {
+        "inspect_seconds": seconds,
+        "inspect_cpu_seconds": cpu,
+        "inspect_stages": stages,
+        "verdict": document["verdict"],
+        "alignment_rms": document["alignment"]["rms"],
+    }
 
 
 def interleaved(case: str, base_python: str, runs: int, noise: float) -> dict:
@@ -192,6 +200,10 @@ def interleaved(case: str, base_python: str, runs: int, noise: float) -> dict:
         name: statistics.median(r["inspect_seconds"] for r in results)
         for name, results in found.items()
     }
+    cpu = {
+        name: statistics.median(r["inspect_cpu_seconds"] for r in results)
+        for name, results in found.items()
+    }
     stage_names = sorted({k for r in found["new"] + found["base"] for k in r["inspect_stages"]})
     stage_medians = {
         name: {
@@ -206,6 +218,9 @@ def interleaved(case: str, base_python: str, runs: int, noise: float) -> dict:
         "median_seconds": medians,
         "median_stages": stage_medians,
         "ratio_new_over_base": medians["new"] / medians["base"],
+        # process time (all threads): less sensitive to the other helpers' load than wall time
+        "median_cpu_seconds": cpu,
+        "cpu_ratio_new_over_base": cpu["new"] / cpu["base"],
         "run_ratios": [
             n["inspect_seconds"] / b["inspect_seconds"] for n, b in zip(found["new"], found["base"])
         ],
