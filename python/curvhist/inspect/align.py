@@ -22,8 +22,12 @@ from .regions import FAST_TREE, query_workers
 PAIR_ANGLE_DEG = 3.0
 TRIM_SIGMAS = 3.0
 COARSE_POINTS, FINE_POINTS = 800, 20000
-#: Rotation hypotheses refined by ICP: those explaining the most scan direction area.
-TRIED_HYPOTHESES = 6
+#: Poses (rotation and translation hypotheses, best coarse score first) refined by ICP: as
+#: many as rotations are kept. The coarse score of an unrefined pose ranks translations
+#: poorly: on occ_featuretype cropped to 70 % the pose that ICP takes to the right alignment
+#: was 6th of 228 (score 19.4 against 13.7 for the best, a wrong translation of the right
+#: rotation), 7th once the ranking of rotations changed; with 6 tried, RMS 257 x the noise.
+TRIED_HYPOTHESES = 12
 TRIED_ROTATIONS = 12
 #: Rotations from off-axis cylinder correspondences of turned parts tried besides them.
 TRIED_TURNS = 48
