@@ -145,6 +145,25 @@ def test_an_over_segmented_nominal_aligns_from_any_pose(box, over_segmented_nomi
     assert alignment.rms == pytest.approx(0.03, rel=0.1)
 
 
+def test_against_a_nominal_the_scans_own_feature_list_changes_nothing(box):
+    """``inspect_part`` skips the scan's own feature list when a nominal follows
+    (``features=False``): the nominal's features are measured on the scan instead, so the
+    document must be the same as with the list measured."""
+    from curvhist.inspect import inspect_sheets
+
+    vertices, faces, labels = box
+    scan = Mesh(noisy(vertices, faces, 0.02, seed=4) @ random_rotation(3).T, faces)
+    nominal = measure_part(Mesh(vertices, faces), labels, nominal=True)
+    documents = [
+        inspect_sheets(measure_part(scan, labels, features=listed), nominal, Tolerances())
+        for listed in (True, False)
+    ]
+    for document in documents:
+        document.pop("timings")
+    assert measure_part(scan, labels, features=False).features == []
+    assert json.dumps(documents[0], sort_keys=True) == json.dumps(documents[1], sort_keys=True)
+
+
 def test_against_the_nominal_a_tilted_face_is_the_one_failing_angle(box, tmp_path):
     vertices, faces, labels = box
     tilted = vertices.copy()
