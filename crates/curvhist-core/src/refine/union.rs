@@ -25,7 +25,7 @@ use std::borrow::Cow;
 use super::split::fit::tube_curvature;
 use super::verify::{
     fit_ratio, part_ratio, robust_ratio, tilted_area_ratio, NoiseModel, RegionResiduals,
-    MIN_SIGMA_SPREAD,
+    MIN_SIGMA_SPREAD, TILTED_SHARE,
 };
 use super::{Context, FittedRegion};
 use crate::fitting::{fit_best, init_torus, scan_torus, FitOptions, PrimitiveType, Shape};
@@ -222,8 +222,14 @@ fn test_union_shape(
     shape: Shape,
 ) -> Option<Union> {
     // Each part must be explained by the union's primitive on its own (vertex residuals, and
-    // face normals), then the union.
+    // face normals), then the union. A part whose own primitive tilts most of its area is not
+    // that primitive (a fan of sliver triangles on a disc, whose vertices all lie on its rim
+    // circle, passes the vertex test as a cylinder with every face tilted) and merges with
+    // nothing.
     for (part, own_tilt) in [(a, own_tilt_a), (b, own_tilt_b)] {
+        if own_tilt * TILTED_SHARE > 0.5 {
+            return None;
+        }
         let points = sample_points(ctx, &part.vertices, limit);
         if part_ratio(&residuals_of(&shape, &points), noise) > 1.0 {
             return None;
