@@ -24,10 +24,12 @@
 //! bleeding faces moves at once, where each face alone is within the noise of both primitives.
 //! Sequential in label and face order, so the result does not depend on the thread count.
 //!
-//! Faces of failing ("other") regions never move and no face moves into one: a free form
-//! cannot be eaten by the primitives around it (letting a failing region's faces go to a
-//! neighbour that explains them within 3 scales was measured and not kept:
-//! `docs/segmentation.md`).
+//! No face moves into a failing ("other") region, and its faces move out only by a verified
+//! release ([`release_failing`]): they may leave to the neighbours that explain them, and the
+//! moves are kept only when the region's remaining faces then pass the fit test. A free form
+//! fails after the moves too and cannot be eaten by the primitives around it. (Letting a
+//! failing region's faces go to any neighbour that explains them within 3 scales, without
+//! the test after, lost at noise 0 and 0.3: `docs/segmentation.md`.)
 
 use rayon::prelude::*;
 
@@ -59,7 +61,7 @@ pub fn relabel(
     regions: &[FittedRegion],
     face_label: &mut [u32],
 ) -> usize {
-    let energy = Energy::new(ctx, noise, regions);
+    let mut energy = Energy::new(ctx, noise, regions);
     let before = face_label.to_vec();
     let mut work = Workspace::new(face_label.len());
     let mut dirty = vec![true; regions.len()];
@@ -76,7 +78,123 @@ pub fn relabel(
         }
         dirty = labels_near(ctx, face_label, &changed, regions.len());
     }
+    release_failing(ctx, noise, regions, &mut energy, face_label, &mut work);
     before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
+}
+
+/// Verified release of the failing regions: a region that fails its fit test may be one
+/// primitive with a neighbour's faces along its border (a fillet with a row of the plane
+/// beside it). For each failing region with a primitive (in label order), its faces may leave
+/// to the movable neighbours that explain them ([`Energy::expand`] restricted to its faces,
+/// the region's data scales those of the mesh: the hypothesis that it is one primitive at the
+/// mesh's noise); the region's remaining faces are refitted and tested, and the moves are
+/// kept only when it then passes the fit test. A free form, or a mix no neighbour explains,
+/// fails after the moves too and keeps every face.
+fn release_failing(
+    ctx: &Context<'_>,
+    noise: &NoiseModel,
+    regions: &[FittedRegion],
+    energy: &mut Energy<'_>,
+    face_label: &mut [u32],
+    work: &mut Workspace,
+) {
+    for (r, region) in regions.iter().enumerate() {
+        let Some(shape) = region.shape else { continue };
+        if region.movable() || region.faces.is_empty() {
+            continue;
+        }
+        let r = r as u32;
+        energy.shapes[r as usize] = Some(shape.prepared());
+        energy.scales[r as usize] = energy.mesh;
+        energy.release = Some(r);
+        let changed = release_moves(ctx, energy, (r, &region.faces), face_label, work);
+        let verified =
+            |labels: &[u32]| refitted(ctx, noise, region, r, labels).is_some_and(|x| x.passes());
+        if !changed.is_empty() && !verified(face_label) {
+            for &(f, old) in changed.iter().rev() {
+                face_label[f as usize] = old;
+            }
+        }
+        energy.release = None;
+        energy.shapes[r as usize] = None;
+    }
+}
+
+/// Expansion moves of `r`'s movable neighbours over `r`'s faces (`faces`: those it had),
+/// cycled until none moves (at most `sweeps`); returns the faces moved, with their old label,
+/// in order. Local: every step looks only at `r`'s faces and their neighbours.
+fn release_moves(
+    ctx: &Context<'_>,
+    energy: &Energy<'_>,
+    (r, faces): (u32, &[u32]),
+    face_label: &mut [u32],
+    work: &mut Workspace,
+) -> Vec<(u32, u32)> {
+    let mut all = Vec::new();
+    for _cycle in 0..ctx.options.sweeps {
+        let mut changed = Vec::new();
+        for (alpha, seeds) in seeds_beside(ctx, face_label, r, faces) {
+            if energy.shapes[alpha as usize].is_some() {
+                energy.expand(alpha, &seeds, face_label, work, &mut changed);
+            }
+        }
+        if changed.is_empty() {
+            break;
+        }
+        all.extend(changed);
+    }
+    all
+}
+
+/// The labels beside region `r` (its faces among `faces`), ascending, each with its faces
+/// that share an edge with one of `r`'s (ascending).
+fn seeds_beside(
+    ctx: &Context<'_>,
+    face_label: &[u32],
+    r: u32,
+    faces: &[u32],
+) -> Vec<(u32, Vec<u32>)> {
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for &f in faces.iter().filter(|&&f| face_label[f as usize] == r) {
+        for &g in ctx.topology.face_neighbors.row(f as usize) {
+            let l = face_label[g as usize];
+            if l != r {
+                pairs.push((l, g));
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut out: Vec<(u32, Vec<u32>)> = Vec::new();
+    for (l, g) in pairs {
+        match out.last_mut() {
+            Some((last, seeds)) if *last == l => seeds.push(g),
+            _ => out.push((l, vec![g])),
+        }
+    }
+    out
+}
+
+/// `region`'s faces still labelled `label`, refitted from its primitive as the boundary step's
+/// refit does, and tested; `None` without faces.
+fn refitted(
+    ctx: &Context<'_>,
+    noise: &NoiseModel,
+    region: &FittedRegion,
+    label: u32,
+    face_label: &[u32],
+) -> Option<FittedRegion> {
+    let faces: Vec<u32> =
+        region.faces.iter().copied().filter(|&f| face_label[f as usize] == label).collect();
+    if faces.is_empty() {
+        return None;
+    }
+    let vertices = ctx.vertices_of(&faces);
+    let points = super::union::sample_points(ctx, &vertices, ctx.options.fit_points);
+    let shape = region.shape.and_then(|s| super::union::fit_points(ctx, &[s], &points));
+    let mut refit = ctx.region_with(faces, vertices, shape);
+    ctx.test(&mut refit, noise);
+    Some(refit)
 }
 
 /// The boundary energy: the regions' primitives and scales, and the Potts weight.
@@ -87,6 +205,9 @@ struct Energy<'a> {
     centroids: Vec<Vec3>,
     scales: Vec<FaceScales>,
     mesh: FaceScales,
+    /// While a failing region is released ([`release_failing`]): its label; the moves' bands
+    /// then hold only its faces.
+    release: Option<u32>,
 }
 
 /// One alpha-expansion move's graph: band faces, their two costs, and the pair edges.
@@ -137,7 +258,7 @@ impl<'a> Energy<'a> {
             .collect();
         let centroids = centroids(ctx);
         let (scales, mesh) = face_scales(ctx, noise, regions, &shapes, &centroids);
-        Energy { ctx, shapes, centroids, scales, mesh }
+        Energy { ctx, shapes, centroids, scales, mesh, release: None }
     }
 
     /// Data cost of face f under label l (module doc).
@@ -253,7 +374,9 @@ impl<'a> Energy<'a> {
             for &f in &frontier {
                 for &g in neighbors.row(f as usize) {
                     let l = face_label[g as usize];
-                    let open = l != alpha && self.shapes[l as usize].is_some();
+                    let open = l != alpha
+                        && self.shapes[l as usize].is_some()
+                        && self.release.map_or(true, |r| r == l);
                     if open && node_of[g as usize] == u32::MAX {
                         node_of[g as usize] = band.len() as u32;
                         band.push(g);
