@@ -1,7 +1,8 @@
 //! The boundary step of the fit-verified refinement (`refine::boundary`) on noisy
 //! plane-fillet-plane blends built in code, whose proposed fillet region bleeds whole face
-//! columns into the tangent planes: the refined borders must come back to the true ones, the
-//! same whatever the thread count.
+//! columns into the tangent planes: the refined borders must come back to the true ones up to
+//! the band where both primitives explain the faces within the noise, over several noise
+//! draws, the same whatever the thread count.
 
 mod common;
 
