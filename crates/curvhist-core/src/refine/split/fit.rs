@@ -19,6 +19,8 @@ pub(super) struct FitData {
     pub(super) normals: Vec<Vec3>,
     pub(super) size: f64,
     pub(super) options: FitOptions,
+    /// How far a fitted radius may stray within the noise (the distance tolerance).
+    pub(super) radius_slack: f64,
 }
 
 impl FitData {
@@ -29,7 +31,8 @@ impl FitData {
         }
         let (centroids, normals) = region.sample_faces(members);
         let (size, options) = fit_size_and_options(&points, noise);
-        Some(FitData { points, centroids, normals, size, options })
+        let radius_slack = noise.distance_tolerance;
+        Some(FitData { points, centroids, normals, size, options, radius_slack })
     }
 
     /// Best fit of one type from its closed-form starts and from `warm` shapes (of that type,
@@ -50,7 +53,7 @@ impl FitData {
             );
         }
         fit_best(&starts, &self.points, self.size, &self.options)
-            .filter(|f| plausible(&f.shape, self.size))
+            .filter(|f| plausible(&f.shape, self.size, self.radius_slack))
     }
 }
 
@@ -127,15 +130,18 @@ pub(crate) fn tube_curvature(shape: &Shape, centroids: &[Vec3], normals: &[Vec3]
 }
 
 /// False for fits that degenerate into another type or into noise (radii beyond 1000 region
-/// sizes are planes or cylinders; a torus tube wider than its ring is a sphere-like spindle).
-pub(super) fn plausible(shape: &Shape, size: f64) -> bool {
+/// sizes are planes or cylinders; a torus tube wider than its ring by more than `slack`, the
+/// noise's distance tolerance, is a sphere-like spindle). A tube as wide as its ring is a
+/// horn torus, the corner of two fillets of one radius (fillet_block's corners, 3.75 / 3.75),
+/// whose fits at noise land on either side of equality.
+pub(super) fn plausible(shape: &Shape, size: f64, slack: f64) -> bool {
     let limit = 1e3 * size;
     match *shape {
         Shape::Plane { .. } => true,
         Shape::Sphere { radius, .. } | Shape::Cylinder { radius, .. } => radius < limit,
         Shape::Cone { half_angle, .. } => half_angle > 1e-3 && half_angle < 1.56,
         Shape::Torus { major_radius, minor_radius, .. } => {
-            major_radius < limit && minor_radius < limit && minor_radius < major_radius
+            major_radius < limit && minor_radius < limit && minor_radius < major_radius + slack
         }
     }
 }

@@ -152,8 +152,16 @@ pub fn split_region_with(
 
 /// [`split_region`]'s work: `None` for a free form. A part whose residuals are structured
 /// (lack of fit above [`LACK_OF_FIT`]: it holds two primitives one fit bridges) is split the
-/// same way once more (`depth` levels, its own seeds and growth); the split stands only when
-/// no part is structured after that (a free form is structured everywhere: left whole).
+/// same way once more (`depth` levels, its own seeds and growth). A structured part that
+/// re-split cannot resolve (a chamfer two or three faces wide with a row of each plane
+/// beside it, below what the noise lets the seeds tell apart) is kept as one part, so the
+/// rest of the region is not lost with it (a loop of chamfers round a plate, proposed as one
+/// region, used to stay one "other" region of purity 0.12), when the split still looks like
+/// a few primitives and not like a free form, which is structured or fragmented everywhere:
+/// the unresolved parts hold at most half the area, the proposal ended before [`MAX_PARTS`]
+/// primitives, and the primitives fall into at most one connected part more than there are
+/// primitives (a free form at noise 0.3 needs all [`MAX_PARTS`] and breaks into twice as
+/// many parts). Otherwise the split stands only when no part stays structured.
 fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Vec<Vec<u32>>> {
     let region = Region::build(ctx, faces)?;
     if region.len() < 2 * MIN_PART_FACES {
@@ -177,6 +185,7 @@ fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Ve
         return None;
     }
     let mut out: Vec<Vec<u32>> = Vec::new();
+    let mut unresolved_area = 0.0;
     for part in parts {
         let global: Vec<u32> = part.iter().map(|&f| region.faces[f as usize]).collect();
         let shape = &shapes[labels[part[0] as usize]];
@@ -185,11 +194,16 @@ fn split_parts(ctx: &SplitContext<'_>, faces: &[u32], depth: usize) -> Option<Ve
         }
         if !structured(&region, &part, shape, &noise, LACK_OF_FIT) {
             out.push(global);
-        } else if depth > 0 {
-            out.extend(split_parts(ctx, &global, depth - 1)?);
-        } else {
+        } else if depth == 0 {
             return None;
+        } else if let Some(pieces) = split_parts(ctx, &global, depth - 1) {
+            out.extend(pieces);
+        } else {
+            unresolved_area += region.total_area(part.iter().map(|&f| f as usize));
+            out.push(global);
         }
     }
-    Some(out)
+    let few = shapes.len() < MAX_PARTS && out.len() <= shapes.len() + 1;
+    let mostly_resolved = unresolved_area <= 0.5 * region.total_area(0..region.len());
+    (unresolved_area == 0.0 || (few && mostly_resolved)).then_some(out)
 }

@@ -1,6 +1,7 @@
 //! Tests of the split on built meshes.
 
 use super::*;
+use crate::fitting::Shape;
 use crate::normals::face_normals;
 use crate::vec3::{add, normalized, scale};
 
@@ -223,4 +224,23 @@ fn a_noisy_chamfered_fold_splits_into_its_facets() {
         assert!(best * 10 >= 9 * faces, "facet {side}: only {best} of {faces} faces in one part");
         assert!(purity(home) >= 0.9, "facet {side}'s part is {:.2} pure", purity(home));
     }
+}
+
+#[test]
+fn a_horn_torus_fit_is_plausible_a_spindle_is_not() {
+    // The corner of two fillets of one radius is a horn torus (tube = ring radius); noisy fits
+    // land on either side of equality. A tube wider than its ring by more than the noise's
+    // distance tolerance is a spindle, which a sphere explains more simply.
+    let noise = Noise::new(0.15, 1.0);
+    let torus = |major_radius: f64, minor_radius: f64| Shape::Torus {
+        center: [0.0; 3],
+        axis: [0.0, 0.0, 1.0],
+        major_radius,
+        minor_radius,
+    };
+    let slack = noise.distance_tolerance;
+    assert!(fit::plausible(&torus(3.75, 3.75), 20.0, slack));
+    assert!(fit::plausible(&torus(3.75, 3.75 + 0.5 * slack), 20.0, slack));
+    assert!(!fit::plausible(&torus(3.75, 3.75 + 2.0 * slack), 20.0, slack));
+    assert!(!fit::plausible(&torus(3.75, 5.0), 20.0, slack));
 }
