@@ -198,3 +198,17 @@ fn faces_no_primitive_explains_keep_their_label() {
     let plane = refined[(10 * cols) * 2];
     assert_eq!(refined[bump[0]], plane, "the bump left the plane's region");
 }
+
+#[test]
+fn failing_fillet_region_gives_its_bleed_back() {
+    // Three columns of each plane in a fillet five columns wide: the region fails its fit
+    // test, robust form included, so the expansion moves never touch it; only the verified
+    // release (its faces leave to the planes that explain them, kept since the remaining
+    // fillet then passes) gives the bleed back. Without the release every draw stays as
+    // proposed (purity 0.455).
+    for (before, after, far_before, far_after) in refine_draws(1.5, 0.05, 3) {
+        assert!(far_before > 0 && before < 0.5, "proposal purity {before}");
+        assert_eq!(far_after, 0, "worst purity {before} -> {after}");
+        assert!(after > before, "worst purity {before} -> {after}");
+    }
+}
