@@ -31,8 +31,10 @@
 //!    type is nested in a more complex one (a plane is a cylinder of infinite radius, a
 //!    cylinder a cone of zero angle or a torus of infinite major radius), so the simplest type
 //!    whose clipped residual sum is not significantly above the best fit's (F test,
-//!    `model_f_critical`) is reported; `type_reason` says whether that confirms the curvature
-//!    type or which next plausible type was taken and why.
+//!    `model_f_critical`) is reported; a passing type not nested with it (a cylinder against
+//!    a sphere) is compared by the Bayesian information criterion instead, and the chosen
+//!    type's non-nested rivals are refined with it on the full sample; `type_reason` says
+//!    whether that confirms the curvature type or which next plausible type was taken and why.
 //! 5. **Acceptance and noise** ([`acceptance`]). RMS and the inlier share (|distance| <=
 //!    distance tolerance) are computed on all the region's vertices. A region is *extracted*
 //!    (accepted) when the inlier share reaches `min_inlier_share`; otherwise its type is `other`

@@ -3,7 +3,9 @@
 //! discarded, and the simplest type whose clipped residual sum is not significantly above the
 //! best fit's (F test, `model_f_critical`) is reported. Every type is nested in a more complex
 //! one (a plane is a cylinder of infinite radius, a cylinder a cone of zero angle or a torus of
-//! infinite major radius), so the F test is the classical nested-model comparison. Two
+//! infinite major radius), so the F test is the classical nested-model comparison; a sphere
+//! and a cylinder (or a cone) are not nested, and between those the information criterion
+//! decides (`prefer_non_nested`). Two
 //! tie-breaks between types that fit the vertices alike: the face centroids, and the latitude
 //! span of a sphere zone against a cone band.
 
@@ -51,6 +53,8 @@ struct ModelTest<'a> {
     clip: f64,
     best_kind: PrimitiveType,
     best_rss: f64,
+    /// Residual sums under this are rounding (1e-8 mean edges per point).
+    rss_floor: f64,
     /// Degrees of freedom of the best fit's residuals.
     dof: f64,
 }
@@ -63,10 +67,11 @@ impl<'a> ModelTest<'a> {
             clip: 3.0 * best.1.robust_scale + 1e-6 * mean_edge,
             best_kind: best.0,
             best_rss: 0.0,
+            rss_floor: n * (1e-8 * mean_edge).powi(2),
             dof: (n - best.0.parameter_count() as f64).max(1.0),
         };
         // Residuals under 1e-8 edge lengths are rounding: exact fits of several types tie.
-        test.best_rss = test.rss(&best.1.shape).max(n * (1e-8 * mean_edge).powi(2));
+        test.best_rss = test.rss(&best.1.shape).max(test.rss_floor);
         test
     }
 
@@ -173,12 +178,25 @@ impl Context<'_> {
             .filter(|(_, f)| !degenerate(&f.shape, size))
             .min_by(|a, b| a.1.robust_scale.total_cmp(&b.1.robust_scale))
             .copied();
-        let mut finals = vec![(kind, refine(fit.shape, sample, size, &options).unwrap_or(fit))];
-        let Some((best_kind, best_fit)) = best.filter(|(k, _)| *k != kind) else {
-            return Some((kind, finals[0].1, reason));
+        let refined = |(k, f): (PrimitiveType, Fit)| {
+            (k, refine(f.shape, sample, size, &options).unwrap_or(f))
         };
-        let refined = refine(best_fit.shape, sample, size, &options).unwrap_or(best_fit);
-        finals.push((best_kind, refined));
+        let mut finals = vec![refined((kind, fit))];
+        // The best-screened type and the rivals the chosen one is not nested with (the BIC of
+        // `prefer_non_nested` gains power with the sample as the F test does).
+        let rivals: Vec<(PrimitiveType, Fit)> = fits
+            .iter()
+            .filter(|(k, f)| {
+                *k != kind
+                    && !degenerate(&f.shape, size)
+                    && (Some(*k) == best.map(|b| b.0) || !(nests(*k, kind) || nests(kind, *k)))
+            })
+            .copied()
+            .collect();
+        if rivals.is_empty() {
+            return Some((kind, finals[0].1, reason));
+        }
+        finals.extend(rivals.into_iter().map(refined));
         finals.sort_by_key(|(k, _)| k.parameter_count());
         let normals = self.tie_normals(samples);
         let faces = (&samples.face_points[..], normals);
@@ -223,8 +241,9 @@ impl Context<'_> {
             .map(|(k, f)| (*k, *f, test.f_statistic(*k, &f.shape)))
             .filter(|(_, fit, f)| *f <= f_critical || fit.rms <= exact)
             .collect();
-        let first = *passing.first()?;
+        let (first, non_nested) = prefer_non_nested(*passing.first()?, &passing, &test);
         let (candidate, chord) = self.prefer_by_centroids(first, &passing, faces.0);
+        let chord = format!("{non_nested}{chord}");
         let (candidate, chord) = prefer_by_face_normals(candidate, chord, &passing, faces);
         let ((kind, fit, f), band) =
             self.prefer_cone_for_band(candidate, chord, &passing, sample, small_curvature);
@@ -346,6 +365,59 @@ impl Context<'_> {
         } else {
             format!("the {name} fits no better than a simpler type")
         }
+    }
+}
+
+/// Whether `complex` contains `simple` as a special or limiting case: a plane is every curved
+/// type of infinite radius, a sphere a torus of zero major radius, a cylinder a cone of zero
+/// angle or a torus of infinite major radius, a cone a torus of infinite minor radius. A
+/// sphere and a cylinder (or a cone) contain neither the other.
+fn nests(complex: PrimitiveType, simple: PrimitiveType) -> bool {
+    use PrimitiveType::*;
+    match simple {
+        Plane => complex != Plane,
+        Sphere => complex == Torus,
+        Cylinder => matches!(complex, Cone | Torus),
+        Cone => complex == Torus,
+        Torus | Other => false,
+    }
+}
+
+/// The F test orders nested types only; a passing type that does not contain the simplest
+/// passing one (a cylinder against a sphere: a short wide band of a cylinder is a sphere zone
+/// within the noise) is no more complex in that sense, and the two are compared by the
+/// Bayesian information criterion of their clipped residual sums (Schwarz 1978; Gaussian
+/// residuals of unknown variance): `n ln(RSS_a / RSS_b) > (p_b - p_a) ln n` takes `b`.
+fn prefer_non_nested(
+    first: Candidate,
+    passing: &[Candidate],
+    test: &ModelTest<'_>,
+) -> (Candidate, String) {
+    let n = test.sample.len() as f64;
+    let bic = |c: &Candidate| {
+        let rss = test.rss(&c.1.shape).max(test.rss_floor);
+        n * rss.ln() + c.0.parameter_count() as f64 * n.ln()
+    };
+    let first_bic = bic(&first);
+    let better = passing
+        .iter()
+        .filter(|c| c.0 != first.0 && !nests(c.0, first.0) && !nests(first.0, c.0))
+        .map(|c| (c, bic(c)))
+        .filter(|(_, b)| *b < first_bic)
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match better {
+        Some((better, b)) => {
+            let why = format!(
+                "{} and {} are not nested, BIC {:.1} vs {:.1}: {}; ",
+                first.0.name(),
+                better.0.name(),
+                first_bic,
+                b,
+                better.0.name()
+            );
+            (*better, why)
+        }
+        None => (first, String::new()),
     }
 }
 
