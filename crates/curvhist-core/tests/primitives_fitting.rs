@@ -11,6 +11,7 @@ use curvhist_core::histogram::{kde, HistogramSpec};
 use curvhist_core::mixture::{Component, Mixture};
 use curvhist_core::primitives::{
     detect, detect_shapes, plane_zero_tolerance, sphere_interval, CurvatureView, PrimitiveOptions,
+    RegionPrimitive,
 };
 use curvhist_core::quality::{mixture_quality, verdict, Verdict};
 use curvhist_core::topology::Topology;
@@ -277,11 +278,18 @@ fn detection_is_deterministic_whatever_the_thread_count() {
     assert!(one.matches("label:").count() >= 12, "{one}");
     assert_eq!(one, run(2));
     assert_eq!(one, run(3));
-    // The shapes-only path gives the same shapes bit for bit.
+    // The shapes-only path gives the same shapes bit for bit, except where the test against
+    // the mesh's measured noise (`detect` only) passed a simpler type: on this mesh the
+    // narrowest sectors (one and three quads wide), which a plane explains within the noise.
     let options = PrimitiveOptions::default();
     let full = detect(&mesh, &topology, &view, &labels, &options).unwrap();
     let shapes = detect_shapes(&mesh, &topology, &view, &labels, &options).unwrap();
-    let full: Vec<(i64, Option<Shape>)> = full.iter().map(|p| (p.label, p.shape)).collect();
+    let by_noise = |p: &RegionPrimitive| p.type_reason.contains("within the measured noise");
+    let compared: Vec<usize> = (0..full.len()).filter(|&i| !by_noise(&full[i])).collect();
+    assert!(compared.len() >= 10, "{full:?}");
+    let full: Vec<(i64, Option<Shape>)> =
+        compared.iter().map(|&i| (full[i].label, full[i].shape)).collect();
+    let shapes: Vec<(i64, Option<Shape>)> = compared.iter().map(|&i| shapes[i]).collect();
     assert!(full.iter().all(|(_, s)| s.is_some()));
     assert_eq!(format!("{full:?}"), format!("{shapes:?}"));
 }

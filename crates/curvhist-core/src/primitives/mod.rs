@@ -33,7 +33,11 @@
 //!    whose clipped residual sum is not significantly above the best fit's (F test,
 //!    `model_f_critical`) is reported; a passing type not nested with it (a cylinder against
 //!    a sphere) is compared by the Bayesian information criterion instead, and the chosen
-//!    type's non-nested rivals are refined with it on the full sample; `type_reason` says
+//!    type's non-nested rivals are refined with it on the full sample. A type whose clipped
+//!    residual sum the mesh's measured vertex noise ([`vertex_noise`]) explains (chi-square
+//!    within sqrt(`model_f_critical`) standard deviations) passes too: a better fit than the
+//!    noise follows the noise or a neighbour (not where the best fit is exact: there the
+//!    measure found tessellation, not noise). `type_reason` says
 //!    whether that confirms the curvature type or which next plausible type was taken and why.
 //! 5. **Acceptance and noise** ([`acceptance`]). RMS and the inlier share (|distance| <=
 //!    distance tolerance) are computed on all the region's vertices. A region is *extracted*
@@ -345,18 +349,20 @@ pub fn detect(
     labels: &[i64],
     options: &PrimitiveOptions,
 ) -> Result<Vec<RegionPrimitive>> {
-    let mut found =
-        per_region(mesh, topology, curvature, labels, options, |context, label, faces| {
-            context.region(label, faces)
-        })?;
+    check(mesh, curvature, labels)?;
     let noise = vertex_noise::jet_noise_sigma(mesh, topology, curvature.normals);
+    let regions = Inputs { mesh, topology, curvature, labels, options };
+    let mut found =
+        per_region(&regions, noise, |context, label, faces| context.region(label, faces))?;
     acceptance::judge_misfit(&mut found, noise, topology.mean_edge_length, options);
     Ok(found)
 }
 
 /// The fitted shape of every region, `(label, shape)` in ascending label order: the `shape`
 /// of [`detect`] bit for bit, without what only the report needs (curvature histograms,
-/// tolerances, curvature type, acceptance, noise). For callers that use the fit alone, as the
+/// tolerances, curvature type, acceptance, noise), except where the model selection's test
+/// against the mesh's measured noise (which this path does not measure, to stay fast in the
+/// segmentation's loop) passed a simpler type in [`detect`]. For callers that use the fit alone, as the
 /// fit-verified segmentation does. Errors as [`detect`].
 pub fn detect_shapes(
     mesh: &Mesh,
@@ -365,21 +371,31 @@ pub fn detect_shapes(
     labels: &[i64],
     options: &PrimitiveOptions,
 ) -> Result<Vec<(i64, Option<Shape>)>> {
-    per_region(mesh, topology, curvature, labels, options, |context, label, faces| {
+    let regions = Inputs { mesh, topology, curvature, labels, options };
+    per_region(&regions, f64::NAN, |context, label, faces| {
         (label, context.region_shape(label, faces))
     })
 }
 
+/// What [`per_region`] reads.
+#[derive(Clone, Copy)]
+struct Inputs<'a> {
+    mesh: &'a Mesh,
+    topology: &'a Topology,
+    curvature: &'a CurvatureView<'a>,
+    labels: &'a [i64],
+    options: &'a PrimitiveOptions,
+}
+
 /// Checks the input, builds the shared context and runs `work` on every region in parallel
 /// (results in ascending label order whatever the thread count).
+/// `vertex_noise`: the mesh's vertex noise sigma for the model selection (NaN: none).
 fn per_region<T: Send>(
-    mesh: &Mesh,
-    topology: &Topology,
-    curvature: &CurvatureView<'_>,
-    labels: &[i64],
-    options: &PrimitiveOptions,
+    inputs: &Inputs<'_>,
+    vertex_noise: f64,
     work: impl Fn(&region::Context<'_>, i64, &[u32]) -> T + Sync,
 ) -> Result<Vec<T>> {
+    let Inputs { mesh, topology, curvature, labels, options } = *inputs;
     check(mesh, curvature, labels)?;
     options.validate()?;
     let e = topology.mean_edge_length;
@@ -395,6 +411,7 @@ fn per_region<T: Send>(
         curvature,
         options,
         mean_edge: e,
+        vertex_noise,
         vertex_region: &vertex_region,
         depth: &depth,
     };

@@ -19,6 +19,9 @@ pub(super) struct Context<'a> {
     pub(super) curvature: &'a CurvatureView<'a>,
     pub(super) options: &'a PrimitiveOptions,
     pub(super) mean_edge: f64,
+    /// The mesh's vertex noise sigma ([`super::vertex_noise`]), for the model selection's
+    /// test against the measured noise; NaN when not measured.
+    pub(super) vertex_noise: f64,
     /// Per vertex: its region's label, or a marker for border and unlabelled vertices.
     pub(super) vertex_region: &'a [i64],
     /// Per vertex: graph distance to the nearest border vertex (capped).

@@ -90,6 +90,44 @@ impl<'a> ModelTest<'a> {
     }
 }
 
+/// The test of a fit against the noise measured on the mesh (`vertex_noise`, not from any
+/// fit): a type whose residuals the measured noise explains passes the model selection even
+/// when a more complex fit is significantly better, for a fit better than the noise follows
+/// the noise or the neighbours, not the surface (a torus bending into the planes beside a
+/// chamfer two faces wide; the vertices of a plane of sliver triangles lying on the circle of
+/// its hole, where noise along their normals leaves them on the cylinder). Under the noise
+/// the clipped residual sum over sigma^2 is a chi-square with n - p degrees of freedom; it is
+/// explained when within z standard deviations, sqrt(2 (n - p)), of its mean,
+/// z = sqrt(`model_f_critical`) (the F test's critical value for one parameter is z^2: the
+/// same significance). The clip at 3 sigmas keeps the sum's mean at 0.995 (n - p) sigma^2
+/// and bounds what bleeding rows of a neighbour add.
+struct NoiseTest<'a> {
+    sample: &'a [Vec3],
+    sigma: f64,
+    z: f64,
+}
+
+impl<'a> NoiseTest<'a> {
+    /// `sigma`: the measured noise, `None` when the test does not apply.
+    fn new(sample: &'a [Vec3], sigma: Option<f64>, f_critical: f64) -> Self {
+        NoiseTest { sample, sigma: sigma.unwrap_or(f64::NAN), z: f_critical.sqrt() }
+    }
+
+    fn explains(&self, kind: PrimitiveType, shape: &Shape) -> bool {
+        if !(self.sigma > 0.0 && self.sigma.is_finite()) {
+            return false;
+        }
+        let dof = self.sample.len() as f64 - kind.parameter_count() as f64;
+        if dof < 1.0 {
+            return false;
+        }
+        let clip2 = (3.0 * self.sigma).powi(2);
+        let shape = shape.prepared();
+        let rss: f64 = self.sample.iter().map(|&p| shape.distance(p).powi(2).min(clip2)).sum();
+        rss / (self.sigma * self.sigma) <= 0.995 * dof + self.z * (2.0 * dof).sqrt()
+    }
+}
+
 impl Context<'_> {
     /// Screen all five types on the small subsample (`out` holds the region's statistics,
     /// tolerances and curvature type so far).
@@ -236,10 +274,16 @@ impl Context<'_> {
         // Sparse regions only (face normals given): there the vertices are exact, few, and
         // all on the region's border.
         let exact = if faces.1.is_some() { EXACT_FIT * self.mean_edge } else { 0.0 };
+        // Where the best fit is exact the region has no noise, and what the mesh's noise
+        // measure found there is tessellation (sparse or coarse CAD exports).
+        let measured = best.1.robust_scale > EXACT_FIT * self.mean_edge;
+        let noise = NoiseTest::new(sample, measured.then_some(self.vertex_noise), f_critical);
         let passing: Vec<Candidate> = plausible
             .iter()
             .map(|(k, f)| (*k, *f, test.f_statistic(*k, &f.shape)))
-            .filter(|(_, fit, f)| *f <= f_critical || fit.rms <= exact)
+            .filter(|(k, fit, f)| {
+                *f <= f_critical || fit.rms <= exact || noise.explains(*k, &fit.shape)
+            })
             .collect();
         let (first, non_nested) = prefer_non_nested(*passing.first()?, &passing, &test);
         let (candidate, chord) = self.prefer_by_centroids(first, &passing, faces.0);
@@ -247,6 +291,11 @@ impl Context<'_> {
         let (candidate, chord) = prefer_by_face_normals(candidate, chord, &passing, faces);
         let ((kind, fit, f), band) =
             self.prefer_cone_for_band(candidate, chord, &passing, sample, small_curvature);
+        let band = if f > f_critical && fit.rms > exact {
+            format!("{band}{} within the measured noise {:.3e}; ", kind.name(), noise.sigma)
+        } else {
+            band
+        };
         if kind == curvature_kind {
             return Some((
                 kind,
