@@ -577,3 +577,53 @@ fn degenerate(shape: &Shape, size: f64) -> bool {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` points of the plane z = 0 with Gaussian noise of `sigma` along z (an LCG and
+    /// Box-Muller, so that the draws are the same on every platform).
+    fn noisy_plane(n: usize, sigma: f64, seed: u64) -> Vec<Vec3> {
+        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut uniform = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|i| {
+                let gauss =
+                    (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos();
+                [(i % 20) as f64, (i / 20) as f64, sigma * gauss]
+            })
+            .collect()
+    }
+
+    fn plane_at(offset: f64) -> Shape {
+        Shape::Plane { normal: [0.0, 0.0, 1.0], offset }
+    }
+
+    #[test]
+    fn the_measured_noise_explains_the_true_plane_but_not_one_a_sigma_off() {
+        let (sigma, z) = (0.1, 4.0);
+        for seed in 1..=8 {
+            let sample = noisy_plane(300, sigma, seed);
+            let test = NoiseTest::new(&sample, Some(sigma), z * z);
+            assert!(test.explains(PrimitiveType::Plane, &plane_at(0.0)), "seed {seed}");
+            // Off by one sigma the expected sum doubles: far beyond 4 standard deviations.
+            assert!(!test.explains(PrimitiveType::Plane, &plane_at(sigma)), "seed {seed}");
+            // Noise measured at half its true size does not explain the true plane either.
+            let halved = NoiseTest::new(&sample, Some(0.5 * sigma), z * z);
+            assert!(!halved.explains(PrimitiveType::Plane, &plane_at(0.0)), "seed {seed}");
+        }
+    }
+
+    #[test]
+    fn without_a_measured_noise_nothing_is_explained() {
+        let sample = noisy_plane(300, 0.1, 1);
+        for sigma in [None, Some(0.0), Some(f64::NAN)] {
+            let test = NoiseTest::new(&sample, sigma, 16.0);
+            assert!(!test.explains(PrimitiveType::Plane, &plane_at(0.0)));
+        }
+    }
+}
