@@ -202,7 +202,6 @@ struct Energy<'a> {
     ctx: &'a Context<'a>,
     /// The primitive of every movable region ([`FittedRegion::movable`]), else `None`.
     shapes: Vec<Option<Prepared>>,
-    centroids: Vec<Vec3>,
     scales: Vec<FaceScales>,
     mesh: FaceScales,
     /// While a failing region is released ([`release_failing`]): its label; the moves' bands
@@ -228,11 +227,10 @@ struct Move {
 struct Workspace {
     /// Band node of each face in the current move, `u32::MAX` outside it.
     node_of: Vec<u32>,
-    /// (label, [`Energy::data`] of the face under it); label `u32::MAX` before evaluation.
-    keep: Vec<(u32, f64)>,
-    /// (alpha, [`Energy::take_cost`] of the face for it) of the face's last band; label
-    /// `u32::MAX` before evaluation.
-    take: Vec<(u32, f64)>,
+    /// [`Energy::data`] of each face under its label.
+    keep: CostCache,
+    /// [`Energy::take_cost`] of each face for the alpha of its last band.
+    take: CostCache,
     flow: FlowGraph,
 }
 
@@ -240,10 +238,43 @@ impl Workspace {
     fn new(faces: usize) -> Self {
         Workspace {
             node_of: vec![u32::MAX; faces],
-            keep: vec![(u32::MAX, 0.0); faces],
-            take: vec![(u32::MAX, 0.0); faces],
+            keep: CostCache::new(faces),
+            take: CostCache::new(faces),
             flow: FlowGraph::new(0),
         }
+    }
+}
+
+/// One cost per face with the label it was evaluated for. Labels and costs are separate
+/// arrays (12 bytes a face, not a padded 16-byte pair), and a label is stored plus one so that
+/// an entry never evaluated is zero: the zeroed allocation stays unmapped, out of the resident
+/// memory, where no band reaches.
+struct CostCache {
+    label_plus_one: Vec<u32>,
+    cost: Vec<f64>,
+}
+
+impl CostCache {
+    fn new(faces: usize) -> Self {
+        CostCache { label_plus_one: vec![0; faces], cost: vec![0.0; faces] }
+    }
+
+    /// Whether face f's cost was evaluated for label l.
+    #[inline]
+    fn holds(&self, f: u32, l: u32) -> bool {
+        self.label_plus_one[f as usize] == l + 1
+    }
+
+    #[inline]
+    fn set(&mut self, f: u32, l: u32, cost: f64) {
+        self.label_plus_one[f as usize] = l + 1;
+        self.cost[f as usize] = cost;
+    }
+
+    /// Face f's last evaluated cost.
+    #[inline]
+    fn cost(&self, f: u32) -> f64 {
+        self.cost[f as usize]
     }
 }
 
@@ -260,9 +291,8 @@ impl<'a> Energy<'a> {
             .iter()
             .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
             .collect();
-        let centroids = centroids(ctx);
-        let (scales, mesh) = face_scales(ctx, noise, regions, &shapes, &centroids);
-        Energy { ctx, shapes, centroids, scales, mesh, release: None }
+        let (scales, mesh) = face_scales(ctx, noise, regions, &shapes);
+        Energy { ctx, shapes, scales, mesh, release: None }
     }
 
     /// Data cost of face f under label l (module doc).
@@ -274,7 +304,7 @@ impl<'a> Energy<'a> {
     /// Distance and angle of face f to label l's primitive.
     fn deviations(&self, f: usize, l: u32) -> (f64, f64) {
         let shape = self.shapes[l as usize].as_ref().expect("band labels have a shape");
-        data_terms(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f])
+        data_terms(self.ctx, shape, centroid(self.ctx, f), self.ctx.face_normals[f])
     }
 
     /// Truncated squared deviations over l's scales plus the scales' log normalisation.
@@ -336,7 +366,7 @@ impl<'a> Energy<'a> {
         for ((&f, &t), &cost) in graph.band.iter().zip(&cut).zip(&graph.alpha_cost) {
             work.node_of[f as usize] = u32::MAX;
             if t {
-                work.keep[f as usize] = (alpha, cost);
+                work.keep.set(f, alpha, cost);
                 changed.push((f, face_label[f as usize]));
                 face_label[f as usize] = alpha;
             }
@@ -346,37 +376,33 @@ impl<'a> Energy<'a> {
     /// Evaluate, in parallel, each band face's data cost under its own label where no earlier
     /// move did. A cost is a function of (face, label) alone, so the values do not depend on
     /// which move or thread computed them.
-    fn evaluate_keep_costs(&self, band: &[u32], face_label: &[u32], keep: &mut [(u32, f64)]) {
-        let missing: Vec<u32> = band
-            .iter()
-            .copied()
-            .filter(|&f| keep[f as usize].0 != face_label[f as usize])
-            .collect();
+    fn evaluate_keep_costs(&self, band: &[u32], face_label: &[u32], keep: &mut CostCache) {
+        let missing: Vec<u32> =
+            band.iter().copied().filter(|&f| !keep.holds(f, face_label[f as usize])).collect();
         let values: Vec<f64> = missing
             .par_iter()
             .with_min_len(COST_CHUNK)
             .map(|&f| self.data(f as usize, face_label[f as usize]))
             .collect();
         for (&f, v) in missing.iter().zip(values) {
-            keep[f as usize] = (face_label[f as usize], v);
+            keep.set(f, face_label[f as usize], v);
         }
     }
 
     /// Each band face's [`Self::take_cost`] for alpha, evaluated in parallel where the face's
     /// last band was not alpha's: a face's cost for a label is fixed within the call, and a
     /// later cycle's move of alpha reaches mostly the faces its earlier move did.
-    fn take_costs(&self, alpha: u32, band: &[u32], cache: &mut [(u32, f64)]) -> Vec<f64> {
-        let missing: Vec<u32> =
-            band.iter().copied().filter(|&f| cache[f as usize].0 != alpha).collect();
+    fn take_costs(&self, alpha: u32, band: &[u32], cache: &mut CostCache) -> Vec<f64> {
+        let missing: Vec<u32> = band.iter().copied().filter(|&f| !cache.holds(f, alpha)).collect();
         let values: Vec<f64> = missing
             .par_iter()
             .with_min_len(COST_CHUNK)
             .map(|&f| self.take_cost(f as usize, alpha))
             .collect();
         for (&f, v) in missing.iter().zip(values) {
-            cache[f as usize] = (alpha, v);
+            cache.set(f, alpha, v);
         }
-        band.iter().map(|&f| cache[f as usize].1).collect()
+        band.iter().map(|&f| cache.cost(f)).collect()
     }
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
@@ -421,7 +447,7 @@ impl<'a> Energy<'a> {
         let lambda = self.ctx.options.smoothness;
         let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
         let node_of = &work.node_of;
-        let mut keep: Vec<f64> = band.iter().map(|&f| work.keep[f as usize].1).collect();
+        let mut keep: Vec<f64> = band.iter().map(|&f| work.keep.cost(f)).collect();
         let mut take = alpha_cost.clone();
         let mut pairs = Vec::new();
         for (p, &f) in band.iter().enumerate() {
@@ -485,16 +511,12 @@ fn on_border(ctx: &Context<'_>, face_label: &[u32], f: usize) -> bool {
     ctx.topology.face_neighbors.row(f).iter().any(|&g| face_label[g as usize] != face_label[f])
 }
 
-fn centroids(ctx: &Context<'_>) -> Vec<Vec3> {
+/// Centroid of face f, computed where it is needed: a table of them was 24 bytes a face
+/// at the segmentation's peak memory, for three vertex reads beside a primitive's distance.
+fn centroid(ctx: &Context<'_>, f: usize) -> Vec3 {
     let v = ctx.mesh.vertices();
-    ctx.mesh
-        .faces()
-        .par_iter()
-        .map(|&[a, b, c]| {
-            let [p, q, r] = [a, b, c].map(|i| v[i as usize]);
-            [0, 1, 2].map(|k| (p[k] + q[k] + r[k]) / 3.0)
-        })
-        .collect()
+    let [p, q, r] = ctx.mesh.faces()[f].map(|i| v[i as usize]);
+    [0, 1, 2].map(|k| (p[k] + q[k] + r[k]) / 3.0)
 }
 
 /// Unit normal of the primitive at `p` (central differences of the distance), or `None`.
@@ -522,7 +544,6 @@ fn face_scales(
     noise: &NoiseModel,
     regions: &[FittedRegion],
     shapes: &[Option<Prepared>],
-    centroids: &[Vec3],
 ) -> (Vec<FaceScales>, FaceScales) {
     let per_region: Vec<Option<(f64, f64, f64)>> = regions
         .par_iter()
@@ -533,7 +554,7 @@ fn face_scales(
             let (mut dd, mut aa, mut n) = (0.0, 0.0, 0.0);
             for &f in r.faces.iter().step_by(stride) {
                 let f = f as usize;
-                let (d, a) = data_terms(ctx, shape, centroids[f], ctx.face_normals[f]);
+                let (d, a) = data_terms(ctx, shape, centroid(ctx, f), ctx.face_normals[f]);
                 dd += d * d;
                 aa += a * a;
                 n += 1.0;

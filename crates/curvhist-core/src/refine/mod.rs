@@ -230,8 +230,10 @@ pub fn refine_labels(
     let face_normals = crate::normals::face_normals(mesh);
     let ctx = Context { mesh, topology, face_normals: &face_normals, options };
     let count = labels.iter().map(|&l| l as usize + 1).max().unwrap_or(0);
-    let wide: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
-    let shapes = fit_shapes(&ctx, curvature, rings, &wide, count)?;
+    let shapes = {
+        let wide: Vec<i64> = labels.iter().map(|&l| l as i64).collect();
+        fit_shapes(&ctx, curvature, rings, &wide, count)?
+    };
     let groups = group_faces(labels, count);
     let mut regions: Vec<FittedRegion> = groups
         .into_par_iter()
@@ -370,6 +372,7 @@ fn split_failing(
     }
     let count = next_label as usize;
     let shapes = fit_shapes(ctx, curvature, rings, &detect_labels, count)?;
+    drop(detect_labels);
     regions.resize_with(count, FittedRegion::empty);
     let fitted: Vec<(u32, FittedRegion)> = new_regions
         .into_par_iter()
@@ -387,30 +390,49 @@ fn split_failing(
 
 /// Faces of each label, ascending.
 pub fn group_faces_u32(labels: &[u32], count: usize) -> Vec<Vec<u32>> {
-    let mut groups = vec![Vec::new(); count];
-    for (f, &l) in labels.iter().enumerate() {
-        groups[l as usize].push(f as u32);
-    }
-    groups
+    group_faces_by(labels.iter().map(|&l| l as usize), count)
 }
 
 /// Faces of each label, ascending (counting sort).
 pub fn group_faces(labels: &[i32], count: usize) -> Vec<Vec<u32>> {
-    let mut groups = vec![Vec::new(); count];
-    for (f, &l) in labels.iter().enumerate() {
-        groups[l as usize].push(f as u32);
+    group_faces_by(labels.iter().map(|&l| l as usize), count)
+}
+
+/// Counting sort of the faces by label: each group allocated at its exact size (grown by
+/// pushes, the groups held 1.4 times the faces at 1M triangles).
+fn group_faces_by(labels: impl Iterator<Item = usize> + Clone, count: usize) -> Vec<Vec<u32>> {
+    let mut sizes = vec![0usize; count];
+    labels.clone().for_each(|l| sizes[l] += 1);
+    let mut groups: Vec<Vec<u32>> = sizes.iter().map(|&n| Vec::with_capacity(n)).collect();
+    for (f, l) in labels.enumerate() {
+        groups[l].push(f as u32);
     }
     groups
 }
 
 impl Context<'_> {
-    /// Sorted vertices of a set of faces.
+    /// Sorted vertices of a set of faces: marked in a bitmap over the range of their ids and
+    /// read out in order (no sort of three ids per face, and the list has its exact size).
     pub fn vertices_of(&self, faces: &[u32]) -> Vec<u32> {
         let mesh_faces = self.mesh.faces();
-        let mut v: Vec<u32> = faces.iter().flat_map(|&f| mesh_faces[f as usize]).collect();
-        v.sort_unstable();
-        v.dedup();
-        v
+        let corners = || faces.iter().flat_map(|&f| mesh_faces[f as usize]);
+        let Some(lowest) = corners().min() else { return Vec::new() };
+        let highest = corners().max().unwrap_or(lowest);
+        let mut marked = vec![0u64; (highest - lowest) as usize / 64 + 1];
+        for v in corners() {
+            let bit = (v - lowest) as usize;
+            marked[bit / 64] |= 1 << (bit % 64);
+        }
+        let count = marked.iter().map(|word| word.count_ones() as usize).sum();
+        let mut vertices = Vec::with_capacity(count);
+        for (w, &word) in marked.iter().enumerate() {
+            let mut rest = word;
+            while rest != 0 {
+                vertices.push(lowest + (w * 64) as u32 + rest.trailing_zeros());
+                rest &= rest - 1;
+            }
+        }
+        vertices
     }
 
     pub fn region(&self, faces: Vec<u32>, shape: Option<Shape>) -> FittedRegion {
@@ -557,4 +579,54 @@ pub fn apply(
     );
     result.refinement = Some(refined);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A strip of `n` quads (2n triangles) over vertices `0..2n+2`, plus a degenerate face
+    /// repeating a vertex and vertices 64 apart, so that a region spans several bitmap words.
+    fn strip(n: u32) -> Mesh {
+        let vertices = (0..2 * n + 2).map(|i| [(i / 2) as f64, (i % 2) as f64, 0.0]).collect();
+        let mut faces: Vec<[u32; 3]> = (0..n)
+            .flat_map(|q| [[2 * q, 2 * q + 2, 2 * q + 1], [2 * q + 1, 2 * q + 2, 2 * q + 3]])
+            .collect();
+        faces.push([5, 5, 70]);
+        Mesh::new(vertices, faces).expect("valid mesh")
+    }
+
+    #[test]
+    fn vertices_of_is_the_sorted_distinct_corner_list() {
+        let mesh = strip(40);
+        let topology = Topology::build(&mesh);
+        let face_normals = crate::normals::face_normals(&mesh);
+        let options = RefineOptions::default();
+        let ctx = Context {
+            mesh: &mesh,
+            topology: &topology,
+            face_normals: &face_normals,
+            options: &options,
+        };
+        let sorted = |faces: &[u32]| {
+            let mut v: Vec<u32> = faces.iter().flat_map(|&f| mesh.faces()[f as usize]).collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let cases: [Vec<u32>; 5] =
+            [vec![], vec![3], vec![80], vec![79, 0, 80, 41], (0..81).rev().step_by(3).collect()];
+        for faces in cases {
+            assert_eq!(ctx.vertices_of(&faces), sorted(&faces), "faces {faces:?}");
+        }
+        assert_eq!(ctx.vertices_of(&[80]), vec![5, 70]);
+    }
+
+    #[test]
+    fn faces_are_grouped_by_label_in_ascending_order() {
+        let labels = [2, 0, 2, 2, 1, 0];
+        let expected = vec![vec![1, 5], vec![4], vec![0, 2, 3], vec![]];
+        assert_eq!(group_faces(&labels, 4), expected);
+        assert_eq!(group_faces_u32(&labels.map(|l| l as u32), 4), expected);
+    }
 }
