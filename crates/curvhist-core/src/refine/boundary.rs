@@ -62,8 +62,8 @@ pub fn relabel(
     face_label: &mut [u32],
 ) -> usize {
     let mut energy = Energy::new(ctx, noise, regions);
-    let before = face_label.to_vec();
     let mut work = Workspace::new(face_label.len());
+    let mut moves: Vec<(u32, u32)> = Vec::new();
     let mut dirty = vec![true; regions.len()];
     for _cycle in 0..ctx.options.sweeps {
         let borders = border_faces_by_label(ctx, face_label, regions.len());
@@ -77,9 +77,19 @@ pub fn relabel(
             break;
         }
         dirty = labels_near(ctx, face_label, &changed, regions.len());
+        moves.extend(changed);
     }
-    release_failing(ctx, noise, regions, &mut energy, face_label, &mut work);
-    before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
+    release_failing(ctx, noise, regions, &mut energy, face_label, &mut work, &mut moves);
+    faces_moved(moves, face_label)
+}
+
+/// Faces whose label differs from the one they had before `moves` (face, old label, in the
+/// order made): a face's first move holds its label from before. (A copy of every label,
+/// taken before the moves, was 4 bytes a face at the segmentation's peak memory.)
+fn faces_moved(mut moves: Vec<(u32, u32)>, face_label: &[u32]) -> usize {
+    moves.sort_by_key(|&(f, _)| f); // stable: each face's first move stays first
+    moves.dedup_by_key(|&mut (f, _)| f);
+    moves.iter().filter(|&&(f, old)| face_label[f as usize] != old).count()
 }
 
 /// Verified release of the failing regions: a region that fails its fit test may be one
@@ -89,7 +99,8 @@ pub fn relabel(
 /// the region's data scales those of the mesh: the hypothesis that it is one primitive at the
 /// mesh's noise); the region's remaining faces are refitted and tested, and the moves are
 /// kept only when it then passes the fit test. A free form, or a mix no neighbour explains,
-/// fails after the moves too and keeps every face.
+/// fails after the moves too and keeps every face. Appends its moves (kept or undone) to
+/// `moves`.
 fn release_failing(
     ctx: &Context<'_>,
     noise: &NoiseModel,
@@ -97,6 +108,7 @@ fn release_failing(
     energy: &mut Energy<'_>,
     face_label: &mut [u32],
     work: &mut Workspace,
+    moves: &mut Vec<(u32, u32)>,
 ) {
     for (r, region) in regions.iter().enumerate() {
         let Some(shape) = region.shape else { continue };
@@ -115,6 +127,7 @@ fn release_failing(
                 face_label[f as usize] = old;
             }
         }
+        moves.extend(changed);
         energy.release = None;
         energy.shapes[r as usize] = None;
     }
@@ -225,8 +238,7 @@ struct Move {
 /// its own label is computed once, however many bands it falls in, and a face that takes
 /// alpha keeps the cost it was moved with.
 struct Workspace {
-    /// Band node of each face in the current move, `u32::MAX` outside it.
-    node_of: Vec<u32>,
+    node_of: BandNodes,
     /// [`Energy::data`] of each face under its label.
     keep: CostCache,
     /// [`Energy::take_cost`] of each face for the alpha of its last band.
@@ -237,11 +249,33 @@ struct Workspace {
 impl Workspace {
     fn new(faces: usize) -> Self {
         Workspace {
-            node_of: vec![u32::MAX; faces],
+            node_of: BandNodes(vec![0; faces]),
             keep: CostCache::new(faces),
             take: CostCache::new(faces),
             flow: FlowGraph::new(0),
         }
+    }
+}
+
+/// Band node of each face in the current move, stored plus one: 0 outside the band, so that
+/// the zeroed allocation stays unmapped where no band reaches.
+struct BandNodes(Vec<u32>);
+
+impl BandNodes {
+    #[inline]
+    fn get(&self, f: u32) -> Option<usize> {
+        self.0[f as usize].checked_sub(1).map(|node| node as usize)
+    }
+
+    /// Number face f as band node `node` (< `u32::MAX`: a band has fewer nodes than faces).
+    #[inline]
+    fn set(&mut self, f: u32, node: usize) {
+        self.0[f as usize] = node as u32 + 1;
+    }
+
+    #[inline]
+    fn clear(&mut self, f: u32) {
+        self.0[f as usize] = 0;
     }
 }
 
@@ -364,7 +398,7 @@ impl<'a> Energy<'a> {
         }
         let cut = flow.min_cut_sink_side();
         for ((&f, &t), &cost) in graph.band.iter().zip(&cut).zip(&graph.alpha_cost) {
-            work.node_of[f as usize] = u32::MAX;
+            work.node_of.clear(f);
             if t {
                 work.keep.set(f, alpha, cost);
                 changed.push((f, face_label[f as usize]));
@@ -407,7 +441,13 @@ impl<'a> Energy<'a> {
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
     /// of other movable labels), numbered in `node_of` in the order found.
-    fn band(&self, alpha: u32, seeds: &[u32], face_label: &[u32], node_of: &mut [u32]) -> Vec<u32> {
+    fn band(
+        &self,
+        alpha: u32,
+        seeds: &[u32],
+        face_label: &[u32],
+        node_of: &mut BandNodes,
+    ) -> Vec<u32> {
         let neighbors = &self.ctx.topology.face_neighbors;
         let mut band: Vec<u32> = Vec::new();
         let mut frontier: Vec<u32> =
@@ -420,8 +460,8 @@ impl<'a> Energy<'a> {
                     let open = l != alpha
                         && self.shapes[l as usize].is_some()
                         && self.release.map_or(true, |r| r == l);
-                    if open && node_of[g as usize] == u32::MAX {
-                        node_of[g as usize] = band.len() as u32;
+                    if open && node_of.get(g).is_none() {
+                        node_of.set(g, band.len());
                         band.push(g);
                         next.push(g);
                     }
@@ -454,18 +494,18 @@ impl<'a> Energy<'a> {
             let lp = face_label[f as usize];
             for &g in self.ctx.topology.face_neighbors.row(f as usize) {
                 let lq = face_label[g as usize];
-                match node_of[g as usize] {
-                    u32::MAX => {
+                match node_of.get(g) {
+                    None => {
                         keep[p] += potts(lp, lq);
                         take[p] += potts(alpha, lq);
                     }
-                    q if (q as usize) > p => {
+                    Some(q) if q > p => {
                         let a = potts(lp, lq);
                         take[p] += lambda - a;
-                        take[q as usize] -= lambda;
-                        pairs.push((p, q as usize, 2.0 * lambda - a));
+                        take[q] -= lambda;
+                        pairs.push((p, q, 2.0 * lambda - a));
                     }
-                    _ => {}
+                    Some(_) => {}
                 }
             }
         }
