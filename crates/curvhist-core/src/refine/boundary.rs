@@ -62,8 +62,8 @@ pub fn relabel(
     face_label: &mut [u32],
 ) -> usize {
     let mut energy = Energy::new(ctx, noise, regions);
-    let before = face_label.to_vec();
     let mut work = Workspace::new(face_label.len());
+    let mut moves: Vec<(u32, u32)> = Vec::new();
     let mut dirty = vec![true; regions.len()];
     for _cycle in 0..ctx.options.sweeps {
         let borders = border_faces_by_label(ctx, face_label, regions.len());
@@ -77,9 +77,19 @@ pub fn relabel(
             break;
         }
         dirty = labels_near(ctx, face_label, &changed, regions.len());
+        moves.extend(changed);
     }
-    release_failing(ctx, noise, regions, &mut energy, face_label, &mut work);
-    before.iter().zip(face_label.iter()).filter(|(a, b)| a != b).count()
+    release_failing(ctx, noise, regions, &mut energy, face_label, &mut work, &mut moves);
+    faces_moved(moves, face_label)
+}
+
+/// Faces whose label differs from the one they had before `moves` (face, old label, in the
+/// order made): a face's first move holds its label from before. (A copy of every label,
+/// taken before the moves, was 4 bytes a face at the segmentation's peak memory.)
+fn faces_moved(mut moves: Vec<(u32, u32)>, face_label: &[u32]) -> usize {
+    moves.sort_by_key(|&(f, _)| f); // stable: each face's first move stays first
+    moves.dedup_by_key(|&mut (f, _)| f);
+    moves.iter().filter(|&&(f, old)| face_label[f as usize] != old).count()
 }
 
 /// Verified release of the failing regions: a region that fails its fit test may be one
@@ -89,7 +99,8 @@ pub fn relabel(
 /// the region's data scales those of the mesh: the hypothesis that it is one primitive at the
 /// mesh's noise); the region's remaining faces are refitted and tested, and the moves are
 /// kept only when it then passes the fit test. A free form, or a mix no neighbour explains,
-/// fails after the moves too and keeps every face.
+/// fails after the moves too and keeps every face. Appends its moves (kept or undone) to
+/// `moves`.
 fn release_failing(
     ctx: &Context<'_>,
     noise: &NoiseModel,
@@ -97,6 +108,7 @@ fn release_failing(
     energy: &mut Energy<'_>,
     face_label: &mut [u32],
     work: &mut Workspace,
+    moves: &mut Vec<(u32, u32)>,
 ) {
     for (r, region) in regions.iter().enumerate() {
         let Some(shape) = region.shape else { continue };
@@ -115,6 +127,7 @@ fn release_failing(
                 face_label[f as usize] = old;
             }
         }
+        moves.extend(changed);
         energy.release = None;
         energy.shapes[r as usize] = None;
     }
@@ -202,7 +215,6 @@ struct Energy<'a> {
     ctx: &'a Context<'a>,
     /// The primitive of every movable region ([`FittedRegion::movable`]), else `None`.
     shapes: Vec<Option<Prepared>>,
-    centroids: Vec<Vec3>,
     scales: Vec<FaceScales>,
     mesh: FaceScales,
     /// While a failing region is released ([`release_failing`]): its label; the moves' bands
@@ -226,24 +238,77 @@ struct Move {
 /// its own label is computed once, however many bands it falls in, and a face that takes
 /// alpha keeps the cost it was moved with.
 struct Workspace {
-    /// Band node of each face in the current move, `u32::MAX` outside it.
-    node_of: Vec<u32>,
-    /// (label, [`Energy::data`] of the face under it); label `u32::MAX` before evaluation.
-    keep: Vec<(u32, f64)>,
-    /// (alpha, [`Energy::take_cost`] of the face for it) of the face's last band; label
-    /// `u32::MAX` before evaluation.
-    take: Vec<(u32, f64)>,
+    node_of: BandNodes,
+    /// [`Energy::data`] of each face under its label.
+    keep: CostCache,
+    /// [`Energy::take_cost`] of each face for the alpha of its last band.
+    take: CostCache,
     flow: FlowGraph,
 }
 
 impl Workspace {
     fn new(faces: usize) -> Self {
         Workspace {
-            node_of: vec![u32::MAX; faces],
-            keep: vec![(u32::MAX, 0.0); faces],
-            take: vec![(u32::MAX, 0.0); faces],
+            node_of: BandNodes(vec![0; faces]),
+            keep: CostCache::new(faces),
+            take: CostCache::new(faces),
             flow: FlowGraph::new(0),
         }
+    }
+}
+
+/// Band node of each face in the current move, stored plus one: 0 outside the band, so that
+/// the zeroed allocation stays unmapped where no band reaches.
+struct BandNodes(Vec<u32>);
+
+impl BandNodes {
+    #[inline]
+    fn get(&self, f: u32) -> Option<usize> {
+        self.0[f as usize].checked_sub(1).map(|node| node as usize)
+    }
+
+    /// Number face f as band node `node` (< `u32::MAX`: a band has fewer nodes than faces).
+    #[inline]
+    fn set(&mut self, f: u32, node: usize) {
+        self.0[f as usize] = node as u32 + 1;
+    }
+
+    #[inline]
+    fn clear(&mut self, f: u32) {
+        self.0[f as usize] = 0;
+    }
+}
+
+/// One cost per face with the label it was evaluated for. Labels and costs are separate
+/// arrays (12 bytes a face, not a padded 16-byte pair), and a label is stored plus one so that
+/// an entry never evaluated is zero: the zeroed allocation stays unmapped, out of the resident
+/// memory, where no band reaches.
+struct CostCache {
+    label_plus_one: Vec<u32>,
+    cost: Vec<f64>,
+}
+
+impl CostCache {
+    fn new(faces: usize) -> Self {
+        CostCache { label_plus_one: vec![0; faces], cost: vec![0.0; faces] }
+    }
+
+    /// Whether face f's cost was evaluated for label l.
+    #[inline]
+    fn holds(&self, f: u32, l: u32) -> bool {
+        self.label_plus_one[f as usize] == l + 1
+    }
+
+    #[inline]
+    fn set(&mut self, f: u32, l: u32, cost: f64) {
+        self.label_plus_one[f as usize] = l + 1;
+        self.cost[f as usize] = cost;
+    }
+
+    /// Face f's last evaluated cost.
+    #[inline]
+    fn cost(&self, f: u32) -> f64 {
+        self.cost[f as usize]
     }
 }
 
@@ -260,9 +325,8 @@ impl<'a> Energy<'a> {
             .iter()
             .map(|r| if r.movable() { r.shape.map(|s| s.prepared()) } else { None })
             .collect();
-        let centroids = centroids(ctx);
-        let (scales, mesh) = face_scales(ctx, noise, regions, &shapes, &centroids);
-        Energy { ctx, shapes, centroids, scales, mesh, release: None }
+        let (scales, mesh) = face_scales(ctx, noise, regions, &shapes);
+        Energy { ctx, shapes, scales, mesh, release: None }
     }
 
     /// Data cost of face f under label l (module doc).
@@ -274,7 +338,7 @@ impl<'a> Energy<'a> {
     /// Distance and angle of face f to label l's primitive.
     fn deviations(&self, f: usize, l: u32) -> (f64, f64) {
         let shape = self.shapes[l as usize].as_ref().expect("band labels have a shape");
-        data_terms(self.ctx, shape, self.centroids[f], self.ctx.face_normals[f])
+        data_terms(self.ctx, shape, centroid(self.ctx, f), self.ctx.face_normals[f])
     }
 
     /// Truncated squared deviations over l's scales plus the scales' log normalisation.
@@ -334,9 +398,9 @@ impl<'a> Energy<'a> {
         }
         let cut = flow.min_cut_sink_side();
         for ((&f, &t), &cost) in graph.band.iter().zip(&cut).zip(&graph.alpha_cost) {
-            work.node_of[f as usize] = u32::MAX;
+            work.node_of.clear(f);
             if t {
-                work.keep[f as usize] = (alpha, cost);
+                work.keep.set(f, alpha, cost);
                 changed.push((f, face_label[f as usize]));
                 face_label[f as usize] = alpha;
             }
@@ -346,42 +410,44 @@ impl<'a> Energy<'a> {
     /// Evaluate, in parallel, each band face's data cost under its own label where no earlier
     /// move did. A cost is a function of (face, label) alone, so the values do not depend on
     /// which move or thread computed them.
-    fn evaluate_keep_costs(&self, band: &[u32], face_label: &[u32], keep: &mut [(u32, f64)]) {
-        let missing: Vec<u32> = band
-            .iter()
-            .copied()
-            .filter(|&f| keep[f as usize].0 != face_label[f as usize])
-            .collect();
+    fn evaluate_keep_costs(&self, band: &[u32], face_label: &[u32], keep: &mut CostCache) {
+        let missing: Vec<u32> =
+            band.iter().copied().filter(|&f| !keep.holds(f, face_label[f as usize])).collect();
         let values: Vec<f64> = missing
             .par_iter()
             .with_min_len(COST_CHUNK)
             .map(|&f| self.data(f as usize, face_label[f as usize]))
             .collect();
         for (&f, v) in missing.iter().zip(values) {
-            keep[f as usize] = (face_label[f as usize], v);
+            keep.set(f, face_label[f as usize], v);
         }
     }
 
     /// Each band face's [`Self::take_cost`] for alpha, evaluated in parallel where the face's
     /// last band was not alpha's: a face's cost for a label is fixed within the call, and a
     /// later cycle's move of alpha reaches mostly the faces its earlier move did.
-    fn take_costs(&self, alpha: u32, band: &[u32], cache: &mut [(u32, f64)]) -> Vec<f64> {
-        let missing: Vec<u32> =
-            band.iter().copied().filter(|&f| cache[f as usize].0 != alpha).collect();
+    fn take_costs(&self, alpha: u32, band: &[u32], cache: &mut CostCache) -> Vec<f64> {
+        let missing: Vec<u32> = band.iter().copied().filter(|&f| !cache.holds(f, alpha)).collect();
         let values: Vec<f64> = missing
             .par_iter()
             .with_min_len(COST_CHUNK)
             .map(|&f| self.take_cost(f as usize, alpha))
             .collect();
         for (&f, v) in missing.iter().zip(values) {
-            cache[f as usize] = (alpha, v);
+            cache.set(f, alpha, v);
         }
-        band.iter().map(|&f| cache[f as usize].1).collect()
+        band.iter().map(|&f| cache.cost(f)).collect()
     }
 
     /// Faces within [`REACH_ROWS`] rows of `alpha`'s border faces (breadth first over faces
     /// of other movable labels), numbered in `node_of` in the order found.
-    fn band(&self, alpha: u32, seeds: &[u32], face_label: &[u32], node_of: &mut [u32]) -> Vec<u32> {
+    fn band(
+        &self,
+        alpha: u32,
+        seeds: &[u32],
+        face_label: &[u32],
+        node_of: &mut BandNodes,
+    ) -> Vec<u32> {
         let neighbors = &self.ctx.topology.face_neighbors;
         let mut band: Vec<u32> = Vec::new();
         let mut frontier: Vec<u32> =
@@ -394,8 +460,8 @@ impl<'a> Energy<'a> {
                     let open = l != alpha
                         && self.shapes[l as usize].is_some()
                         && self.release.map_or(true, |r| r == l);
-                    if open && node_of[g as usize] == u32::MAX {
-                        node_of[g as usize] = band.len() as u32;
+                    if open && node_of.get(g).is_none() {
+                        node_of.set(g, band.len());
                         band.push(g);
                         next.push(g);
                     }
@@ -421,25 +487,25 @@ impl<'a> Energy<'a> {
         let lambda = self.ctx.options.smoothness;
         let potts = |a: u32, b: u32| if a != b { lambda } else { 0.0 };
         let node_of = &work.node_of;
-        let mut keep: Vec<f64> = band.iter().map(|&f| work.keep[f as usize].1).collect();
+        let mut keep: Vec<f64> = band.iter().map(|&f| work.keep.cost(f)).collect();
         let mut take = alpha_cost.clone();
         let mut pairs = Vec::new();
         for (p, &f) in band.iter().enumerate() {
             let lp = face_label[f as usize];
             for &g in self.ctx.topology.face_neighbors.row(f as usize) {
                 let lq = face_label[g as usize];
-                match node_of[g as usize] {
-                    u32::MAX => {
+                match node_of.get(g) {
+                    None => {
                         keep[p] += potts(lp, lq);
                         take[p] += potts(alpha, lq);
                     }
-                    q if (q as usize) > p => {
+                    Some(q) if q > p => {
                         let a = potts(lp, lq);
                         take[p] += lambda - a;
-                        take[q as usize] -= lambda;
-                        pairs.push((p, q as usize, 2.0 * lambda - a));
+                        take[q] -= lambda;
+                        pairs.push((p, q, 2.0 * lambda - a));
                     }
-                    _ => {}
+                    Some(_) => {}
                 }
             }
         }
@@ -485,16 +551,12 @@ fn on_border(ctx: &Context<'_>, face_label: &[u32], f: usize) -> bool {
     ctx.topology.face_neighbors.row(f).iter().any(|&g| face_label[g as usize] != face_label[f])
 }
 
-fn centroids(ctx: &Context<'_>) -> Vec<Vec3> {
+/// Centroid of face f, computed where it is needed: a table of them was 24 bytes a face
+/// at the segmentation's peak memory, for three vertex reads beside a primitive's distance.
+fn centroid(ctx: &Context<'_>, f: usize) -> Vec3 {
     let v = ctx.mesh.vertices();
-    ctx.mesh
-        .faces()
-        .par_iter()
-        .map(|&[a, b, c]| {
-            let [p, q, r] = [a, b, c].map(|i| v[i as usize]);
-            [0, 1, 2].map(|k| (p[k] + q[k] + r[k]) / 3.0)
-        })
-        .collect()
+    let [p, q, r] = ctx.mesh.faces()[f].map(|i| v[i as usize]);
+    [0, 1, 2].map(|k| (p[k] + q[k] + r[k]) / 3.0)
 }
 
 /// Unit normal of the primitive at `p` (central differences of the distance), or `None`.
@@ -522,7 +584,6 @@ fn face_scales(
     noise: &NoiseModel,
     regions: &[FittedRegion],
     shapes: &[Option<Prepared>],
-    centroids: &[Vec3],
 ) -> (Vec<FaceScales>, FaceScales) {
     let per_region: Vec<Option<(f64, f64, f64)>> = regions
         .par_iter()
@@ -533,7 +594,7 @@ fn face_scales(
             let (mut dd, mut aa, mut n) = (0.0, 0.0, 0.0);
             for &f in r.faces.iter().step_by(stride) {
                 let f = f as usize;
-                let (d, a) = data_terms(ctx, shape, centroids[f], ctx.face_normals[f]);
+                let (d, a) = data_terms(ctx, shape, centroid(ctx, f), ctx.face_normals[f]);
                 dd += d * d;
                 aa += a * a;
                 n += 1.0;
