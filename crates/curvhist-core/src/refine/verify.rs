@@ -175,31 +175,51 @@ pub fn weighted_median(pairs: &mut [(f64, f64)]) -> Option<f64> {
     None
 }
 
-/// Pooled noise of the regions (residuals of fitted regions with more vertices than
-/// parameters + 10), floored; `z` is the tests' normal quantile.
+/// Pooled noise of the regions, floored; `z` is the tests' normal quantile.
+///
+/// Each fitted region with more vertices than parameters + 10 measures the noise
+/// ([`RegionResiduals::white_sigma`]); a region mixing primitives measures more, never less
+/// (its misfit adds to the noise). The pooled sigma is the count-weighted median of the
+/// measurements, the efficient choice while most vertices lie in one-primitive regions. It
+/// breaks down when a few mixed proposal regions hold most vertices (`pulley` at 0.05 edge:
+/// two mixed regions of 12600 vertices out of 24500 give 0.201, true 0.049, and a cylinder
+/// and a torus then pass as one region). The breakdown shows as the count-weighted median
+/// lying among the upward outliers of the regions' log sigmas: more than `z` robust spreads
+/// (1.4826 MAD, at least [`MIN_SIGMA_SPREAD`]) above their median, each region one vote.
+/// Then the outliers are dropped and the count-weighted median of the rest is taken.
 pub fn noise_model(
     regions: &[(PrimitiveType, &RegionResiduals)],
     floor: f64,
     z: f64,
 ) -> NoiseModel {
-    let mut pairs: Vec<(f64, f64)> = Vec::new();
-    for (kind, r) in regions {
-        let n = r.residuals.len();
-        if *kind != PrimitiveType::Other && n >= kind.parameter_count() + 10 {
-            pairs.push((r.white_sigma(), n as f64));
-        }
+    let mut measurements: Vec<(f64, f64)> = regions
+        .iter()
+        .filter(|(kind, r)| {
+            *kind != PrimitiveType::Other && r.residuals.len() >= kind.parameter_count() + 10
+        })
+        .map(|(_, r)| (r.white_sigma(), r.residuals.len() as f64))
+        .collect();
+    let (centre, spread) = log_centre_and_spread(&measurements, floor);
+    let is_outlier = |sigma: f64| sigma.max(floor).ln() - centre > z * spread;
+    if weighted_median(&mut measurements).is_some_and(is_outlier) {
+        measurements.retain(|&(sigma, _)| !is_outlier(sigma));
     }
-    let measured = weighted_median(&mut pairs).unwrap_or(f64::NAN);
+    let measured = weighted_median(&mut measurements).unwrap_or(f64::NAN);
     let sigma = if measured.is_finite() { measured.max(floor) } else { floor };
-    let mut logs: Vec<f64> = pairs.iter().map(|p| p.0.max(floor).ln()).collect();
-    let spread = match median(&mut logs) {
-        Some(m) => {
-            let mut dev: Vec<f64> = logs.iter().map(|l| (l - m).abs()).collect();
-            1.4826 * median(&mut dev).unwrap_or(0.0)
-        }
-        None => 0.0,
+    let (_, spread) = log_centre_and_spread(&measurements, floor);
+    NoiseModel { sigma, measured, floor, spread, z }
+}
+
+/// Median of the floored log sigmas (each region one vote) and their robust spread
+/// 1.4826 MAD, at least [`MIN_SIGMA_SPREAD`]; (NaN, the minimum) when empty.
+fn log_centre_and_spread(measurements: &[(f64, f64)], floor: f64) -> (f64, f64) {
+    let mut logs: Vec<f64> = measurements.iter().map(|m| m.0.max(floor).ln()).collect();
+    let Some(centre) = median(&mut logs) else {
+        return (f64::NAN, MIN_SIGMA_SPREAD);
     };
-    NoiseModel { sigma, measured, floor, spread: spread.max(MIN_SIGMA_SPREAD), z }
+    let mut deviations: Vec<f64> = logs.iter().map(|l| (l - centre).abs()).collect();
+    let spread = 1.4826 * median(&mut deviations).unwrap_or(0.0);
+    (centre, spread.max(MIN_SIGMA_SPREAD))
 }
 
 /// Upper standard normal quantile z with P(Z > z) = `alpha` (0 < alpha <= 0.5), by the rational
