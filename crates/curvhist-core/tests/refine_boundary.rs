@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::segmentation::{grid, worst_purity};
+use common::segmentation::{grid, worst_purity, Blend};
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::normals::NormalWeighting;
 use curvhist_core::refine::{refine_labels, RefineOptions};
@@ -20,37 +20,16 @@ const FLAT: f64 = 8.0;
 
 /// Columns of the fillet (an arc of a quarter turn at radius `radius`).
 fn arc_columns(radius: f64) -> usize {
-    (std::f64::consts::FRAC_PI_2 * radius / H).round() as usize
+    Blend { h: H, flat: FLAT, radius }.arc()
 }
 
 /// A plane, a tangent quarter-cylinder fillet of `radius` and a second plane, extruded along
 /// y, with vertices moved along the normal by Gaussian noise of `noise` mean edges (a fixed
 /// pseudo-random sequence). Returns the mesh and the true part (0, 1 = fillet, 2) per face.
 fn blend(radius: f64, noise: f64, seed: u64) -> (Mesh, Vec<i32>) {
-    let arc = arc_columns(radius);
-    let run = (FLAT / H) as usize;
-    let cols = 2 * run + arc;
-    let profile = |j: usize| -> (f64, f64, [f64; 2]) {
-        if j <= run {
-            (-FLAT + H * j as f64, 0.0, [0.0, 1.0])
-        } else if j <= run + arc {
-            let t = std::f64::consts::FRAC_PI_2 * (j - run) as f64 / arc as f64;
-            (radius * t.sin(), -radius + radius * t.cos(), [t.sin(), t.cos()])
-        } else {
-            (radius, -radius - H * (j - run - arc) as f64, [1.0, 0.0])
-        }
-    };
-    let mut rng = common::rng::Rng::new(seed);
-    let mut gauss = || rng.gaussian();
-    let mut points = vec![[0.0; 3]; (ROWS + 1) * (cols + 1)];
-    for i in 0..=ROWS {
-        for j in 0..=cols {
-            let (x, z, n) = profile(j);
-            let d = noise * H * gauss();
-            points[i * (cols + 1) + j] = [x + d * n[0], H * i as f64, z + d * n[1]];
-        }
-    }
-    let mesh = grid(ROWS, cols, |i, j| points[i * (cols + 1) + j]);
+    let blend = Blend { h: H, flat: FLAT, radius };
+    let (run, arc, cols) = (blend.run(), blend.arc(), blend.columns());
+    let mesh = blend.mesh(ROWS, noise, seed);
     let part = |j: usize| i32::from(j >= run) + i32::from(j >= run + arc);
     let truth = (0..mesh.face_count()).map(|f| part((f / 2) % cols)).collect();
     (mesh, truth)

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::segmentation::grid;
+use common::segmentation::Blend;
 use curvhist_core::curvature::{self, CurvatureOptions};
 use curvhist_core::normals::NormalWeighting;
 use curvhist_core::refine::{refine_labels, RefineOptions};
@@ -22,36 +22,15 @@ const RADIUS: f64 = 2.0;
 const PURE: usize = 8;
 const BAND: usize = 4;
 
+const BLEND: Blend = Blend { h: H, flat: FLAT, radius: RADIUS };
+
 fn columns() -> (usize, usize) {
-    let run = (FLAT / H) as usize;
-    let arc = (std::f64::consts::FRAC_PI_2 * RADIUS / H).round() as usize;
-    (run, arc)
+    (BLEND.run(), BLEND.arc())
 }
 
 /// The L part with vertices moved along the normal by Gaussian noise of `noise` x H.
 fn l_part(noise: f64, seed: u64) -> Mesh {
-    let (run, arc) = columns();
-    let cols = 2 * run + arc;
-    let profile = |j: usize| -> (f64, f64, [f64; 2]) {
-        if j <= run {
-            (-FLAT + H * j as f64, 0.0, [0.0, 1.0])
-        } else if j <= run + arc {
-            let t = std::f64::consts::FRAC_PI_2 * (j - run) as f64 / arc as f64;
-            (RADIUS * t.sin(), -RADIUS + RADIUS * t.cos(), [t.sin(), t.cos()])
-        } else {
-            (RADIUS, -RADIUS - H * (j - run - arc) as f64, [1.0, 0.0])
-        }
-    };
-    let mut rng = common::rng::Rng::new(seed);
-    let mut points = vec![[0.0; 3]; (ROWS + 1) * (cols + 1)];
-    for i in 0..=ROWS {
-        for j in 0..=cols {
-            let (x, z, n) = profile(j);
-            let d = noise * H * rng.gaussian();
-            points[i * (cols + 1) + j] = [x + d * n[0], H * i as f64, z + d * n[1]];
-        }
-    }
-    grid(ROWS, cols, |i, j| points[i * (cols + 1) + j])
+    BLEND.mesh(ROWS, noise, seed)
 }
 
 /// The proposal: bands of `BAND` face columns on the outer `PURE` columns of each plane, one

@@ -77,3 +77,57 @@ pub fn worst_purity(labels: &[i32], truth: &[i32]) -> f64 {
         .map(|c| *c.iter().max().unwrap() as f64 / c.iter().sum::<usize>() as f64)
         .fold(1.0, f64::min)
 }
+
+/// The profile of a plane-fillet-plane blend in the xz plane: two planes `flat` long at a right
+/// angle joined by a tangent quarter-cylinder fillet of `radius`, in face columns of size `h`.
+pub struct Blend {
+    pub h: f64,
+    pub flat: f64,
+    pub radius: f64,
+}
+
+impl Blend {
+    /// Face columns of each plane.
+    pub fn run(&self) -> usize {
+        (self.flat / self.h) as usize
+    }
+
+    /// Face columns of the fillet.
+    pub fn arc(&self) -> usize {
+        (std::f64::consts::FRAC_PI_2 * self.radius / self.h).round() as usize
+    }
+
+    /// All face columns; face `f` of the mesh lies in column `(f / 2) % columns()`.
+    pub fn columns(&self) -> usize {
+        2 * self.run() + self.arc()
+    }
+
+    /// Point (x, z) and unit normal (x, z) of vertex column `j`.
+    fn profile(&self, j: usize) -> (f64, f64, [f64; 2]) {
+        let (run, arc, h, r) = (self.run(), self.arc(), self.h, self.radius);
+        if j <= run {
+            (-self.flat + h * j as f64, 0.0, [0.0, 1.0])
+        } else if j <= run + arc {
+            let t = std::f64::consts::FRAC_PI_2 * (j - run) as f64 / arc as f64;
+            (r * t.sin(), -r + r * t.cos(), [t.sin(), t.cos()])
+        } else {
+            (r, -r - h * (j - run - arc) as f64, [1.0, 0.0])
+        }
+    }
+
+    /// The blend extruded along y over `rows` rows, vertices moved along the normal by
+    /// Gaussian noise of `noise` x h (the shared `Rng` of `seed`, drawn row by row).
+    pub fn mesh(&self, rows: usize, noise: f64, seed: u64) -> Mesh {
+        let cols = self.columns();
+        let mut rng = super::rng::Rng::new(seed);
+        let mut points = vec![[0.0; 3]; (rows + 1) * (cols + 1)];
+        for i in 0..=rows {
+            for j in 0..=cols {
+                let (x, z, n) = self.profile(j);
+                let d = noise * self.h * rng.gaussian();
+                points[i * (cols + 1) + j] = [x + d * n[0], self.h * i as f64, z + d * n[1]];
+            }
+        }
+        grid(rows, cols, |i, j| points[i * (cols + 1) + j])
+    }
+}
